@@ -1,0 +1,347 @@
+"""Validated, frozen configuration models and the scene-file loader.
+
+A scene YAML (DESIGN.md §3.2) becomes a `SceneConfig`; every later layer reads only that object,
+so a typo or an out-of-range value is caught once, here, with a one-line message that names the
+key path the user wrote (`objects[1].yawn: unknown key`).
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Mapping
+from numbers import Real
+from pathlib import Path
+from typing import Annotated, Any, Literal, get_args
+
+import yaml
+from pydantic import (
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Field,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
+from pydantic_core import PydanticCustomError
+
+ARM_DOF = 7  # Kinova Gen3 joints joint_1..joint_7 (FACTS.md §1)
+MAX_OBJECT_SCALE = 3.0  # x nominal size; beyond it nothing fits a 0.085 m gripper (FACTS.md §3)
+MAX_TIMESTEP = 0.01  # s; coarser physics steps make finger contacts jitter and grasps slip
+MIN_BODY_CLEARANCE = 0.8  # m, object to Spot's body centre: the body is 1.1 x 0.5 m (FACTS.md §2)
+MIN_OBJECT_SPACING = 0.35  # m between objects: two 0.24 m bears (FACTS.md §3) do not touch
+# The last two are layout rules for shipped and generated scenes, not validation rules.
+
+ObjectClass = Literal["teddy_bear", "duck", "mug", "box"]
+OBJECT_CLASSES: tuple[str, ...] = get_args(ObjectClass)
+ArmPreset = Literal["look", "home"]
+ARM_PRESETS: tuple[str, ...] = get_args(ArmPreset)
+JointAngles = tuple[float, float, float, float, float, float, float]
+
+# Object names become Rerun entity paths (`world/objects/<name>`), so keep them path-safe.
+_NAME_PATTERN = re.compile(r"[A-Za-z0-9_-]+")
+# The error type our cross-field validators raise; its ctx carries the sub-path of the problem.
+_AT_PATH = "spotgrasp_at_path"
+
+
+def _not_text(kind: str, problem: str) -> BeforeValidator:
+    """Refuse booleans and strings where a number is expected.
+
+    Pydantic's lax mode would read `scale: yes` as 1.0 and `seed: "7"` as 7; a scene file that
+    says that is almost surely a mistake.
+    """
+
+    def check(value: Any) -> Any:
+        if isinstance(value, bool | str):
+            raise PydanticCustomError(kind, problem)
+        return value
+
+    return BeforeValidator(check)
+
+
+Number = Annotated[float, _not_text("float_type", "must be a number")]
+Integer = Annotated[int, _not_text("int_type", "must be an integer")]
+Unit = Annotated[Number, Field(ge=0.0, le=1.0)]
+
+
+class ConfigModel(BaseModel):
+    """Base of all configuration models: immutable, finite numbers, unknown keys are errors."""
+
+    model_config = ConfigDict(
+        frozen=True, extra="forbid", populate_by_name=True, allow_inf_nan=False
+    )
+
+
+class BasePose(ConfigModel):
+    """Spot's body pose in the odom frame (m, m, rad)."""
+
+    x: Number = 0.0
+    y: Number = 0.0
+    yaw: Number = 0.0
+
+
+class RobotConfig(ConfigModel):
+    """Where Spot starts and how its arm is posed: a named preset or 7 joint angles (rad)."""
+
+    base: BasePose = BasePose()
+    arm: ArmPreset | JointAngles = "look"
+
+    @field_validator("arm", mode="before")
+    @classmethod
+    def _arm_shape(cls, value: Any) -> Any:
+        """Give one clear error instead of one per union member."""
+        ok = (isinstance(value, str) and value in ARM_PRESETS) or (
+            isinstance(value, list | tuple)
+            and len(value) == ARM_DOF
+            and all(isinstance(v, Real) and not isinstance(v, bool) for v in value)
+        )
+        if not ok:
+            raise PydanticCustomError("arm_type", "expected 'look', 'home' or 7 joint angles")
+        return value
+
+
+class SceneObject(ConfigModel):
+    """One object resting on the floor; the sim finds its height, so there is no z."""
+
+    name: str = Field(min_length=1)
+    object_class: ObjectClass = Field(alias="class")
+    x: Number
+    y: Number
+    yaw: Number = 0.0
+    scale: Number = Field(1.0, gt=0.0, le=MAX_OBJECT_SCALE)  # multiple of the class's nominal size
+
+    @field_validator("name")
+    @classmethod
+    def _path_safe(cls, value: str) -> str:
+        """Names end up in entity paths and file names."""
+        if not _NAME_PATTERN.fullmatch(value):
+            raise PydanticCustomError(
+                "name_chars", f"must be letters, digits, '_' or '-' (got {value!r})"
+            )
+        return value
+
+
+class NoiseConfig(ConfigModel):
+    """Which real-world errors to simulate (DESIGN.md §3.2)."""
+
+    base_tracking: Literal["none", "seed"] = "none"  # seed: Spot misses goals as in Table 5.4
+    depth: Literal["none", "realistic"] = "none"
+
+
+class CameraRates(ConfigModel):
+    """Render rate of each camera in Hz (colour/grayscale and depth together); 0 turns it off."""
+
+    wrist: Number = Field(5.0, ge=0.0)
+    spot_left: Number = Field(5.0, ge=0.0)
+    spot_right: Number = Field(5.0, ge=0.0)
+
+
+class FloorConfig(ConfigModel):
+    """Floor look: a texture (pybullet_data file name or a path; None = plain) and a colour."""
+
+    texture: str | None = Field("checker_blue.png", min_length=1)
+    color: tuple[Unit, Unit, Unit] = (0.8, 0.8, 0.8)
+
+
+class LightConfig(ConfigModel):
+    """The single directional light of pybullet's renderers."""
+
+    direction: tuple[Number, Number, Number] = (0.4, 0.3, 1.0)
+    ambient: Unit = 0.6
+    diffuse: Unit = 0.5
+    specular: Unit = 0.1
+    shadows: bool = False
+
+    @field_validator("direction")
+    @classmethod
+    def _nonzero(cls, value: tuple[float, float, float]) -> tuple[float, float, float]:
+        """A zero vector has no direction."""
+        if not any(value):
+            raise PydanticCustomError("zero_vector", "must not be the zero vector")
+        return value
+
+
+class SimConfig(ConfigModel):
+    """Physics step and renderer choice ('auto': EGL when it loads, else TinyRenderer)."""
+
+    timestep: Number = Field(1.0 / 240.0, gt=0.0, le=MAX_TIMESTEP)  # s; pybullet's default
+    renderer: Literal["auto", "egl", "tiny"] = "auto"
+
+
+class SceneConfig(ConfigModel):
+    """A whole scene: robot, objects, the target to grasp, noise, cameras, looks, physics."""
+
+    name: str
+    seed: Integer = Field(0, ge=0)
+    robot: RobotConfig = RobotConfig()
+    objects: tuple[SceneObject, ...]
+    target: str
+    noise: NoiseConfig = NoiseConfig()
+    cameras: CameraRates = CameraRates()
+    floor: FloorConfig = FloorConfig()
+    light: LightConfig = LightConfig()
+    sim: SimConfig = SimConfig()
+
+    @field_validator("objects")
+    @classmethod
+    def _objects(cls, objects: tuple[SceneObject, ...]) -> tuple[SceneObject, ...]:
+        """At least one object, and unique names: they identify objects in recordings and results.
+
+        (Checked here rather than with `min_length`, which pydantic also reports, misleadingly,
+        when an item fails.)
+        """
+        if not objects:
+            raise PydanticCustomError("no_objects", "must list at least one object")
+        seen: set[str] = set()
+        for i, obj in enumerate(objects):
+            if obj.name in seen:
+                raise _at_path(f"[{i}].name", f"duplicate name {obj.name!r}")
+            seen.add(obj.name)
+        return objects
+
+    @model_validator(mode="after")
+    def _target_exists(self) -> SceneConfig:
+        """The target must be one of the objects."""
+        names = [o.name for o in self.objects]
+        if self.target not in names:
+            raise _at_path(
+                "target", f"no object named {self.target!r} (objects: {', '.join(names)})"
+            )
+        return self
+
+    @property
+    def target_object(self) -> SceneObject:
+        """The object to grasp."""
+        return next(o for o in self.objects if o.name == self.target)
+
+
+def _at_path(subpath: str, problem: str) -> PydanticCustomError:
+    """An error whose path continues below the validator's own location."""
+    return PydanticCustomError(_AT_PATH, "{problem}", {"subpath": subpath, "problem": problem})
+
+
+class ConfigError(ValueError):
+    """A configuration problem, as one line: `<source>: <path>: <problem>`."""
+
+    def __init__(self, message: str) -> None:
+        super().__init__(" ".join(message.split()))  # guarantee a single line
+
+    @classmethod
+    def from_validation(cls, error: ValidationError, source: str | None = None) -> ConfigError:
+        """Report the first of pydantic's errors in the user's own key spelling."""
+        # An unknown key first: a misspelt key also makes the right one "missing".
+        errors = error.errors(include_url=False)
+        errors.sort(key=lambda e: e["type"] != "extra_forbidden")
+        first = errors[0]
+        path, problem = _path_of(first), _problem_of(first)
+        if first["type"] == _AT_PATH:
+            path += first["ctx"]["subpath"]
+        text = f"{path}: {problem}" if path else problem
+        if len(errors) > 1:
+            text += f" (and {len(errors) - 1} more)"
+        return cls(f"{source}: {text}" if source else text)
+
+
+# Union members tag pydantic's locations (`literal['look','home']`, `tuple[float, ...]`, `str`);
+# they are not keys the user wrote.
+_TYPE_TAGS = frozenset({"str", "int", "float", "bool", "none", "list", "tuple", "dict"})
+_KEY = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
+_BOUNDS = dict(greater_than=">", greater_than_equal=">=", less_than="<", less_than_equal="<=")
+_PROBLEMS = {
+    "extra_forbidden": "unknown key",
+    "missing": "missing required key",
+    "finite_number": "must be a finite number",
+    "string_type": "must be a string",
+    "string_too_short": "must not be empty",
+    **dict.fromkeys(("int_type", "int_parsing", "int_from_float"), "must be an integer"),
+    **dict.fromkeys(("float_type", "float_parsing"), "must be a number"),
+    **dict.fromkeys(("bool_type", "bool_parsing"), "must be true or false"),
+    **dict.fromkeys(("model_type", "model_attributes_type", "dict_type"), "must be a mapping"),
+    **dict.fromkeys(("tuple_type", "list_type"), "must be a list"),
+}
+
+
+def _path_of(error: Mapping[str, Any]) -> str:
+    """`('objects', 1, 'yawn')` -> `objects[1].yawn`, without union tags."""
+    loc = list(error["loc"])
+    path = ""
+    short_list = error["type"] == "missing" and bool(loc) and isinstance(loc[-1], int)
+    if error["type"] == "invalid_key" or short_list:
+        loc.pop()  # a bad key or a short list: report where it lies
+    for i, part in enumerate(loc):
+        user_key = error["type"] == "extra_forbidden" and i == len(loc) - 1
+        if isinstance(part, int):
+            path += f"[{part}]"
+        elif user_key or (_KEY.fullmatch(part) and part not in _TYPE_TAGS):
+            path += f".{part}" if path else part
+    return path
+
+
+def _problem_of(error: Mapping[str, Any]) -> str:
+    """A short problem statement for one pydantic error."""
+    kind, ctx, got, loc = error["type"], error.get("ctx", {}), error.get("input"), error["loc"]
+    if kind == "invalid_key":
+        return f"key {loc[-1]!r} must be a string"
+    if kind == "missing" and loc and isinstance(loc[-1], int):
+        return f"too few items (got {len(got)})"
+    if kind == "literal_error":
+        return f"must be one of {ctx['expected'].replace(' or ', ', ')} (got {got!r})"
+    if kind in _BOUNDS:
+        return f"must be {_BOUNDS[kind]} {next(iter(ctx.values()))} (got {got!r})"
+    if kind == "too_long":
+        return f"too many items (at most {ctx['max_length']}, got {ctx['actual_length']})"
+    return _PROBLEMS.get(kind, str(error["msg"]))
+
+
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """PyYAML's safe loader, but a key given twice is an error rather than silently replaced."""
+
+    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
+        seen: set[Any] = set()
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=deep)
+            if key in seen:
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"duplicate key {key!r}", key_node.start_mark
+                )
+            seen.add(key)
+        return super().construct_mapping(node, deep=deep)
+
+
+def parse_scene(data: Mapping[str, Any], source: str = "<scene>") -> SceneConfig:
+    """Validate already-parsed scene data (keys spelled as in the YAML file)."""
+    if not isinstance(data, Mapping):
+        kind = "nothing" if data is None else type(data).__name__
+        raise ConfigError(f"{source}: top level must be a mapping of scene keys (got {kind})")
+    try:
+        return SceneConfig.model_validate(dict(data), by_alias=True, by_name=False)
+    except ValidationError as error:
+        raise ConfigError.from_validation(error, source) from None
+
+
+def load_scene(path: str | Path) -> SceneConfig:
+    """Read and validate a scene YAML file; every failure is a one-line `ConfigError`."""
+    source = str(path)
+    path = Path(path)
+    if path.is_dir():
+        raise ConfigError(f"{source}: is a directory, not a scene file")
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ConfigError(f"{source}: no such file") from None
+    except (OSError, UnicodeDecodeError) as error:
+        raise ConfigError(f"{source}: cannot read: {error}") from None
+    try:
+        data = yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 - a SafeLoader subclass
+    except yaml.MarkedYAMLError as error:
+        mark = error.problem_mark or error.context_mark
+        where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else "unknown line"
+        raise ConfigError(f"{source}: invalid YAML at {where}: {error.problem}") from None
+    except yaml.YAMLError as error:
+        raise ConfigError(f"{source}: invalid YAML: {error}") from None
+    return parse_scene(data, source)
+
+
+def dump_scene(scene: SceneConfig) -> dict[str, Any]:
+    """Plain data (YAML keys, lists) that `parse_scene` turns back into an equal scene."""
+    return scene.model_dump(mode="json", by_alias=True)

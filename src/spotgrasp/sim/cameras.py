@@ -1,0 +1,276 @@
+"""Spot's and the arm's cameras: intrinsics and mounting from FACTS.md, rendering, depth noise.
+
+Each camera is an image sensor (colour or grayscale) and a separate depth sensor with its own
+resolution, lens and pose, both fixed to URDF links, as on the real robot: the arm's depth sensor
+sits ~3 cm from its colour camera, and Spot's front cameras are rolled 90 degrees so their raw
+images come out rotated. Poses come from the robot's kinematics and odometry at render time.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+from typing import Literal
+
+import cv2
+import numpy as np
+import pybullet
+
+from spotgrasp.config import LightConfig
+from spotgrasp.geometry import Intrinsics, Pose
+from spotgrasp.sim.client import Sim
+
+CameraName = Literal["wrist", "spot_left", "spot_right"]
+CAMERA_NAMES: tuple[CameraName, ...] = ("wrist", "spot_left", "spot_right")
+CLIP_NEAR, CLIP_FAR = 0.02, 12.0  # m: render clipping planes, beyond every sensor's range
+# OpenGL cameras look along -z with y up; our optical frames look along +z with y down.
+GL_FROM_OPTICAL = Pose((0.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0))
+
+
+@dataclass(frozen=True)
+class DepthNoise:
+    """RealSense-like depth error (FACTS §1, estimate): sigma = rel_sq * z^2, holes at edges,
+    at grazing angles and out of range."""
+
+    rel_sq: float = 0.0075  # 1/m: sigma 3 cm = 1.5% at 2 m
+    coarse_share: float = 0.5  # share of the variance that is spatially correlated
+    coarse_cell: int = 8  # px: correlation length of that share
+    edge_jump: float = 0.05  # relative depth step between neighbours that makes an edge
+    edge_drop: float = 0.5  # chance that an edge pixel has no depth
+    grazing_cos: float = 0.2  # |cos| of ray-to-surface angle below which depth is lost (~78 deg)
+    speckle_drop: float = 0.003  # chance that any pixel has no depth
+
+
+@dataclass(frozen=True)
+class CameraSpec:
+    """One camera: where its two sensors are mounted and what they see."""
+
+    name: CameraName
+    image_link: str
+    depth_link: str
+    image: Intrinsics
+    depth: Intrinsics
+    grayscale: bool
+    depth_range: tuple[float, float]
+    rolled: bool  # raw images come out rotated 90 degrees (Spot's front cameras)
+
+    @cached_property
+    def depth_rays(self) -> np.ndarray:
+        """Each depth pixel's viewing ray at z = 1 (H x W x 3), for back-projecting whole images."""
+        lens = self.depth
+        u, v = np.meshgrid(np.arange(lens.width) + 0.5, np.arange(lens.height) + 0.5)
+        rays = lens.rays(np.stack([u.ravel(), v.ravel()], axis=1))
+        return rays.reshape(lens.height, lens.width, 3).astype(np.float32)
+
+    @cached_property
+    def fisheye_maps(self) -> tuple[np.ndarray, np.ndarray, Intrinsics] | None:
+        """Remap tables from a wider pinhole render to the fisheye image, and that render's lens."""
+        if self.image.model != "equidistant":
+            return None
+        lens = self.image
+        corners = np.array([[0, 0], [lens.width, 0], [0, lens.height], [lens.width, lens.height]])
+        rays = lens.rays(corners)
+        focal = PINHOLE_RENDER_FOCAL
+        half_w = int(np.ceil(np.max(np.abs(rays[:, 0])) * focal)) + 2
+        half_h = int(np.ceil(np.max(np.abs(rays[:, 1])) * focal)) + 2
+        render = Intrinsics(2 * half_w, 2 * half_h, focal, focal, half_w, half_h)
+        # pixel centres sit at index + 0.5 in lens coordinates, at the index in cv2.remap's
+        u, v = np.meshgrid(np.arange(lens.width) + 0.5, np.arange(lens.height) + 0.5)
+        pix = render.project(lens.rays(np.stack([u.ravel(), v.ravel()], axis=1))) - 0.5
+        shape = (lens.height, lens.width)
+        return (
+            pix[:, 0].reshape(shape).astype(np.float32),
+            pix[:, 1].reshape(shape).astype(np.float32),
+            render,
+        )
+
+
+# Spot front cameras: grayscale pinhole-equivalent f 329 px, 88 deg across 640 px (FACTS §2). As an
+# equidistant fisheye with the same 88 deg, f = 320 / 0.7686 rad = 416 px.
+SPOT_GRAY = Intrinsics(640, 480, 416.0, 416.0, 317.0, 242.0, "equidistant")
+SPOT_DEPTH = Intrinsics(424, 240, 216.0, 216.0, 212.0, 120.0)
+PINHOLE_RENDER_FOCAL = 329.0  # px: keeps the fisheye's centre resolution in the pinhole render
+
+CAMERAS: dict[CameraName, CameraSpec] = {
+    # Kinova vision module (FACTS §1): colour 1280x720 f 1298, depth 480x270 f 360, 0.18-4 m
+    "wrist": CameraSpec(
+        "wrist",
+        "camera_color_frame",
+        "camera_depth_frame",
+        Intrinsics.centred(1280, 720, 1298.0),
+        Intrinsics.centred(480, 270, 360.0),
+        grayscale=False,
+        depth_range=(0.18, 4.0),
+        rolled=False,
+    ),
+    # Spot front-left looks front-right and vice versa (FACTS §2); depth 0.3-4 m
+    "spot_left": CameraSpec(
+        "spot_left",
+        "frontleft_gray_optical",
+        "frontleft_depth_optical",
+        SPOT_GRAY,
+        SPOT_DEPTH,
+        grayscale=True,
+        depth_range=(0.3, 4.0),
+        rolled=True,
+    ),
+    "spot_right": CameraSpec(
+        "spot_right",
+        "frontright_gray_optical",
+        "frontright_depth_optical",
+        SPOT_GRAY,
+        SPOT_DEPTH,
+        grayscale=True,
+        depth_range=(0.3, 4.0),
+        rolled=True,
+    ),
+}
+
+
+@dataclass(frozen=True)
+class CameraFrame:
+    """What one camera delivered at one instant, with the poses the robot believed."""
+
+    camera: CameraName
+    time: float
+    image: np.ndarray  # H x W x 3 RGB or H x W gray, uint8, raw (Spot's still rotated)
+    depth_mm: np.ndarray  # uint16 millimetres along the optical axis; 0 = no depth
+    image_intrinsics: Intrinsics
+    depth_intrinsics: Intrinsics
+    image_pose: Pose  # optical frame in odom
+    depth_pose: Pose
+    image_segmentation: np.ndarray | None = None  # body id per pixel, -1 = none (ground truth)
+    depth_segmentation: np.ndarray | None = None
+
+
+@dataclass(frozen=True)
+class RawRender:
+    rgb: np.ndarray
+    depth: np.ndarray  # metres along the optical axis
+    segmentation: np.ndarray | None
+
+
+def render(
+    sim: Sim, pose: Pose, lens: Intrinsics, light: LightConfig, *, segmentation: bool
+) -> RawRender:
+    """Render a pinhole view from an optical-frame pose."""
+    view = (pose @ GL_FROM_OPTICAL).inverse().matrix
+    flags = 0 if segmentation else pybullet.ER_NO_SEGMENTATION_MASK
+    _, _, rgba, depth_buffer, seg = sim.client.getCameraImage(
+        lens.width,
+        lens.height,
+        viewMatrix=view.T.ravel().tolist(),
+        projectionMatrix=_projection(lens).T.ravel().tolist(),
+        renderer=sim.render_flag,
+        flags=flags,
+        lightDirection=list(light.direction),
+        lightAmbientCoeff=light.ambient,
+        lightDiffuseCoeff=light.diffuse,
+        lightSpecularCoeff=light.specular,
+        shadow=int(light.shadows),
+    )
+    rgb = np.asarray(rgba, dtype=np.uint8).reshape(lens.height, lens.width, 4)[:, :, :3]
+    d = np.asarray(depth_buffer, dtype=np.float64).reshape(lens.height, lens.width)
+    depth = CLIP_FAR * CLIP_NEAR / (CLIP_FAR - (CLIP_FAR - CLIP_NEAR) * d)
+    mask = (
+        np.asarray(seg, dtype=np.int32).reshape(lens.height, lens.width) if segmentation else None
+    )
+    return RawRender(np.ascontiguousarray(rgb), depth, mask)
+
+
+def _projection(lens: Intrinsics) -> np.ndarray:
+    """OpenGL projection for a pinhole with an arbitrary principal point (rows top to bottom)."""
+    w, h, n, f = lens.width, lens.height, CLIP_NEAR, CLIP_FAR
+    return np.array(
+        [
+            [2 * lens.fx / w, 0.0, (w - 2 * lens.cx) / w, 0.0],
+            [0.0, 2 * lens.fy / h, (2 * lens.cy - h) / h, 0.0],
+            [0.0, 0.0, -(f + n) / (f - n), -2 * f * n / (f - n)],
+            [0.0, 0.0, -1.0, 0.0],
+        ]
+    )
+
+
+def capture(
+    sim: Sim,
+    spec: CameraSpec,
+    *,
+    image_pose: Pose,
+    depth_pose: Pose,
+    light: LightConfig,
+    noise: DepthNoise | None,
+    rng: np.random.Generator,
+    segmentation: bool = False,
+) -> CameraFrame:
+    """Render both sensors of a camera and apply its lens and depth noise."""
+    maps = spec.fisheye_maps
+    lens = spec.image if maps is None else maps[2]
+    shot = render(sim, image_pose, lens, light, segmentation=segmentation)
+    image, image_seg = shot.rgb, shot.segmentation
+    if maps is not None:
+        map_x, map_y, _ = maps
+        image = cv2.remap(image, map_x, map_y, cv2.INTER_LINEAR)
+        if image_seg is not None:
+            image_seg = cv2.remap(image_seg, map_x, map_y, cv2.INTER_NEAREST, borderValue=-1)
+    if spec.grayscale:
+        image = cv2.cvtColor(image, cv2.COLOR_RGB2GRAY)
+    depth_shot = render(sim, depth_pose, spec.depth, light, segmentation=segmentation)
+    depth = depth_shot.depth
+    if noise is not None:
+        depth = noisy_depth(depth, spec.depth_rays, noise, rng)
+    low, high = spec.depth_range
+    depth = np.where((depth >= low) & (depth <= high), depth, 0.0)
+    return CameraFrame(
+        camera=spec.name,
+        time=sim.time,
+        image=image,
+        depth_mm=np.round(depth * 1000.0).astype(np.uint16),
+        image_intrinsics=spec.image,
+        depth_intrinsics=spec.depth,
+        image_pose=image_pose,
+        depth_pose=depth_pose,
+        image_segmentation=image_seg,
+        depth_segmentation=depth_shot.segmentation,
+    )
+
+
+def noisy_depth(
+    depth: np.ndarray, rays: np.ndarray, noise: DepthNoise, rng: np.random.Generator
+) -> np.ndarray:
+    """Range-squared noise, part of it spatially correlated, and holes; 0 marks no depth.
+
+    `rays` are the pixels' viewing rays at z = 1 (`CameraSpec.depth_rays`).
+    """
+    h, w = depth.shape
+    depth = depth.astype(np.float32)
+    sigma = noise.rel_sq * depth**2
+    cells = (max(1, w // noise.coarse_cell), max(1, h // noise.coarse_cell))
+    coarse = cv2.resize(rng.standard_normal((cells[1], cells[0]), dtype=np.float32), (w, h))
+    fine = rng.standard_normal((h, w), dtype=np.float32)
+    share = noise.coarse_share
+    out = depth + sigma * (
+        np.sqrt(share) * coarse / max(coarse.std(), 1e-9) + np.sqrt(1 - share) * fine
+    )
+    holes = rng.random((h, w), dtype=np.float32) < noise.speckle_drop
+    holes |= _edges(depth, noise.edge_jump) & (
+        rng.random((h, w), dtype=np.float32) < noise.edge_drop
+    )
+    holes |= _grazing_cosine(depth, rays) < noise.grazing_cos
+    return np.where(holes, 0.0, out)
+
+
+def _edges(depth: np.ndarray, jump: float) -> np.ndarray:
+    """Pixels next to a relative depth step larger than `jump`."""
+    local_max = cv2.dilate(depth, np.ones((3, 3), np.uint8))
+    local_min = cv2.erode(depth, np.ones((3, 3), np.uint8))
+    return (local_max - local_min) > jump * depth
+
+
+def _grazing_cosine(depth: np.ndarray, rays: np.ndarray) -> np.ndarray:
+    """|cos| of the angle between each pixel's viewing ray and the surface normal there."""
+    points = rays * depth[:, :, None]
+    along_u = cv2.Sobel(points, cv2.CV_32F, 1, 0, ksize=1)
+    along_v = cv2.Sobel(points, cv2.CV_32F, 0, 1, ksize=1)
+    normal = np.cross(along_u, along_v)
+    cosine = np.abs(np.sum(normal * rays, axis=2))
+    return cosine / (np.linalg.norm(normal, axis=2) * np.linalg.norm(rays, axis=2) + 1e-12)

@@ -1,0 +1,79 @@
+"""One pybullet simulation, owned by an object rather than by pybullet's global client.
+
+Several `Sim`s live side by side in one process (the world and the planning scene), each with its
+own physics server; the renderer is chosen once, when the sim is made, and reported.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import logging
+from typing import Literal
+
+import pybullet
+import pybullet_data
+from pybullet_utils.bullet_client import BulletClient
+
+log = logging.getLogger(__name__)
+
+RendererChoice = Literal["auto", "egl", "tiny"]
+GRAVITY = -9.81
+
+
+class RendererUnavailable(RuntimeError):
+    """The EGL renderer was asked for explicitly but could not be loaded."""
+
+
+class Sim:
+    """A pybullet physics server with a fixed time step, a clock and a chosen renderer."""
+
+    def __init__(self, *, timestep: float = 1.0 / 240.0, renderer: RendererChoice = "auto"):
+        self.client = BulletClient(connection_mode=pybullet.DIRECT)
+        self.client.setAdditionalSearchPath(pybullet_data.getDataPath())
+        self.client.setGravity(0.0, 0.0, GRAVITY)
+        self.client.setTimeStep(timestep)
+        self.timestep = timestep
+        self.steps = 0
+        self.renderer = self._load_renderer(renderer)
+
+    @property
+    def time(self) -> float:
+        """Simulated seconds since the sim was made."""
+        return self.steps * self.timestep
+
+    def step(self) -> None:
+        self.client.stepSimulation()
+        self.steps += 1
+
+    @property
+    def render_flag(self) -> int:
+        """The `renderer=` argument for getCameraImage."""
+        if self.renderer == "egl":
+            return pybullet.ER_BULLET_HARDWARE_OPENGL
+        return pybullet.ER_TINY_RENDERER
+
+    def close(self) -> None:
+        if self.client._client >= 0:
+            self.client.disconnect()
+
+    def __enter__(self) -> Sim:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def _load_renderer(self, choice: RendererChoice) -> str:
+        if choice == "tiny":
+            return "tiny"
+        spec = importlib.util.find_spec("eglRenderer")
+        plugin = -1
+        if spec is not None and spec.origin is not None:
+            plugin = self.client.loadPlugin(spec.origin, "_eglRendererPlugin")
+        if plugin >= 0:
+            return "egl"
+        if choice == "egl":
+            raise RendererUnavailable(
+                "the EGL renderer could not be loaded (is libegl1 installed?)"
+            )
+        log.info("EGL renderer unavailable; using TinyRenderer")
+        return "tiny"

@@ -1,0 +1,156 @@
+"""The object catalogue: what each scene class looks like and weighs, and how it is spawned.
+
+Meshes come from pybullet_data (FACTS.md §3). Each body is made centred on its own bounding box and
+upright, so that a scene's (x, y, yaw) means what a user expects; the z that rests it on the floor
+is found from the shape itself.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pybullet
+import pybullet_data
+from pybullet_utils.bullet_client import BulletClient
+from scipy.spatial.transform import Rotation
+
+from spotgrasp.geometry import Pose
+
+UPRIGHT_Y_UP = (np.pi / 2, 0.0, 0.0)  # the teddy and duck meshes are modelled Y-up
+FLOOR_CLEARANCE = 0.001  # spawn this far above the floor so nothing starts interpenetrating
+
+
+@dataclass(frozen=True)
+class ObjectModel:
+    """A catalogue entry. `box_size` makes a primitive box; otherwise the meshes are used."""
+
+    mass: float
+    rgba: tuple[float, float, float, float]
+    lateral_friction: float
+    visual_mesh: str | None = None
+    collision_mesh: str | None = None
+    mesh_scale: float = 1.0
+    upright_rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    box_size: tuple[float, float, float] | None = None
+    # centre of mass from the bounding-box centre, upright frame, m at scale 1
+    com_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    rolling_friction: float = 0.0005
+
+
+CATALOGUE: dict[str, ObjectModel] = {
+    # scale 3 gives the report's 0.23 x 0.19 x 0.28 m bear (FACTS §3); a plush weighs ~0.25 kg
+    "teddy_bear": ObjectModel(
+        mass=0.25,
+        rgba=(0.55, 0.36, 0.2, 1.0),
+        lateral_friction=1.2,
+        visual_mesh="teddy2_VHACD_CHs.obj",
+        collision_mesh="teddy2_VHACD_CHs.obj",
+        mesh_scale=0.3,
+        upright_rpy=UPRIGHT_Y_UP,
+        # A plush sits: its stuffing settles into the seat and legs (centre of mass low and
+        # towards the legs) and its cloth does not roll. With the rigid hulls' own uniform-density
+        # centroid (0, 0.007, -0.027) and low rolling friction the mesh topples within 1 s.
+        com_offset=(0.0, 0.03, -0.06),
+        rolling_friction=0.03,
+    ),
+    "duck": ObjectModel(
+        mass=0.15,
+        rgba=(1.0, 0.85, 0.1, 1.0),
+        lateral_friction=1.0,
+        visual_mesh="duck.obj",
+        collision_mesh="duck_vhacd.obj",
+        mesh_scale=0.08,
+        upright_rpy=UPRIGHT_Y_UP,
+    ),
+    "mug": ObjectModel(
+        mass=0.3,
+        rgba=(0.85, 0.2, 0.2, 1.0),
+        lateral_friction=1.0,
+        visual_mesh="objects/mug.obj",
+        collision_mesh="objects/mug_col.obj",
+        mesh_scale=1.2,
+    ),
+    "box": ObjectModel(
+        mass=0.3,
+        rgba=(0.2, 0.4, 0.85, 1.0),
+        lateral_friction=0.8,
+        box_size=(0.16, 0.11, 0.09),
+    ),
+}
+
+
+def spawn_object(
+    client: BulletClient, object_class: str, *, x: float, y: float, yaw: float, scale: float = 1.0
+) -> int:
+    """Create one catalogue object resting on the floor (z = 0); returns its body id."""
+    model = CATALOGUE[object_class]
+    collision, visual = _shapes(client, model, scale)
+    yaw_quat = Rotation.from_euler("z", yaw).as_quat()
+    body = client.createMultiBody(
+        baseMass=model.mass,
+        baseCollisionShapeIndex=collision,
+        baseVisualShapeIndex=visual,
+        basePosition=(x, y, 0.0),
+        baseOrientation=yaw_quat,
+        baseInertialFramePosition=[c * scale for c in model.com_offset],
+    )
+    # pybullet places and reports a body by its centre of mass, not its link frame
+    com_z = client.getBasePositionAndOrientation(body)[0][2]
+    lowest = client.getAABB(body)[0][2]
+    client.resetBasePositionAndOrientation(body, (x, y, com_z - lowest + FLOOR_CLEARANCE), yaw_quat)
+    client.changeDynamics(
+        body,
+        -1,
+        lateralFriction=model.lateral_friction,
+        spinningFriction=0.01,
+        rollingFriction=model.rolling_friction,
+        restitution=0.0,
+    )
+    return body
+
+
+def body_pose(client: BulletClient, body: int) -> Pose:
+    """The body's own frame (its bounding-box centre), not pybullet's centre-of-mass frame."""
+    position, quaternion = client.getBasePositionAndOrientation(body)
+    inertial_position, inertial_orientation = client.getDynamicsInfo(body, -1)[3:5]
+    return Pose(position, quaternion) @ Pose(inertial_position, inertial_orientation).inverse()
+
+
+def _shapes(client: BulletClient, model: ObjectModel, scale: float) -> tuple[int, int]:
+    """Collision and visual shapes whose frame is the upright object's bounding-box centre."""
+    if model.box_size is not None:
+        half = [s * scale / 2.0 for s in model.box_size]
+        return (
+            client.createCollisionShape(pybullet.GEOM_BOX, halfExtents=half),
+            client.createVisualShape(pybullet.GEOM_BOX, halfExtents=half, rgbaColor=model.rgba),
+        )
+    mesh_scale = [model.mesh_scale * scale] * 3
+    upright = Rotation.from_euler("xyz", model.upright_rpy)
+    offset = -upright.apply(_mesh_centre(model.collision_mesh, mesh_scale))
+    frame = {"collisionFramePosition": offset, "collisionFrameOrientation": upright.as_quat()}
+    collision = client.createCollisionShape(
+        pybullet.GEOM_MESH, fileName=model.collision_mesh, meshScale=mesh_scale, **frame
+    )
+    visual = client.createVisualShape(
+        pybullet.GEOM_MESH,
+        fileName=model.visual_mesh,
+        meshScale=mesh_scale,
+        rgbaColor=model.rgba,
+        visualFramePosition=offset,
+        visualFrameOrientation=upright.as_quat(),
+    )
+    return collision, visual
+
+
+def _mesh_centre(mesh: str, mesh_scale: list[float]) -> np.ndarray:
+    """Bounding-box centre of an .obj mesh in its own coordinates (the meshes are off-centre).
+
+    Read from the file rather than from a probe body: pybullet's renderer keeps the visuals of a
+    removed body and hands them to the next body that reuses its id.
+    """
+    path = Path(pybullet_data.getDataPath()) / mesh
+    with path.open() as lines:
+        vertices = np.array([line.split()[1:4] for line in lines if line.startswith("v ")], float)
+    return (vertices.min(axis=0) + vertices.max(axis=0)) / 2.0 * np.asarray(mesh_scale)

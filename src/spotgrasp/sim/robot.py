@@ -1,0 +1,269 @@
+"""The simulated robot: Spot's black-box base, the Kinova Gen3 arm and the parallel gripper.
+
+One multibody from our own URDF (assets/spot_kinova.urdf, written from FACTS.md). The base rides
+three virtual planar joints driven by `BaseController`; the arm tracks joint trajectories with
+the Kinova's velocity and torque limits; the fingers close under a force limit. Odometry is the
+true body pose, as the report found Spot's to be.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+import pybullet
+
+from spotgrasp.geometry import SE2, Pose
+from spotgrasp.sim.base_controller import BaseController, BaseLimits, BaseStatus, TrackingNoise
+from spotgrasp.sim.client import Sim
+
+URDF_PATH = Path(str(resources.files("spotgrasp") / "assets" / "spot_kinova.urdf"))
+ARM_JOINTS = tuple(f"joint_{i}" for i in range(1, 8))
+FINGER_JOINTS = ("left_finger_joint", "right_finger_joint")
+BASE_JOINTS = ("base_x", "base_y", "base_yaw")
+BODY_LINK, TOOL_LINK = "body", "tool_frame"
+BASE_LINKS = ("odom", "base_x_link", "base_y_link", BODY_LINK)  # the planar chain and the body
+
+HOME_POSE = (0.0, 0.26, math.pi, -2.27, 0.0, 0.96, math.pi / 2)  # FACTS §1
+# Folded arm, wrist camera pitched 27 deg down: it sees the floor from 1.54 m to 5.4 m ahead of
+# Spot's centre (checked by forward kinematics with the colour camera's 31 deg vertical FOV).
+LOOK_POSE = (0.0, -0.9, math.pi, -2.55, 0.0, -0.4, math.pi / 2)
+ARM_POSES = {"home": HOME_POSE, "look": LOOK_POSE}
+
+BASE_MOTOR_FORCE = 1e5  # N: the base follows its commanded velocity exactly (black box)
+ARM_MOVING_SPEED = 0.05  # rad/s: faster than this, the arm's motion disturbs Spot's walk
+ARM_TIMING_SPEED = 0.5  # fraction of the joint velocity limit a `move_arm_to` plans with
+MAX_GRIP_FORCE, MIN_GRIP_FORCE = 235.0, 20.0  # N, 2F-85 class (FACTS §1)
+FINGER_SPEED = 0.075  # m/s per finger: 0.15 m/s closing speed (FACTS §1)
+FINGER_OPEN = 0.0425  # m per finger: 0.085 m stroke (FACTS §1)
+DEFAULT_BASE_LIMITS = BaseLimits()
+
+
+@dataclass(frozen=True)
+class JointLimits:
+    """Limits read from the URDF, so it stays the one source of the numbers."""
+
+    lower: np.ndarray
+    upper: np.ndarray
+    velocity: np.ndarray
+    effort: np.ndarray
+
+
+@dataclass(frozen=True)
+class ArmTrajectory:
+    """Joint positions (N x 7) at times (N) relative to its start; linear between samples."""
+
+    times: np.ndarray
+    positions: np.ndarray
+
+    def sample(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """Position and velocity at time t (held at the ends)."""
+        t = float(np.clip(t, self.times[0], self.times[-1]))
+        i = int(np.clip(np.searchsorted(self.times, t, side="right") - 1, 0, len(self.times) - 2))
+        span = self.times[i + 1] - self.times[i]
+        velocity = (self.positions[i + 1] - self.positions[i]) / span
+        position = self.positions[i] + velocity * (t - self.times[i])
+        at_end = t >= self.times[-1]
+        return position, np.zeros_like(velocity) if at_end else velocity
+
+    @property
+    def duration(self) -> float:
+        return float(self.times[-1] - self.times[0])
+
+
+def smooth_trajectory(
+    start: np.ndarray, goal: np.ndarray, duration: float, samples: int = 50
+) -> ArmTrajectory:
+    """A rest-to-rest minimum-jerk move in joint space."""
+    s = np.linspace(0.0, 1.0, samples)
+    blend = 10 * s**3 - 15 * s**4 + 6 * s**5
+    return ArmTrajectory(s * duration, start + np.outer(blend, goal - start))
+
+
+def _joint_limits(infos: list[tuple]) -> JointLimits:
+    """pybullet reports continuous joints with lower > upper; they are unbounded."""
+    lower = np.array([i[8] if i[8] <= i[9] else -np.inf for i in infos])
+    upper = np.array([i[9] if i[8] <= i[9] else np.inf for i in infos])
+    return JointLimits(
+        lower, upper, np.array([i[11] for i in infos]), np.array([i[10] for i in infos])
+    )
+
+
+class SimRobot:
+    """Spot + Kinova in a `Sim`; call `control()` once before every physics step."""
+
+    def __init__(
+        self,
+        sim: Sim,
+        *,
+        base: SE2,
+        arm: tuple[float, ...],
+        tracking_noise: TrackingNoise,
+        rng: np.random.Generator,
+        limits: BaseLimits = DEFAULT_BASE_LIMITS,
+    ):
+        self.sim = sim
+        client = sim.client
+        self.body = client.loadURDF(
+            str(URDF_PATH), useFixedBase=True, flags=pybullet.URDF_USE_INERTIA_FROM_FILE
+        )
+        infos = [client.getJointInfo(self.body, i) for i in range(client.getNumJoints(self.body))]
+        self._joint = {info[1].decode(): info[0] for info in infos}
+        self.links = {info[12].decode(): info[0] for info in infos}
+        self.links["odom"] = -1
+        self._arm = [self._joint[name] for name in ARM_JOINTS]
+        self._fingers = [self._joint[name] for name in FINGER_JOINTS]
+        self._base = [self._joint[name] for name in BASE_JOINTS]
+        self.arm_limits = _joint_limits([infos[j] for j in self._arm])
+        self.base_links = tuple(self.links[name] for name in BASE_LINKS)
+        self.base_controller = BaseController(limits, tracking_noise, rng)
+        self._arm_trajectory: ArmTrajectory | None = None
+        self._arm_trajectory_start = 0.0
+        self._grip_force = MAX_GRIP_FORCE
+        self._finger_target = FINGER_OPEN
+        for joint, value in zip(self._base, (base.x, base.y, base.yaw), strict=True):
+            client.resetJointState(self.body, joint, value)
+        for joint, value in zip(self._arm, arm, strict=True):
+            client.resetJointState(self.body, joint, value)
+        for joint in self._fingers:
+            client.resetJointState(self.body, joint, FINGER_OPEN)
+        self._arm_hold = np.asarray(arm, dtype=float)
+
+    # --- base ---------------------------------------------------------------------------------
+    def base_pose(self) -> SE2:
+        """Odometry: the body's true pose in the odom frame."""
+        x, y, yaw = (s[0] for s in self.sim.client.getJointStates(self.body, self._base))
+        return SE2(x, y, yaw)
+
+    def base_velocity_odom(self) -> np.ndarray:
+        """Measured (vx, vy, yaw rate) in the odom frame."""
+        return np.array([s[1] for s in self.sim.client.getJointStates(self.body, self._base)])
+
+    def command_base_goal(self, goal: SE2) -> None:
+        self.base_controller.command_goal(goal, self.base_pose())
+
+    def command_base_velocity(self, velocity: tuple[float, float, float], duration: float) -> None:
+        self.base_controller.command_velocity(velocity, duration)
+
+    def base_status(self) -> BaseStatus:
+        return self.base_controller.status(self.base_pose())
+
+    # --- arm ----------------------------------------------------------------------------------
+    def arm_positions(self) -> np.ndarray:
+        return np.array([s[0] for s in self.sim.client.getJointStates(self.body, self._arm)])
+
+    def arm_velocities(self) -> np.ndarray:
+        return np.array([s[1] for s in self.sim.client.getJointStates(self.body, self._arm)])
+
+    def command_arm(self, trajectory: ArmTrajectory) -> None:
+        """Start tracking a joint trajectory now."""
+        self._arm_trajectory = trajectory
+        self._arm_trajectory_start = self.sim.time
+
+    def move_arm_to(self, goal: tuple[float, ...] | np.ndarray) -> ArmTrajectory:
+        """A smooth move to `goal`, timed so that no joint exceeds its velocity limit."""
+        start = self.arm_positions()
+        delta = np.abs(np.asarray(goal) - start)
+        # minimum jerk peaks at 1.875 x the mean speed
+        duration = max(
+            float(np.max(1.875 * delta / (ARM_TIMING_SPEED * self.arm_limits.velocity))), 0.1
+        )
+        trajectory = smooth_trajectory(start, np.asarray(goal, dtype=float), duration)
+        self.command_arm(trajectory)
+        return trajectory
+
+    def arm_done(self) -> bool:
+        trajectory = self._arm_trajectory
+        return (
+            trajectory is None or self.sim.time - self._arm_trajectory_start >= trajectory.duration
+        )
+
+    # --- gripper ------------------------------------------------------------------------------
+    def open_gripper(self) -> None:
+        self._finger_target = FINGER_OPEN
+
+    def close_gripper(self, force: float = MAX_GRIP_FORCE) -> None:
+        """Close until the fingers meet something and press it with `force` newtons."""
+        self._grip_force = float(np.clip(force, MIN_GRIP_FORCE, MAX_GRIP_FORCE))
+        self._finger_target = 0.0
+
+    def gripper_opening(self) -> float:
+        """Distance between the finger pads (m)."""
+        return float(sum(s[0] for s in self.sim.client.getJointStates(self.body, self._fingers)))
+
+    # --- frames -------------------------------------------------------------------------------
+    def link_pose(self, link: str) -> Pose:
+        """The URDF frame of a link in the odom (world) frame."""
+        index = self.links[link]
+        if index < 0:
+            position, quaternion = self.sim.client.getBasePositionAndOrientation(self.body)
+            return Pose(position, quaternion)
+        state = self.sim.client.getLinkState(self.body, index, computeForwardKinematics=True)
+        return Pose(state[4], state[5])
+
+    def link_poses(self, links: tuple[str, ...]) -> dict[str, Pose]:
+        return {link: self.link_pose(link) for link in links}
+
+    # --- control loop -------------------------------------------------------------------------
+    def control(self, dt: float) -> None:
+        """Set every motor for the next physics step."""
+        self._control_base(dt)
+        self._control_arm()
+        self._control_fingers()
+
+    def _control_base(self, dt: float) -> None:
+        pose = self.base_pose()
+        arm_moving = bool(np.max(np.abs(self.arm_velocities())) > ARM_MOVING_SPEED)
+        c, s = math.cos(pose.yaw), math.sin(pose.yaw)
+        reach_y = 0.0
+        if arm_moving:  # the tool's lateral offset in the body frame
+            tool = self.sim.client.getLinkState(
+                self.body, self.links[TOOL_LINK], computeForwardKinematics=True
+            )[4]
+            reach_y = -s * (tool[0] - pose.x) + c * (tool[1] - pose.y)
+        forward, left, turn = self.base_controller.update(
+            pose, dt, arm_moving=arm_moving, arm_reach_y=reach_y
+        )
+        self.sim.client.setJointMotorControlArray(
+            self.body,
+            self._base,
+            pybullet.VELOCITY_CONTROL,
+            targetVelocities=[c * forward - s * left, s * forward + c * left, turn],
+            forces=[BASE_MOTOR_FORCE] * 3,
+        )
+
+    def _control_arm(self) -> None:
+        if self._arm_trajectory is None:
+            target, velocity = self._arm_hold, np.zeros(len(self._arm))
+        else:
+            target, velocity = self._arm_trajectory.sample(
+                self.sim.time - self._arm_trajectory_start
+            )
+            self._arm_hold = target
+        limits = self.arm_limits
+        for i, joint in enumerate(self._arm):
+            self.sim.client.setJointMotorControl2(
+                self.body,
+                joint,
+                pybullet.POSITION_CONTROL,
+                targetPosition=float(target[i]),
+                targetVelocity=float(velocity[i]),
+                force=float(limits.effort[i]),
+                maxVelocity=float(limits.velocity[i]),
+                positionGain=0.2,
+                velocityGain=1.0,
+            )
+
+    def _control_fingers(self) -> None:
+        for joint in self._fingers:
+            self.sim.client.setJointMotorControl2(
+                self.body,
+                joint,
+                pybullet.POSITION_CONTROL,
+                targetPosition=self._finger_target,
+                force=self._grip_force,
+                maxVelocity=FINGER_SPEED,
+            )

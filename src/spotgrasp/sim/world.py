@@ -1,0 +1,116 @@
+"""A world built from a scene file: floor, light, objects, the robot and its cameras.
+
+This is the only place that knows both the scene's ground truth and the robot: it hands out
+camera frames and odometry to the layers above, and true object poses only for labelling and
+scoring.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pybullet
+import pybullet_data
+
+from spotgrasp.config import ConfigError, SceneConfig
+from spotgrasp.geometry import SE2, Pose
+from spotgrasp.sim.cameras import CAMERAS, CameraFrame, CameraName, DepthNoise, capture
+from spotgrasp.sim.client import Sim
+from spotgrasp.sim.objects import body_pose, spawn_object
+from spotgrasp.sim.robot import ARM_POSES, SimRobot
+
+FLOOR_FRICTION = 0.9
+SETTLE_TIME = 0.5  # s of physics before a run starts, so objects rest on the floor
+
+
+class World:
+    """The simulated scene: one `Sim` with the floor, objects and Spot + Kinova."""
+
+    def __init__(self, scene: SceneConfig, *, settle: bool = True):
+        self.scene = scene
+        self.rng = np.random.default_rng(scene.seed)
+        self.sim = Sim(timestep=scene.sim.timestep, renderer=scene.sim.renderer)
+        client = self.sim.client
+        self.floor = client.loadURDF("plane.urdf")
+        client.changeDynamics(self.floor, -1, lateralFriction=FLOOR_FRICTION)
+        self._paint_floor()
+        self.objects = {
+            obj.name: spawn_object(
+                client, obj.object_class, x=obj.x, y=obj.y, yaw=obj.yaw, scale=obj.scale
+            )
+            for obj in scene.objects
+        }
+        arm = ARM_POSES[scene.robot.arm] if isinstance(scene.robot.arm, str) else scene.robot.arm
+        base = scene.robot.base
+        self.robot = SimRobot(
+            self.sim,
+            base=SE2(base.x, base.y, base.yaw),
+            arm=arm,
+            tracking_noise=scene.noise.base_tracking,
+            rng=np.random.default_rng(self.rng.integers(2**63)),
+        )
+        # Spot's legs are scenery: the black-box base glides, so its feet must not drag. The arm
+        # and gripper still collide with the floor.
+        for link in self.robot.base_links:
+            client.setCollisionFilterPair(self.robot.body, self.floor, link, -1, 0)
+        self._depth_noise = DepthNoise() if scene.noise.depth == "realistic" else None
+        self._camera_rng = np.random.default_rng(self.rng.integers(2**63))
+        if settle:
+            self.run(SETTLE_TIME)
+
+    @property
+    def time(self) -> float:
+        return self.sim.time
+
+    def step(self) -> None:
+        self.robot.control(self.sim.timestep)
+        self.sim.step()
+
+    def run(self, seconds: float) -> None:
+        for _ in range(int(round(seconds / self.sim.timestep))):
+            self.step()
+
+    def capture(self, camera: CameraName, *, segmentation: bool = False) -> CameraFrame:
+        """Render one camera now, posed by the robot's own kinematics and odometry."""
+        spec = CAMERAS[camera]
+        return capture(
+            self.sim,
+            spec,
+            image_pose=self.robot.link_pose(spec.image_link),
+            depth_pose=self.robot.link_pose(spec.depth_link),
+            light=self.scene.light,
+            noise=self._depth_noise,
+            rng=self._camera_rng,
+            segmentation=segmentation,
+        )
+
+    def object_pose(self, name: str) -> Pose:
+        """Ground truth, for labelling and scoring only."""
+        return body_pose(self.sim.client, self.objects[name])
+
+    def object_poses(self) -> dict[str, Pose]:
+        return {name: self.object_pose(name) for name in self.objects}
+
+    def close(self) -> None:
+        self.sim.close()
+
+    def __enter__(self) -> World:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def _paint_floor(self) -> None:
+        floor = self.scene.floor
+        client = self.sim.client
+        client.changeVisualShape(self.floor, -1, rgbaColor=(*floor.color, 1.0))
+        if floor.texture is not None:
+            path = Path(floor.texture)
+            if not path.is_absolute() and not path.exists():
+                path = Path(pybullet_data.getDataPath()) / floor.texture
+            if not path.is_file():
+                raise ConfigError(f"floor.texture: no such image file '{floor.texture}'")
+            texture = client.loadTexture(str(path))
+            client.changeVisualShape(self.floor, -1, textureUniqueId=texture)
+        client.configureDebugVisualizer(pybullet.COV_ENABLE_SHADOWS, int(self.scene.light.shadows))

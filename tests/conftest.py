@@ -1,0 +1,38 @@
+"""Shared helpers: small scenes built in code, so each test states the geometry it relies on."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import pytest
+
+from spotgrasp.config import SceneConfig, parse_scene
+
+
+def _scene(
+    objects: list[dict[str, Any]] | None = None,
+    *,
+    target: str = "bear",
+    base_tracking: str = "none",
+    depth: str = "none",
+    seed: int = 0,
+    **extra: Any,
+) -> SceneConfig:
+    objects = objects or [{"name": "bear", "class": "teddy_bear", "x": 3.0, "y": 0.0}]
+    return parse_scene(
+        {
+            "name": "test",
+            "seed": seed,
+            "objects": objects,
+            "target": target,
+            "noise": {"base_tracking": base_tracking, "depth": depth},
+            **extra,
+        }
+    )
+
+
+@pytest.fixture(scope="session")
+def make_scene() -> Callable[..., SceneConfig]:
+    """Build a scene: `make_scene([{name, class, x, y}], base_tracking=..., depth=...)`."""
+    return _scene

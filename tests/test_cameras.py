@@ -1,0 +1,97 @@
+"""Every camera against the scene it renders: projections land in segmentation masks, and depth
+agrees with an independent ray cast through the same pixel."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from spotgrasp.sim.cameras import CAMERAS, DepthNoise
+from spotgrasp.sim.world import World
+
+# Where each camera sees a bear: the wrist camera in the look pose sees 1.5-5 m ahead; Spot's
+# front-left camera looks 33 deg right and 20 deg down (FACTS §2), the front-right one mirrors it.
+VIEWS = {
+    "wrist": (3.0, 0.2),
+    "spot_left": (1.5, -0.6),
+    "spot_right": (1.5, 0.6),
+}
+
+
+def pixel_of(point_world, pose, lens) -> tuple[int, int]:
+    u, v = lens.project(pose.inverse().apply(point_world))[0]
+    assert 0 <= u < lens.width and 0 <= v < lens.height, "the object must be in view"
+    return int(u), int(v)
+
+
+def ray_cast_depth(world: World, pose, lens, pixel) -> float:
+    """Depth along the optical axis of the first surface through a pixel centre (rayTest)."""
+    ray = lens.rays(np.array([[pixel[0] + 0.5, pixel[1] + 0.5]]))[0]
+    far = pose.apply(ray * 10.0)
+    hit = world.sim.client.rayTest(pose.position.tolist(), far.tolist())[0]
+    return float(hit[2] * 10.0)
+
+
+@pytest.fixture(scope="module", params=sorted(VIEWS))
+def shot(request, make_scene):
+    camera = request.param
+    x, y = VIEWS[camera]
+    with World(make_scene([{"name": "bear", "class": "teddy_bear", "x": x, "y": y}])) as world:
+        yield camera, world, world.capture(camera, segmentation=True)
+
+
+def test_object_centre_projects_into_its_segmentation_mask(shot):
+    camera, world, frame = shot
+    bear = world.objects["bear"]
+    centre = world.object_pose("bear").position
+    u, v = pixel_of(centre, frame.image_pose, frame.image_intrinsics)
+    assert frame.image_segmentation[v, u] == bear
+    # and the mask is a compact blob around it, not a stray pixel
+    assert np.count_nonzero(frame.image_segmentation == bear) > 100
+
+
+def test_depth_equals_ray_cast_depth(shot):
+    camera, world, frame = shot
+    centre = world.object_pose("bear").position
+    u, v = pixel_of(centre, frame.depth_pose, frame.depth_intrinsics)
+    assert frame.depth_segmentation[v, u] == world.objects["bear"]
+    expected = ray_cast_depth(world, frame.depth_pose, frame.depth_intrinsics, (u, v))
+    # the ray test hits the bear's collision hulls, which Bullet pads by a few millimetres
+    assert frame.depth_mm[v, u] / 1000.0 == pytest.approx(expected, abs=0.004)
+
+
+def test_image_formats_as_delivered(shot):
+    camera, _, frame = shot
+    spec = CAMERAS[camera]
+    expected = (spec.image.height, spec.image.width) + (() if spec.grayscale else (3,))
+    assert frame.image.shape == expected and frame.image.dtype == np.uint8
+    assert frame.depth_mm.shape == (spec.depth.height, spec.depth.width)
+    assert frame.depth_mm.dtype == np.uint16
+
+
+def test_realistic_depth_noise_grows_with_range_squared(make_scene):
+    """Over a flat floor, the error spread at each range matches sigma = k z^2 within 25%."""
+    noise = DepthNoise()  # what `depth: realistic` uses
+    with World(make_scene(depth="none")) as world:
+        clean = world.capture("wrist")
+    with World(make_scene(depth="realistic")) as world:
+        noisy = world.capture("wrist")
+    truth = clean.depth_mm / 1000.0
+    measured = noisy.depth_mm / 1000.0
+    valid = (truth > 0) & (measured > 0)
+    for low, high in [(1.4, 1.8), (2.5, 3.0), (3.4, 3.9)]:
+        band = valid & (truth >= low) & (truth < high)
+        assert band.sum() > 500
+        error = measured[band] - truth[band]
+        expected = noise.rel_sq * np.mean(truth[band] ** 2)
+        assert np.std(error) == pytest.approx(expected, rel=0.25)
+    assert np.mean(noisy.depth_mm == 0) > np.mean(clean.depth_mm == 0), "noise makes holes"
+
+
+def test_no_depth_beyond_range(make_scene):
+    with World(make_scene()) as world:
+        frame = world.capture("wrist")
+    low, high = CAMERAS["wrist"].depth_range
+    valid = frame.depth_mm[frame.depth_mm > 0] / 1000.0
+    assert valid.min() >= low and valid.max() <= high
+    assert np.mean(frame.depth_mm == 0) > 0.05, "the far floor lies beyond 4 m: no depth there"

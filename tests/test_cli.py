@@ -1,0 +1,95 @@
+"""The command line as a user meets it: help, bad input, JSON output and recordings."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+from spotgrasp.record import recorded_entity_paths, recorded_timelines
+
+REPO = Path(__file__).resolve().parents[1]
+DEFAULT_SCENE = REPO / "configs" / "scene.yaml"
+
+
+def spotgrasp(*args: str) -> subprocess.CompletedProcess:
+    """Run the installed command as a user would, in a fresh process."""
+    return subprocess.run(
+        [sys.executable, "-m", "spotgrasp", *args], capture_output=True, text=True, timeout=300
+    )
+
+
+def test_help_lists_commands_without_loading_heavy_libraries():
+    probe = (
+        "import sys; from typer.testing import CliRunner; from spotgrasp.cli import app;"
+        "r = CliRunner().invoke(app, ['--help']); assert r.exit_code == 0, r.output;"
+        "assert 'scene' in r.output;"
+        "heavy = {'pybullet', 'torch', 'rerun', 'ompl', 'cv2'} & set(sys.modules);"
+        "assert not heavy, heavy"
+    )
+    subprocess.run([sys.executable, "-c", probe], check=True, timeout=60)
+
+
+def test_scene_typo_exits_2_naming_the_key(tmp_path):
+    data = yaml.safe_load(DEFAULT_SCENE.read_text())
+    data["objects"][1]["yawn"] = data["objects"][1].pop("yaw")
+    bad = tmp_path / "typo.yaml"
+    bad.write_text(yaml.safe_dump(data))
+    result = spotgrasp("scene", "--scene", str(bad), "--duration", "0.1")
+    assert result.returncode == 2
+    assert "objects[1].yawn: unknown key" in result.stderr
+    assert len(result.stderr.strip().splitlines()) == 1
+    assert "Traceback" not in result.stderr
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--scene", "no/such/scene.yaml"], "no/such/scene.yaml"),
+        (["--scene", str(DEFAULT_SCENE), "--goal", "1,2"], "--goal"),
+        (["--scene", str(DEFAULT_SCENE), "--record", "out.txt"], "--record"),
+    ],
+    ids=["missing-file", "bad-goal", "bad-record-suffix"],
+)
+def test_bad_input_exits_2_with_one_line(args, message):
+    result = spotgrasp("scene", *args, "--duration", "0.1")
+    assert result.returncode == 2
+    assert message in result.stderr and "Traceback" not in result.stderr
+
+
+def test_scene_json_and_recording(tmp_path):
+    rrd = tmp_path / "run.rrd"
+    result = spotgrasp(
+        "scene", "--scene", str(DEFAULT_SCENE), "--duration", "0.6", "--record", str(rrd), "--json"
+    )
+    assert result.returncode == 0, result.stderr
+    report = json.loads(result.stdout)  # exactly one JSON object, nothing else on stdout
+    assert report["recording"] == str(rrd)
+    assert report["frames"] == {"wrist": 3, "spot_left": 3, "spot_right": 3}
+    assert report["renderer"] in {"egl", "tiny"}
+    paths = recorded_entity_paths(rrd)
+    expected = {
+        "world/robot/base",
+        "world/robot/shoulder_link",
+        "world/robot/bracelet_link",
+        "world/objects/bear",
+        "world/plan/base_goal",
+    } | {
+        f"world/cameras/{c}/{part}"
+        for c in ("wrist", "spot_left", "spot_right")
+        for part in ("image", "depth")
+    }
+    assert expected <= paths, expected - paths
+    assert {"sim_time", "step"} <= recorded_timelines(rrd)
+
+
+def test_an_existing_recording_is_replaced_only_by_a_finished_one(tmp_path):
+    rrd = tmp_path / "keep.rrd"
+    rrd.write_bytes(b"the user's earlier recording")
+    result = spotgrasp("scene", "--scene", "missing.yaml", "--record", str(rrd))
+    assert result.returncode == 2
+    assert rrd.read_bytes() == b"the user's earlier recording"

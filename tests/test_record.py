@@ -1,0 +1,191 @@
+"""The recorder writes the DESIGN.md §3.4 entity tree, reads back what it logged, and never
+replaces a user's file with a half-written one."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import rerun as rr
+from rerun.chunk import RrdReader
+
+from spotgrasp.geometry import Intrinsics, Pose
+from spotgrasp.record import (
+    Recorder,
+    Shape,
+    partial_path_for,
+    recorded_entity_paths,
+    recorded_timelines,
+)
+
+CONTRACT_PATHS = {
+    "world/robot/base",
+    "world/robot/shoulder_link",
+    "world/objects/bear",
+    "world/cameras/wrist",
+    "world/cameras/wrist/image",
+    "world/cameras/wrist/depth",
+    "world/cameras/wrist/detections",
+    "world/estimates/bear",
+    "world/plan/base_goal",
+    "world/plan/ee_path",
+    "world/plan/grasp",
+}
+BASE_POSITIONS = [(0.1, 0.2, 0.46), (0.3, 0.25, 0.46)]
+CAMERA_POSE = Pose.from_xyz_rpy((0.4, 0.0, 1.0), (-2.0, 0.0, -np.pi / 2))
+DEPTH_POSE = CAMERA_POSE @ Pose((0.0275, 0.0096, 0.0), (0, 0, 0, 1))  # ~3 cm beside colour
+
+
+@pytest.fixture(autouse=True)
+def strict_rerun():
+    """Make Rerun raise on bad arguments instead of logging a warning and dropping the data."""
+    previous = rr.strict_mode()
+    rr.set_strict_mode(True)
+    yield
+    rr.set_strict_mode(previous)
+
+
+def record_everything(recorder: Recorder, mesh: Path) -> None:
+    """Call every method once or twice, as a two-step run would."""
+    here = Pose.identity()
+    recorder.log_metadata({"renderer": "tiny", "scene": "test", "seed": 7, "egl": False})
+    recorder.send_blueprint(["wrist"])
+    recorder.log_link_geometry(
+        "base",
+        [
+            Shape("box", (0.445, 0.13, 0.1025), here, (0.9, 0.8, 0.1, 1.0)),
+            Shape("sphere", (0.036,), Pose.from_xyz_rpy((0.3, 0.1, -0.4), (0, 0, 0))),
+        ],
+    )
+    recorder.log_link_geometry(
+        "shoulder_link",
+        [
+            Shape("cylinder", (0.05, 0.12), here),
+            Shape("capsule", (0.045, 0.2), Pose.from_xyz_rpy((0, 0, 0.1), (np.pi / 2, 0, 0))),
+        ],
+    )
+    recorder.log_object_geometry(
+        "bear", [Shape("mesh", (3.0, 3.0, 3.0), here, mesh_path=str(mesh))]
+    )
+    colour = Intrinsics.centred(32, 24, 30.0)
+    depth = Intrinsics.centred(16, 12, 10.0)
+    for step, base in enumerate(BASE_POSITIONS):
+        recorder.set_time(step=step, sim_time=step / 240.0)
+        shoulder = Pose(np.add(base, (0.2, 0.0, 0.1)), (0, 0, 0, 1))
+        recorder.log_link_poses({"base": Pose(base, (0, 0, 0, 1)), "shoulder_link": shoulder})
+        recorder.log_object_poses({"bear": Pose((2.0, 0.4, 0.06), (0, 0, 0, 1))})
+        recorder.log_camera(
+            "wrist",
+            intrinsics=colour,
+            pose=CAMERA_POSE,
+            image=np.full((24, 32, 3), 120, dtype=np.uint8),
+            depth_mm=np.full((12, 16), 1500, dtype=np.uint16),
+            depth_intrinsics=depth,
+            depth_pose=DEPTH_POSE,
+        )
+        recorder.log_detections(
+            "wrist",
+            boxes_xyxy=np.array([[4.0, 5.0, 20.0, 18.0]]),
+            labels=["teddy_bear"],
+            scores=[0.9],
+        )
+        recorder.log_estimate(
+            "bear", position=np.array([2.0, 0.4, 0.1]), covariance=np.diag([0.01, 0.02, 0.005])
+        )
+        recorder.log_scalar("base_speed", 0.5 * step)
+    recorder.log_detections("wrist", boxes_xyxy=np.zeros((0, 4)), labels=[])
+    recorder.log_estimate("bear", position=np.array([2.0, 0.4, 0.1]))
+    recorder.log_base_goal(Pose.from_xyz_rpy((1.2, 0.3, 0.0), (0, 0, 0.2)))
+    recorder.log_ee_path(np.array([[0.5, 0.0, 1.0], [1.0, 0.2, 0.6], [2.0, 0.4, 0.3]]))
+    recorder.log_grasp(Pose.from_xyz_rpy((2.0, 0.4, 0.15), (np.pi, 0, 0)))
+
+
+@pytest.fixture
+def mesh(tmp_path: Path) -> Path:
+    path = tmp_path / "tri.obj"
+    path.write_text("v 0 0 0\nv 0.1 0 0\nv 0 0.1 0\nf 1 2 3\n")
+    return path
+
+
+def logged(path: Path, entity: str, column: str) -> list[tuple[bool, object]]:
+    """(is_static, value) of every row of one component column at an entity, in log order."""
+    rows: list[tuple[bool, object]] = []
+    for chunk in RrdReader(path).stream():
+        batch = chunk.to_record_batch()
+        if chunk.entity_path.lstrip("/") == entity and column in batch.schema.names:
+            rows += [(chunk.is_static, value) for value in batch.column(column).to_pylist()]
+    return rows
+
+
+def translations(path: Path, entity: str) -> list[list[float]]:
+    return [value[0] for _, value in logged(path, entity, "Transform3D:translation")]
+
+
+def test_recording_holds_the_contract_tree_and_reads_back(tmp_path: Path, mesh: Path) -> None:
+    target = tmp_path / "runs" / "run.rrd"  # parent folder does not exist yet
+    with Recorder.to_file(target, recording_name="test") as recorder:
+        assert recorder.path == target
+        assert rr.get_global_data_recording() is None  # no global Rerun state
+        record_everything(recorder, mesh)
+    assert target.is_file() and not partial_path_for(target).exists()
+
+    paths = recorded_entity_paths(target)
+    assert CONTRACT_PATHS <= paths, CONTRACT_PATHS - paths
+    assert "world/objects/bear/mesh_0" in paths and "metrics/base_speed" in paths
+    assert {"sim_time", "step"} <= recorded_timelines(target)
+    np.testing.assert_allclose(translations(target, "world/robot/base"), BASE_POSITIONS)
+    # intrinsics once and static, poses every frame
+    for camera in ("world/cameras/wrist", "world/cameras/wrist/depth"):
+        pinholes = logged(target, camera, "Pinhole:image_from_camera")
+        assert [static for static, _ in pinholes] == [True]
+        assert len(translations(target, camera)) == len(BASE_POSITIONS)
+    # the depth sensor is posed in the world (not below the colour pinhole: Rerun can't nest them)
+    np.testing.assert_allclose(
+        translations(target, "world/cameras/wrist/depth")[-1], DEPTH_POSE.position
+    )
+
+
+def test_close_is_idempotent_and_later_calls_are_ignored(tmp_path: Path) -> None:
+    recorder = Recorder.to_file(tmp_path / "a.rrd")
+    recorder.set_time(step=0, sim_time=0.0)
+    recorder.log_scalar("x", 1.0)
+    recorder.close()
+    recorder.close()
+    recorder.log_scalar("x", 2.0)  # after close: dropped, no error
+    assert "metrics/x" in recorded_entity_paths(tmp_path / "a.rrd")
+
+
+def test_disabled_recorder_accepts_everything_and_writes_nothing(
+    tmp_path: Path, mesh: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    with Recorder.disabled() as recorder:
+        assert recorder.path is None
+        record_everything(recorder, mesh)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["tri.obj"]
+
+
+def test_failed_run_keeps_existing_file_and_leaves_a_partial(tmp_path: Path) -> None:
+    target = tmp_path / "run.rrd"
+    with Recorder.to_file(target) as recorder:
+        recorder.set_time(step=0, sim_time=0.0)
+        recorder.log_link_poses({"base": Pose((1.0, 2.0, 3.0), (0, 0, 0, 1))})
+    good = target.read_bytes()
+
+    with pytest.raises(RuntimeError), Recorder.to_file(target) as recorder:
+        recorder.set_time(step=0, sim_time=0.0)
+        recorder.log_link_poses({"base": Pose((9.0, 9.0, 9.0), (0, 0, 0, 1))})
+        raise RuntimeError("physics blew up")
+
+    assert target.read_bytes() == good
+    partial = partial_path_for(target)
+    assert partial == tmp_path / "run.partial.rrd"
+    np.testing.assert_allclose(translations(partial, "world/robot/base"), [[9.0, 9.0, 9.0]])
+
+
+def test_shape_sizes_are_checked() -> None:
+    with pytest.raises(ValueError, match="mesh_path"):
+        Shape("mesh", (1.0, 1.0, 1.0), Pose.identity())
+    with pytest.raises(ValueError, match="3 numbers"):
+        Shape("box", (0.1, 0.2), Pose.identity())
