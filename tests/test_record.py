@@ -161,7 +161,7 @@ def test_disabled_recorder_accepts_everything_and_writes_nothing(
 ) -> None:
     monkeypatch.chdir(tmp_path)
     with Recorder.disabled() as recorder:
-        assert recorder.path is None
+        assert recorder.path is None and not recorder.enabled
         record_everything(recorder, mesh)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["tri.obj"]
 

@@ -39,6 +39,7 @@ def machine_info() -> dict:
         "machine": platform.machine(),
         "processor": _cpu_model(),
         "cpus": os.cpu_count(),
+        "load_average_1min": round(os.getloadavg()[0], 2),  # other work sharing the machine
         "python": platform.python_version(),
         "commit": commit or None,
         "date": datetime.now(timezone.utc).isoformat(timespec="seconds"),
@@ -87,7 +88,8 @@ def sim_speed_table(report: dict) -> str:
     lines = [
         f"# Simulation speed ({report['scene']}, seed {report['seed']})",
         "",
-        f"{report['processor']}, {report['cpus']} CPUs, commit {report['commit']}, "
+        f"{report['processor']}, {report['cpus']} CPUs (load {report['load_average_1min']} at start), "
+        f"commit {report['commit']}, "
         f"{report['date']}. Real-time factor = simulated seconds / wall seconds of",
         "`spotgrasp scene`'s loop (setup excluded), recording off. A camera is its image",
         "sensor and its depth sensor, both rendered.",

@@ -188,6 +188,11 @@ class Recorder:
         """The target .rrd file, or None when disabled."""
         return self._path
 
+    @property
+    def enabled(self) -> bool:
+        """Whether logging does anything, so callers can skip gathering what they would log."""
+        return self._stream is not None
+
     def close(self, *, failed: bool = False) -> None:
         """Flush and finish the file; idempotent. A failed run keeps only its partial file."""
         stream, self._stream = self._stream, None

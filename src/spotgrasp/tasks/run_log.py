@@ -52,6 +52,8 @@ class RunLogger:
     def log_step(self) -> None:
         """Timelines, robot link poses and true object poses at the current step."""
         world, recorder = self.world, self.recorder
+        if not recorder.enabled:
+            return
         recorder.set_time(step=world.sim.steps, sim_time=world.time)
         recorder.log_link_poses(
             {entity: world.robot.link_pose(link) for link, entity in self._links.items()}

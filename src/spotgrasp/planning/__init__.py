@@ -1,0 +1,1 @@
+"""Planning: grasp candidates, inverse kinematics, OMPL motion planning, where Spot should stop."""

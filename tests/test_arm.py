@@ -1,0 +1,49 @@
+"""Arm and gripper control: trajectories are tracked within the Kinova's limits; the gripper
+opens and closes over its whole stroke."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from spotgrasp.sim.robot import FINGER_OPEN, HOME_POSE, LOOK_POSE
+from spotgrasp.sim.world import World
+
+
+@pytest.fixture(scope="module")
+def world(make_scene):
+    with World(make_scene()) as w:
+        yield w
+
+
+def test_move_arm_reaches_target_within_velocity_limits(world):
+    robot = world.robot
+    trajectory = robot.move_arm_to(HOME_POSE)
+    peak = np.zeros(7)
+    while not robot.arm_done():
+        world.step()
+        peak = np.maximum(peak, np.abs(robot.arm_velocities()))
+    world.run(0.3)
+    np.testing.assert_allclose(robot.arm_positions(), HOME_POSE, atol=0.01)
+    assert np.all(peak <= robot.arm_limits.velocity * 1.02)
+    assert peak.max() > 0.3 * robot.arm_limits.velocity.max(), "the move is not needlessly slow"
+    assert trajectory.duration < 6.0
+
+
+def test_arm_holds_its_pose_against_gravity(world):
+    robot = world.robot
+    robot.move_arm_to(LOOK_POSE)
+    while not robot.arm_done():
+        world.step()
+    world.run(2.0)
+    np.testing.assert_allclose(robot.arm_positions(), LOOK_POSE, atol=0.01)
+
+
+def test_gripper_opens_and_closes_to_its_stroke(world):
+    robot = world.robot
+    robot.close_gripper(force=40.0)
+    world.run(1.0)
+    assert robot.gripper_opening() == pytest.approx(0.0, abs=0.002)
+    robot.open_gripper()
+    world.run(1.0)
+    assert robot.gripper_opening() == pytest.approx(2 * FINGER_OPEN, abs=0.002)
