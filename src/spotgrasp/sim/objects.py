@@ -37,6 +37,9 @@ class ObjectModel:
     # centre of mass from the bounding-box centre, upright frame, m at scale 1
     com_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
     rolling_friction: float = 0.0005
+    # Soft contact (N/m, N s/m) for plush objects; None keeps pybullet's rigid contacts.
+    contact_stiffness: float | None = None
+    contact_damping: float | None = None
 
 
 CATALOGUE: dict[str, ObjectModel] = {
@@ -54,6 +57,14 @@ CATALOGUE: dict[str, ObjectModel] = {
         # centroid (0, 0.007, -0.027) and low rolling friction the mesh topples within 1 s.
         com_offset=(0.0, 0.03, -0.06),
         rolling_friction=0.03,
+        # The plush gives: every part of the rigid mesh is wider than the 0.085 m stroke
+        # (FACTS §3), and rigid hulls squeezed at 100 N pop out of the pads (1 lift in 4 trials).
+        # At 3000-6000 N/m a 40 N grip sinks each pad ~1 cm into the head, as into stuffing, and
+        # the 2.5 N bear sinks < 1 mm into the floor (3000 N/m sank it 0.8 mm, enough to shift
+        # tests/test_cameras.py's depth check past its 4 mm). Damped ~4x critical for 0.25 kg:
+        # stuffing does not bounce. Trials: bench/results/grasp_physics.md.
+        contact_stiffness=4000.0,
+        contact_damping=270.0,
     ),
     "duck": ObjectModel(
         mass=0.15,
@@ -96,10 +107,12 @@ def spawn_object(
         baseOrientation=yaw_quat,
         baseInertialFramePosition=[c * scale for c in model.com_offset],
     )
-    # pybullet places and reports a body by its centre of mass, not its link frame
-    com_z = client.getBasePositionAndOrientation(body)[0][2]
+    # pybullet resets and reports a body by its centre of mass: keep the link frame at (x, y)
+    com_x, com_y, com_z = client.getBasePositionAndOrientation(body)[0]
     lowest = client.getAABB(body)[0][2]
-    client.resetBasePositionAndOrientation(body, (x, y, com_z - lowest + FLOOR_CLEARANCE), yaw_quat)
+    client.resetBasePositionAndOrientation(
+        body, (com_x, com_y, com_z - lowest + FLOOR_CLEARANCE), yaw_quat
+    )
     client.changeDynamics(
         body,
         -1,
@@ -108,6 +121,13 @@ def spawn_object(
         rollingFriction=model.rolling_friction,
         restitution=0.0,
     )
+    if model.contact_stiffness is not None:
+        client.changeDynamics(
+            body,
+            -1,
+            contactStiffness=model.contact_stiffness,
+            contactDamping=model.contact_damping,
+        )
     return body
 
 

@@ -1,0 +1,166 @@
+"""From an object estimate to a full arm plan: candidates -> IK -> straight approach and lift ->
+OMPL transit -> timed trajectories. The first failure reason that ends the search is kept.
+
+Candidates are ranked, among those the arm can do, by how little the arm must move (largest
+joint travel from where it is) plus a small penalty per degree of tilt, so that a small change
+in the scene gives a small change in the motion.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from spotgrasp.geometry import SE2, Pose
+from spotgrasp.planning import ik, motion
+from spotgrasp.planning.grasps import GENERATORS, GraspCandidate, ObjectEstimate, footprint
+from spotgrasp.sim.kinematics import ArmChain
+from spotgrasp.sim.planning_scene import OBJECT_PADDING, PlanningScene
+from spotgrasp.sim.robot import ArmTrajectory
+
+LIFT = 0.20  # m straight up after closing: 2x the 0.10 m success height (DESIGN §1)
+TILT_PENALTY = 0.5  # rad of joint travel worth one radian of tilt: prefer top-down
+FEASIBLE_ENOUGH = 3  # stop once this many candidates are feasible: choose among them
+PLAN_TIME = 1.0  # s for OMPL's transit search
+# m from joint_2's axis to the tool frame: the 0.9026 m shoulder-flange reach (FACTS §1) plus
+# the tool frame's 0.14 m; farther pre-grasps are rejected before IK.
+REACH = 0.9026 + 0.14
+CANDIDATE_SEEDS = 5  # random IK seeds per candidate, after the current configuration
+APPROACH_SPEED = 0.3  # fraction of the joint limits on the approach and lift: slow contact
+
+
+@dataclass(frozen=True)
+class GraspPlan:
+    candidate: GraspCandidate
+    transit: ArmTrajectory  # current configuration -> pre-grasp
+    approach: ArmTrajectory  # pre-grasp -> grasp, a straight tool line
+    lift: ArmTrajectory  # grasp -> LIFT above, a straight tool line
+    joint_waypoints: int  # OMPL transit waypoints + line states
+    planning_time_s: float
+    candidates: list[GraspCandidate] = field(default_factory=list)
+    ee_path: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+
+
+@dataclass(frozen=True)
+class PlanFailure:
+    reason: str  # unreachable | planning_failed
+    planning_time_s: float
+    candidates: list[GraspCandidate] = field(default_factory=list)
+
+
+def body_matrix(chain: ArmChain, base: SE2, pose: Pose) -> np.ndarray:
+    """An odom pose expressed in Spot's body frame (the arm chain's root)."""
+    return (base.to_pose(chain.body_height).inverse() @ pose).matrix
+
+
+class GraspPlanner:
+    """Owns the planning scene; one `plan()` per estimate."""
+
+    def __init__(self, chain: ArmChain, limits: ik.Limits, *, seed: int = 0):
+        self.chain = chain
+        self.limits = limits
+        self.scene = PlanningScene()
+        self.rng = np.random.default_rng(seed)
+        # joint_2's axis in the body frame: reach is measured from there (FACTS §1)
+        self.shoulder = ik.forward_frames(chain, np.zeros(7))[0][1][:3, 3]
+
+    def close(self) -> None:
+        self.scene.close()
+
+    def set_object(self, estimate: ObjectEstimate) -> None:
+        box = footprint(estimate.points)
+        self.scene.set_object(
+            centre=box.centre, half_extents=box.half_extents, yaw=box.yaw, padding=OBJECT_PADDING
+        )
+
+    def plan(
+        self,
+        estimate: ObjectEstimate,
+        *,
+        base: SE2,
+        q_now: np.ndarray,
+        generator: str = "pose_aware",
+        time_limit: float = PLAN_TIME,
+    ) -> GraspPlan | PlanFailure:
+        started = time.perf_counter()
+        self.scene.set_base(base)
+        self.set_object(estimate)
+        free = self.scene.collision_fn()
+        touching = self.scene.collision_fn(touch_object=True)
+        candidates = GENERATORS[generator](estimate, np.array([base.x, base.y]))
+        feasible = []
+        for candidate in candidates:
+            lines = self._lines(candidate, base, q_now, free, touching)
+            if lines is not None:
+                score = ik.joint_distance(lines[0][0], q_now) + TILT_PENALTY * candidate.tilt
+                feasible.append((score, candidate, *lines))
+                if len(feasible) >= FEASIBLE_ENOUGH or generator == "spherical":
+                    break  # the report's pipeline takes the first feasible candidate
+        if not feasible:
+            return PlanFailure("unreachable", time.perf_counter() - started, candidates)
+        feasible.sort(key=lambda item: item[0])
+        for _, candidate, approach, lift in feasible:
+            left = time_limit - (time.perf_counter() - started)
+            path = motion.plan(q_now, approach[0], free, self.limits, max(left, 0.05))
+            if path is None:
+                continue
+            transit = motion.time_parametrise(path.waypoints, self.limits)
+            slow = APPROACH_SPEED
+            return GraspPlan(
+                candidate=candidate,
+                transit=transit,
+                approach=motion.time_parametrise_line(approach, self.limits, speed=slow),
+                lift=motion.time_parametrise_line(lift, self.limits, speed=slow),
+                joint_waypoints=len(path.waypoints) + len(approach) + len(lift) - 2,
+                planning_time_s=time.perf_counter() - started,
+                candidates=candidates,
+                ee_path=self._ee_path(base, [transit.positions, approach, lift]),
+            )
+        return PlanFailure("planning_failed", time.perf_counter() - started, candidates)
+
+    def _lines(self, candidate, base, q_now, free, touching):
+        """IK at the pre-grasp, then the straight approach and lift; None if any part fails."""
+        pre = body_matrix(self.chain, base, candidate.pre_grasp)
+        if np.linalg.norm(pre[:3, 3] - self.shoulder) > REACH:
+            return None  # beyond the arm's reach: skip IK
+        solutions = ik.solve(
+            self.chain,
+            pre,
+            limits=self.limits,
+            is_valid=free,
+            seeds=[q_now],
+            rng=self.rng,
+            reference=q_now,
+            random_seeds=CANDIDATE_SEEDS,
+        )
+        for q_pre in solutions:
+            approach = ik.straight_line(
+                self.chain,
+                q_pre,
+                body_matrix(self.chain, base, candidate.pose),
+                self.limits,
+                touching,
+            )
+            if approach is None:
+                continue
+            lifted = candidate.pose.matrix.copy()
+            lifted[2, 3] += LIFT
+            lift = ik.straight_line(
+                self.chain,
+                approach[-1],
+                body_matrix(self.chain, base, Pose.from_matrix(lifted)),
+                self.limits,
+                touching,
+            )
+            if lift is not None:
+                return approach, lift
+        return None
+
+    def _ee_path(self, base: SE2, segments: list[np.ndarray]) -> np.ndarray:
+        to_odom = base.to_pose(self.chain.body_height).matrix
+        points = [
+            (to_odom @ ik.forward(self.chain, q))[:3, 3] for seg in segments for q in seg[::2]
+        ]
+        return np.asarray(points)

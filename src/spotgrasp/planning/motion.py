@@ -1,0 +1,171 @@
+"""Joint-space motion planning with OMPL 2, behind `plan()`; OMPL types never leave this module.
+
+`plan(start, goal, is_valid, limits, time)` returns a collision-free `JointPath` or None. The
+planner is chosen by name from `PLANNERS` (RRTConnect by default, as the report's MoveIt used).
+Edges are checked every `RESOLUTION` rad, the path is simplified by OMPL's shortcutting, and
+`time_parametrise` turns it into a timed trajectory within the velocity and acceleration limits.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from ompl import base as ob
+from ompl import geometric as og
+from ompl import util as ou
+
+from spotgrasp.planning.ik import Limits, StateValidity
+from spotgrasp.sim.robot import ArmTrajectory
+
+# Edge checking step (rad of the largest joint motion): at the arm's 0.9 m reach (FACTS §1) it
+# moves the tool <= 1.8 cm between checks, under the planning scene's 2 cm clearances. (OMPL's
+# default, 1% of the space's extent, is ~0.27 rad here: FACTS §4.) tests/test_motion.py re-checks
+# planned paths at 0.002 rad.
+RESOLUTION = 0.02
+SIMPLIFY_FRACTION = 0.5  # share of the time left after solving that shortcutting may use
+SAMPLE_DT = 0.02  # s between trajectory samples (50 Hz, the sim's arm controller interpolates)
+
+PLANNERS: dict[str, Callable[[ob.SpaceInformation], ob.Planner]] = {
+    "RRTConnect": og.RRTConnect,
+    "RRT": og.RRT,
+    "PRM": og.PRM,
+    "KPIECE1": og.KPIECE1,
+    "BKPIECE1": og.BKPIECE1,
+    "LBKPIECE1": og.LBKPIECE1,
+    "RRTstar": og.RRTstar,
+    "BITstar": og.BITstar,
+    "AORRTC": og.AORRTC,
+}
+
+
+@dataclass(frozen=True)
+class JointPath:
+    """Waypoints (N x 7) joined by straight joint-space segments, each checked collision-free."""
+
+    waypoints: np.ndarray
+    planning_time_s: float
+    planner: str
+
+
+def _state(si: ob.SpaceInformation, q: np.ndarray) -> ob.State:
+    state = si.allocState()
+    state[0 : len(q)] = [float(v) for v in q]  # OMPL 2: no ScopedState (FACTS §4)
+    return state
+
+
+def plan(
+    start: np.ndarray,
+    goal: np.ndarray,
+    is_valid: StateValidity,
+    limits: Limits,
+    time_limit: float = 1.0,
+    *,
+    planner: str = "RRTConnect",
+) -> JointPath | None:
+    """A collision-free joint path from start to goal, or None (invalid ends, no path in time)."""
+    started = time.perf_counter()
+    start, goal = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
+    if not (is_valid(start) and is_valid(goal)):
+        return None
+    dof = len(start)
+    if segment_valid(start, goal, is_valid, RESOLUTION):  # the common case: a straight move
+        return JointPath(np.stack([start, goal]), time.perf_counter() - started, "direct")
+    ou.setLogLevel(ou.LOG_WARN)
+    space = ob.RealVectorStateSpace(dof)
+    bounds = ob.RealVectorBounds(dof)
+    for i in range(dof):
+        bounds.setLow(i, float(limits.lower[i]))
+        bounds.setHigh(i, float(limits.upper[i]))
+    space.setBounds(bounds)
+    setup = og.SimpleSetup(space)
+    setup.setStateValidityChecker(lambda s: is_valid(np.array([s[i] for i in range(dof)])))
+    si = setup.getSpaceInformation()
+    si.setStateValidityCheckingResolution(RESOLUTION / space.getMaximumExtent())
+    setup.setPlanner(PLANNERS[planner](si))
+    setup.setStartAndGoalStates(_state(si, start), _state(si, goal))
+    solved = setup.solve(time_limit)
+    if not (solved and setup.haveExactSolutionPath()):
+        return None
+    left = time_limit - (time.perf_counter() - started)
+    setup.simplifySolution(max(left * SIMPLIFY_FRACTION, 0.0))
+    path = setup.getSolutionPath()
+    waypoints = np.array(
+        [[path.getState(k)[i] for i in range(dof)] for k in range(path.getStateCount())]
+    )
+    waypoints[0], waypoints[-1] = start, goal
+    return JointPath(waypoints, time.perf_counter() - started, planner)
+
+
+def segment_valid(a: np.ndarray, b: np.ndarray, is_valid: StateValidity, step: float) -> bool:
+    """Every state on the straight segment a -> b, at most `step` rad apart, is valid."""
+    count = max(int(np.ceil(np.max(np.abs(b - a)) / step)), 1)
+    return all(is_valid(a + (b - a) * s) for s in np.linspace(0.0, 1.0, count + 1)[1:])
+
+
+def path_valid(waypoints: np.ndarray, is_valid: StateValidity, step: float) -> bool:
+    pairs = zip(waypoints[:-1], waypoints[1:], strict=True)
+    return all(segment_valid(a, b, is_valid, step) for a, b in pairs)
+
+
+def _progress(t: np.ndarray, peak: float, accel: float, duration: float) -> np.ndarray:
+    """Progress 0..1 at times t of a rest-to-rest trapezoid (or triangle) profile."""
+    ramp = peak / accel
+    up = 0.5 * accel * t**2
+    cruise = 0.5 * accel * ramp**2 + peak * (t - ramp)
+    down = 1.0 - 0.5 * accel * (duration - t) ** 2
+    return np.where(t < ramp, up, np.where(t > duration - ramp, down, cruise))
+
+
+def time_parametrise(
+    waypoints: np.ndarray, limits: Limits, *, speed: float = 1.0, dt: float = SAMPLE_DT
+) -> ArmTrajectory:
+    """Rest at each waypoint, trapezoidal in between; no joint exceeds `speed` x its limits.
+
+    Simplified paths have few corners, so stopping at them costs little and keeps the motion
+    predictable: the arm moves along exactly the straight segments that were checked.
+    """
+    times, positions = [0.0], [np.asarray(waypoints[0], dtype=float)]
+    for a, b in zip(waypoints[:-1], waypoints[1:], strict=True):
+        delta = np.abs(b - a)
+        if np.max(delta) < 1e-9:
+            continue
+        moving = delta > 1e-12
+        # progress s in [0, 1]: joint j moves delta_j * s, so s' and s'' are bounded by the
+        # tightest joint
+        peak = float(np.min(speed * limits.velocity[moving] / delta[moving]))
+        accel = float(np.min(speed * limits.acceleration[moving] / delta[moving]))
+        if peak**2 / accel >= 1.0:  # never reaches full speed: a triangle
+            peak = float(np.sqrt(accel))
+        duration = 1.0 / peak + peak / accel
+        t = np.arange(1, int(np.ceil(duration / dt)) + 1) * dt
+        t[-1] = duration
+        positions.extend(a + np.outer(_progress(t, peak, accel, duration), b - a))
+        times.extend(times[-1] + t)
+    return ArmTrajectory(np.asarray(times), np.asarray(positions))
+
+
+def time_parametrise_line(
+    waypoints: np.ndarray, limits: Limits, *, speed: float = 1.0, dt: float = SAMPLE_DT
+) -> ArmTrajectory:
+    """One rest-to-rest profile along a dense polyline (a straight tool segment), so the tool
+    moves steadily instead of stopping at every IK sample; speed bounded by its steepest part."""
+    steps = np.diff(waypoints, axis=0)
+    lengths = np.linalg.norm(steps, axis=1)
+    total = float(lengths.sum())
+    if total < 1e-9:
+        return ArmTrajectory(np.array([0.0, dt]), np.stack([waypoints[0], waypoints[0]]))
+    slope = np.max(np.abs(steps) / np.maximum(lengths, 1e-12)[:, None], axis=0) * total
+    moving = slope > 1e-12
+    peak = float(np.min(speed * limits.velocity[moving] / slope[moving]))
+    accel = float(np.min(speed * limits.acceleration[moving] / slope[moving]))
+    if peak**2 / accel >= 1.0:
+        peak = float(np.sqrt(accel))
+    duration = 1.0 / peak + peak / accel
+    t = np.append(np.arange(0.0, duration, dt), duration)
+    along = np.concatenate([[0.0], np.cumsum(lengths)]) / total
+    progress = _progress(t, peak, accel, duration)
+    positions = np.stack([np.interp(progress, along, waypoints[:, j]) for j in range(7)], axis=1)
+    return ArmTrajectory(t, positions)

@@ -1,0 +1,132 @@
+"""IK, the planning scene and OMPL planning: paths respect limits, avoid obstacles and the floor,
+and hold up when re-checked ten times finer than the planner checked them."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from spotgrasp.geometry import SE2
+from spotgrasp.planning import ik, motion
+from spotgrasp.sim.kinematics import load_arm_chain
+from spotgrasp.sim.planning_scene import FLOOR_CLEARANCE, PlanningScene
+from spotgrasp.sim.robot import LOOK_POSE, TOOL_LINK, JointLimits
+from spotgrasp.sim.world import World
+
+FINE = 0.002  # rad: ten times finer than motion.RESOLUTION
+LOOK = np.array(LOOK_POSE)
+# An arm stretched forward and low, its tool ~0.9 m ahead of Spot's centre
+FORWARD_LOW = np.array([0.0, 1.2, np.pi, 1.4, 0.0, 1.0, np.pi / 2])
+
+
+@pytest.fixture(scope="module")
+def chain():
+    return load_arm_chain()
+
+
+@pytest.fixture(scope="module")
+def scene():
+    with PlanningScene() as s:
+        s.set_base(SE2(0.0, 0.0, 0.0))
+        yield s
+
+
+@pytest.fixture(scope="module")
+def limits(make_scene) -> ik.Limits:
+    with World(make_scene(), settle=False) as world:
+        joint_limits: JointLimits = world.robot.arm_limits
+    return ik.planning_limits(joint_limits)
+
+
+def test_chain_forward_kinematics_matches_pybullet(chain, scene):
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        q = rng.uniform(-2.0, 2.0, 7)
+        scene.set_arm(q)
+        expected = scene.link_position(TOOL_LINK) - [0.0, 0.0, chain.body_height]
+        np.testing.assert_allclose(ik.forward(chain, q)[:3, 3], expected, atol=1e-6)
+
+
+def test_ik_reaches_a_pose_within_limits_and_collision_free(chain, scene, limits):
+    target = ik.forward(chain, FORWARD_LOW)
+    free = scene.collision_fn()
+    solutions = ik.solve(
+        chain,
+        target,
+        limits=limits,
+        is_valid=free,
+        seeds=[LOOK],
+        rng=np.random.default_rng(0),
+        reference=LOOK,
+    )
+    assert solutions
+    for q in solutions:
+        assert np.all(q >= limits.lower) and np.all(q <= limits.upper)
+        assert free(q)
+        np.testing.assert_allclose(ik.forward(chain, q)[:3, 3], target[:3, 3], atol=2e-3)
+
+
+def _fine_checks(path: np.ndarray, scene: PlanningScene, limits: ik.Limits) -> None:
+    free = scene.collision_fn()
+    assert motion.path_valid(path, free, FINE)
+    assert np.all(path >= limits.lower - 1e-9) and np.all(path <= limits.upper + 1e-9)
+    for a, b in zip(path[:-1], path[1:], strict=True):
+        for s in np.linspace(0, 1, 20):
+            scene.set_arm(a + s * (b - a))
+            for link in ("bracelet_link", "left_finger_link", "right_finger_link"):
+                assert scene.link_position(link)[2] > FLOOR_CLEARANCE  # never through the floor
+
+
+def test_plan_goes_around_an_obstacle(scene, limits):
+    # a box where the wrist passes halfway along the direct joint-space move
+    scene.set_arm((LOOK + FORWARD_LOW) / 2)
+    wrist = scene.link_position("spherical_wrist_2_link")
+    scene.set_object(centre=wrist, half_extents=np.full(3, 0.05), yaw=0.0, padding=0.02)
+    free = scene.collision_fn()
+    try:
+        assert free(LOOK) and free(FORWARD_LOW)
+        assert not motion.segment_valid(LOOK, FORWARD_LOW, free, FINE)
+        path = motion.plan(LOOK, FORWARD_LOW, free, limits, 5.0)
+        assert path is not None and path.planner == "RRTConnect"
+        assert len(path.waypoints) > 2
+        _fine_checks(path.waypoints, scene, limits)
+    finally:
+        scene.clear_object()
+
+
+def test_random_plans_are_valid_when_rechecked_finely(chain, scene, limits):
+    free = scene.collision_fn()
+    rng = np.random.default_rng(3)
+    planned = 0
+    while planned < 8:
+        goal = rng.uniform(limits.lower / 2, limits.upper / 2)
+        if not free(goal):
+            continue
+        path = motion.plan(LOOK, goal, free, limits, 2.0)
+        assert path is not None
+        _fine_checks(path.waypoints, scene, limits)
+        planned += 1
+
+
+def test_time_parametrisation_keeps_velocity_and_acceleration_limits(limits):
+    waypoints = np.stack([LOOK, FORWARD_LOW, np.zeros(7)])
+    trajectory = motion.time_parametrise(waypoints, limits)
+    dt = np.diff(trajectory.times)
+    velocity = np.diff(trajectory.positions, axis=0) / dt[:, None]
+    assert np.all(np.abs(velocity) <= limits.velocity * (1 + 1e-6))
+    acceleration = np.diff(velocity, axis=0) / dt[1:, None]
+    # finite differences of a trapezoid overshoot its acceleration only at the ramp corners
+    assert np.percentile(np.abs(acceleration) / limits.acceleration, 95) <= 1.0 + 1e-6
+    np.testing.assert_allclose(trajectory.positions[-1], np.zeros(7))
+    np.testing.assert_allclose(trajectory.positions[0], LOOK)
+
+
+def test_unknown_planner_name_is_an_error(scene, limits):
+    scene.set_arm((LOOK + FORWARD_LOW) / 2)
+    wrist = scene.link_position("spherical_wrist_2_link")
+    scene.set_object(centre=wrist, half_extents=np.full(3, 0.05), yaw=0.0, padding=0.02)
+    try:
+        with pytest.raises(KeyError):
+            motion.plan(LOOK, FORWARD_LOW, scene.collision_fn(), limits, 1.0, planner="nope")
+    finally:
+        scene.clear_object()

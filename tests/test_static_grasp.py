@@ -1,0 +1,67 @@
+"""The stationary grasp end to end, judged by physics: the bear rises and stays held.
+
+Perception here is tests/mask_perceiver.py, which reads ground-truth segmentation masks as a
+labelled stand-in for the detector (issue 3) and localiser (issue 4); the grasp, planning and
+physics are the real ones.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from mask_perceiver import mask_perceiver
+from spotgrasp.config import load_scene
+from spotgrasp.record import Recorder
+from spotgrasp.tasks.outcome import LIFT_SUCCESS
+from spotgrasp.tasks.plan_only import plan_scene
+from spotgrasp.tasks.static_grasp import run_static_grasp
+
+CONFIGS = Path(__file__).resolve().parents[1] / "configs"
+
+
+@pytest.mark.slow
+def test_grasp_static_lifts_the_bear_in_near_teddy():
+    result = run_static_grasp(
+        load_scene(CONFIGS / "near_teddy.yaml"),
+        perceiver=mask_perceiver,
+        recorder=Recorder.disabled(),
+    )
+    assert result.success, result
+    assert result.failure is None
+    assert result.lift_height_m >= LIFT_SUCCESS
+    data = result.to_json()
+    assert set(data) >= {"success", "strategy", "grasp_time_s", "lift_height_m", "failure"}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("x, y, yaw", [(0.85, -0.25, 1.6), (0.8, 0.3, 2.6)])
+def test_grasp_static_lifts_the_bear_at_other_placements(make_scene, x, y, yaw):
+    scene = make_scene([{"name": "bear", "class": "teddy_bear", "x": x, "y": y, "yaw": yaw}])
+    result = run_static_grasp(scene, perceiver=mask_perceiver, recorder=Recorder.disabled())
+    assert result.success, result
+
+
+def test_unreachable_bear_fails_cleanly(make_scene):
+    scene = make_scene([{"name": "bear", "class": "teddy_bear", "x": 1.6, "y": -0.5}])
+    result = run_static_grasp(scene, perceiver=mask_perceiver, recorder=Recorder.disabled())
+    assert not result.success
+    assert result.failure == "unreachable"
+
+
+def test_unseen_bear_fails_as_not_detected(make_scene):
+    scene = make_scene([{"name": "bear", "class": "teddy_bear", "x": -2.0, "y": 0.0}])
+    result = run_static_grasp(
+        scene, perceiver=mask_perceiver, recorder=Recorder.disabled(), max_attempts=2
+    )
+    assert not result.success and result.failure == "not_detected"
+    assert result.attempts == 2
+
+
+def test_plan_gives_a_base_goal_when_out_of_reach(make_scene):
+    scene = make_scene([{"name": "bear", "class": "teddy_bear", "x": 1.6, "y": -0.5}])
+    result = plan_scene(scene, perceiver=mask_perceiver, recorder=Recorder.disabled())
+    assert result["success"], result
+    assert result["base_goal"]["x"] > 0.3  # Spot must walk towards it
+    assert result["arm_path_joints"] > 2
