@@ -1,4 +1,4 @@
-"""Scenes become worlds faithfully: objects stand where the scene puts them, at rest on the floor."""
+"""Scenes become worlds faithfully: objects stand where the scene puts them, at rest."""
 
 from __future__ import annotations
 

@@ -8,14 +8,12 @@ from __future__ import annotations
 
 import json
 import os
-import platform
-import subprocess
 import tempfile
 from collections.abc import Callable
-from datetime import datetime, timezone
 from pathlib import Path
 
 from spotgrasp.config import SceneConfig
+from spotgrasp.provenance import machine_info
 from spotgrasp.record import Recorder
 from spotgrasp.tasks.scene_tour import run_scene_tour
 
@@ -28,22 +26,6 @@ CAMERA_SETS = {
     "all 5 Hz": {"wrist": 5.0, "spot_left": 5.0, "spot_right": 5.0},
     "all 15 Hz": {"wrist": 15.0, "spot_left": 15.0, "spot_right": 15.0},
 }
-
-
-def machine_info() -> dict:
-    """What a number was measured on."""
-    commit = subprocess.run(
-        ["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, check=False
-    ).stdout.strip()
-    return {
-        "machine": platform.machine(),
-        "processor": _cpu_model(),
-        "cpus": os.cpu_count(),
-        "load_average_1min": round(os.getloadavg()[0], 2),  # other work sharing the machine
-        "python": platform.python_version(),
-        "commit": commit or None,
-        "date": datetime.now(timezone.utc).isoformat(timespec="seconds"),
-    }
 
 
 def bench_sim_speed(
@@ -88,11 +70,11 @@ def sim_speed_table(report: dict) -> str:
     lines = [
         f"# Simulation speed ({report['scene']}, seed {report['seed']})",
         "",
-        f"{report['processor']}, {report['cpus']} CPUs (load {report['load_average_1min']} at start), "
-        f"commit {report['commit']}, "
-        f"{report['date']}. Real-time factor = simulated seconds / wall seconds of",
-        "`spotgrasp scene`'s loop (setup excluded), recording off. A camera is its image",
-        "sensor and its depth sensor, both rendered.",
+        f"{report['processor']}, {report['cpus']} CPUs (load {report['load_average_1min']} at "
+        f"start), commit {report['commit']}, {report['date']}.",
+        "Real-time factor = simulated seconds / wall seconds of `spotgrasp scene`'s loop",
+        "(setup excluded), recording off. A camera is its image sensor and its depth sensor,",
+        "both rendered.",
         "",
         "| renderer | cameras | real-time factor | wall s for sim s |",
         "| --- | --- | --- | --- |",
@@ -116,13 +98,3 @@ def write_report(report: dict, table: str, out_dir: Path, name: str) -> list[Pat
         os.replace(tmp.name, target)
         written.append(target)
     return written
-
-
-def _cpu_model() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"

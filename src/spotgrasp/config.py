@@ -29,6 +29,7 @@ ARM_DOF = 7  # Kinova Gen3 joints joint_1..joint_7 (FACTS.md §1)
 MAX_OBJECT_SCALE = 3.0  # x nominal size; beyond it nothing fits a 0.085 m gripper (FACTS.md §3)
 MAX_TIMESTEP = 0.01  # s; coarser physics steps make finger contacts jitter and grasps slip
 MIN_BODY_CLEARANCE = 0.8  # m, object to Spot's body centre: the body is 1.1 x 0.5 m (FACTS.md §2)
+DEFAULT_CAMERA_RATE = 5.0  # Hz: the report's localiser ran at about this rate
 MIN_OBJECT_SPACING = 0.35  # m between objects: two 0.24 m bears (FACTS.md §3) do not touch
 # The last two are layout rules for shipped and generated scenes, not validation rules.
 
@@ -131,9 +132,9 @@ class NoiseConfig(ConfigModel):
 class CameraRates(ConfigModel):
     """Render rate of each camera in Hz (colour/grayscale and depth together); 0 turns it off."""
 
-    wrist: Number = Field(5.0, ge=0.0)
-    spot_left: Number = Field(5.0, ge=0.0)
-    spot_right: Number = Field(5.0, ge=0.0)
+    wrist: Number = Field(DEFAULT_CAMERA_RATE, ge=0.0)
+    spot_left: Number = Field(DEFAULT_CAMERA_RATE, ge=0.0)
+    spot_right: Number = Field(DEFAULT_CAMERA_RATE, ge=0.0)
 
 
 class FloorConfig(ConfigModel):

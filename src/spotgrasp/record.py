@@ -49,6 +49,7 @@ _DEPTH_MM_PER_M = 1000.0  # depth images are 16-bit millimetres (FACTS.md §1, �
 _FRUSTUM_DISTANCE_M = 0.15  # drawn image-plane distance: small beside a 1.1 m robot
 _PRE_GRASP_M = 0.15  # approach arrow length = the report's pre-grasp offset (FACTS.md §5)
 _VIEWER_PORT = 9876  # Rerun's default gRPC port
+_ACCEPTED_RGB, _REJECTED_RGB = (40, 200, 40), (220, 40, 40)  # a measurement fused or gated out
 _SIZE_LENGTHS = {"box": 3, "sphere": 1, "cylinder": 2, "capsule": 2, "mesh": 3}
 
 
@@ -63,6 +64,11 @@ def object_path(name: str) -> str:
 def camera_path(camera: str, part: Literal["", "image", "depth", "detections"] = "") -> str:
     """`world/cameras/<camera>` or one of its `image`, `depth`, `detections` children."""
     return f"{CAMERAS}/{camera}/{part}" if part else f"{CAMERAS}/{camera}"
+
+
+def measurement_path(name: str, camera: str) -> str:
+    """`world/estimates/<name>/measurements/<camera>`: that camera's ray and points."""
+    return f"{ESTIMATES}/{name}/measurements/{camera}"
 
 
 def partial_path_for(path: str | os.PathLike[str]) -> Path:
@@ -337,6 +343,29 @@ class Recorder:
             half_sizes=half_sizes, centers=[position], quaternions=quaternions
         )
         self._log(f"{ESTIMATES}/{name}", point, ellipsoid)
+
+    @_when_recording
+    def log_measurement(
+        self,
+        name: str,
+        *,
+        camera: str,
+        origin: np.ndarray,
+        position: np.ndarray,
+        points: np.ndarray | None = None,
+        accepted: bool = True,
+    ) -> None:
+        """One camera's measurement of an object: the viewing ray from the sensor to the measured
+        centre and the object's depth points (odom), green if fused, red if the gate rejected it."""
+        entity = measurement_path(name, camera)
+        color = _ACCEPTED_RGB if accepted else _REJECTED_RGB
+        ray = np.array([origin, position], dtype=float)
+        self._log(f"{entity}/ray", rr.LineStrips3D([ray], radii=0.003, colors=[color]))
+        if points is None or len(points) == 0:
+            self._log(f"{entity}/points", rr.Points3D.cleared())
+        else:
+            cloud = rr.Points3D(np.asarray(points, dtype=float), radii=0.004, colors=[color])
+            self._log(f"{entity}/points", cloud)
 
     @_when_recording
     def log_base_goal(self, pose: Pose) -> None:

@@ -2,9 +2,15 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from spotgrasp.sim.cameras import CameraFrame
+    from spotgrasp.sim.world import World
 
 
 @dataclass(frozen=True)
@@ -26,3 +32,16 @@ class Detection:
             "score": round(float(self.score), 4),
             "bbox_xyxy": [round(float(v), 1) for v in self.box_xyxy],
         }
+
+
+DetectFn = Callable[["CameraFrame"], list[Detection]]
+
+
+@dataclass(frozen=True)
+class BoxSource:
+    """Where a run's boxes come from: a name for its results, a detector for a given world, and
+    whether that detector reads the frames' segmentation masks (only the oracle does)."""
+
+    name: str
+    make: Callable[[World], DetectFn]
+    needs_masks: bool = False

@@ -215,16 +215,11 @@ def capture(
     if spec.grayscale:
         image = cv2.cvtColor(image, cv2.COLOR_RGB2GRAY)
     depth_shot = render(sim, depth_pose, spec.depth, light, segmentation=segmentation)
-    depth = depth_shot.depth
-    if noise is not None:
-        depth = noisy_depth(depth, spec.depth_rays, noise, rng)
-    low, high = spec.depth_range
-    depth = np.where((depth >= low) & (depth <= high), depth, 0.0)
     return CameraFrame(
         camera=spec.name,
         time=sim.time,
         image=image,
-        depth_mm=np.round(depth * 1000.0).astype(np.uint16),
+        depth_mm=sensor_depth_mm(depth_shot.depth, spec.name, noise, rng),
         image_intrinsics=spec.image,
         depth_intrinsics=spec.depth,
         image_pose=image_pose,
@@ -232,6 +227,19 @@ def capture(
         image_segmentation=image_seg,
         depth_segmentation=depth_shot.segmentation,
     )
+
+
+def sensor_depth_mm(
+    depth: np.ndarray, camera: CameraName, noise: DepthNoise | None, rng: np.random.Generator
+) -> np.ndarray:
+    """What the depth sensor delivers for a true depth image (m): noise if any, nothing out of
+    range, 16-bit millimetres."""
+    spec = CAMERAS[camera]
+    if noise is not None:
+        depth = noisy_depth(depth, spec.depth_rays, noise, rng)
+    low, high = spec.depth_range
+    depth = np.where((depth >= low) & (depth <= high), depth, 0.0)
+    return np.round(depth * 1000.0).astype(np.uint16)
 
 
 def noisy_depth(

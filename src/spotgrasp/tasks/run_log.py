@@ -4,7 +4,10 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+import numpy as np
+
 from spotgrasp import __version__
+from spotgrasp.perception.types import Detection
 from spotgrasp.record import Recorder
 from spotgrasp.sim.cameras import CameraFrame
 from spotgrasp.sim.robot import BODY_LINK
@@ -60,13 +63,27 @@ class RunLogger:
         )
         recorder.log_object_poses(world.object_poses())
 
-    def log_frame(self, frame: CameraFrame) -> None:
-        self.recorder.log_camera(
+    def log_frame(self, frame: CameraFrame, detections: Sequence[Detection] | None = None) -> None:
+        log_frame(self.recorder, frame, detections)
+
+
+def log_frame(
+    recorder: Recorder, frame: CameraFrame, detections: Sequence[Detection] | None = None
+) -> None:
+    """A camera frame, and the boxes found in it when a detector ran."""
+    recorder.log_camera(
+        frame.camera,
+        intrinsics=frame.image_intrinsics,
+        pose=frame.image_pose,
+        image=frame.image,
+        depth_mm=frame.depth_mm,
+        depth_intrinsics=frame.depth_intrinsics,
+        depth_pose=frame.depth_pose,
+    )
+    if detections is not None:
+        recorder.log_detections(
             frame.camera,
-            intrinsics=frame.image_intrinsics,
-            pose=frame.image_pose,
-            image=frame.image,
-            depth_mm=frame.depth_mm,
-            depth_intrinsics=frame.depth_intrinsics,
-            depth_pose=frame.depth_pose,
+            boxes_xyxy=np.array([d.box_xyxy for d in detections]).reshape(-1, 4),
+            labels=[d.label for d in detections],
+            scores=[d.score for d in detections],
         )

@@ -1,0 +1,24 @@
+<annotation>
+  <folder>JPEGImages</folder>
+  <filename>0501_00000_0.jpg</filename>
+  <source>spotgrasp synthetic, camera spot_right</source>
+  <size>
+    <width>288</width>
+    <height>384</height>
+    <depth>1</depth>
+  </size>
+  <segmented>1</segmented>
+  <object>
+    <name>mug</name>
+    <pose>Unspecified</pose>
+    <truncated>0</truncated>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>30</xmin>
+      <ymin>130</ymin>
+      <xmax>38</xmax>
+      <ymax>139</ymax>
+    </bndbox>
+    <distance>3.054</distance>
+  </object>
+</annotation>

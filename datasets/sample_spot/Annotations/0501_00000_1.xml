@@ -1,0 +1,37 @@
+<annotation>
+  <folder>JPEGImages</folder>
+  <filename>0501_00000_1.jpg</filename>
+  <source>spotgrasp synthetic, camera spot_right</source>
+  <size>
+    <width>288</width>
+    <height>384</height>
+    <depth>1</depth>
+  </size>
+  <segmented>1</segmented>
+  <object>
+    <name>mug</name>
+    <pose>Unspecified</pose>
+    <truncated>0</truncated>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>26</xmin>
+      <ymin>126</ymin>
+      <xmax>37</xmax>
+      <ymax>139</ymax>
+    </bndbox>
+    <distance>3.141</distance>
+  </object>
+  <object>
+    <name>mug</name>
+    <pose>Unspecified</pose>
+    <truncated>1</truncated>
+    <difficult>1</difficult>
+    <bndbox>
+      <xmin>282</xmin>
+      <ymin>176</ymin>
+      <xmax>288</xmax>
+      <ymax>215</ymax>
+    </bndbox>
+    <distance>1.100</distance>
+  </object>
+</annotation>

@@ -1,0 +1,37 @@
+<annotation>
+  <folder>JPEGImages</folder>
+  <filename>0501_00000_2.jpg</filename>
+  <source>spotgrasp synthetic, camera spot_left</source>
+  <size>
+    <width>288</width>
+    <height>384</height>
+    <depth>1</depth>
+  </size>
+  <segmented>1</segmented>
+  <object>
+    <name>mug</name>
+    <pose>Unspecified</pose>
+    <truncated>0</truncated>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>254</xmin>
+      <ymin>120</ymin>
+      <xmax>259</xmax>
+      <ymax>127</ymax>
+    </bndbox>
+    <distance>5.583</distance>
+  </object>
+  <object>
+    <name>mug</name>
+    <pose>Unspecified</pose>
+    <truncated>0</truncated>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>129</xmin>
+      <ymin>125</ymin>
+      <xmax>137</xmax>
+      <ymax>133</ymax>
+    </bndbox>
+    <distance>3.248</distance>
+  </object>
+</annotation>

@@ -1,0 +1,24 @@
+<annotation>
+  <folder>JPEGImages</folder>
+  <filename>0501_00000_3.jpg</filename>
+  <source>spotgrasp synthetic, camera spot_right</source>
+  <size>
+    <width>288</width>
+    <height>384</height>
+    <depth>1</depth>
+  </size>
+  <segmented>1</segmented>
+  <object>
+    <name>mug</name>
+    <pose>Unspecified</pose>
+    <truncated>0</truncated>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>238</xmin>
+      <ymin>130</ymin>
+      <xmax>254</xmax>
+      <ymax>145</ymax>
+    </bndbox>
+    <distance>2.491</distance>
+  </object>
+</annotation>

@@ -1,0 +1,24 @@
+<annotation>
+  <folder>JPEGImages</folder>
+  <filename>0501_00002_0.jpg</filename>
+  <source>spotgrasp synthetic, camera spot_right</source>
+  <size>
+    <width>288</width>
+    <height>384</height>
+    <depth>1</depth>
+  </size>
+  <segmented>1</segmented>
+  <object>
+    <name>teddy_bear</name>
+    <pose>Unspecified</pose>
+    <truncated>0</truncated>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>96</xmin>
+      <ymin>106</ymin>
+      <xmax>105</xmax>
+      <ymax>119</ymax>
+    </bndbox>
+    <distance>4.923</distance>
+  </object>
+</annotation>

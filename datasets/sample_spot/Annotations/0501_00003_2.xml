@@ -1,0 +1,37 @@
+<annotation>
+  <folder>JPEGImages</folder>
+  <filename>0501_00003_2.jpg</filename>
+  <source>spotgrasp synthetic, camera spot_left</source>
+  <size>
+    <width>288</width>
+    <height>384</height>
+    <depth>1</depth>
+  </size>
+  <segmented>1</segmented>
+  <object>
+    <name>mug</name>
+    <pose>Unspecified</pose>
+    <truncated>0</truncated>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>183</xmin>
+      <ymin>125</ymin>
+      <xmax>193</xmax>
+      <ymax>132</ymax>
+    </bndbox>
+    <distance>3.485</distance>
+  </object>
+  <object>
+    <name>mug</name>
+    <pose>Unspecified</pose>
+    <truncated>0</truncated>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>152</xmin>
+      <ymin>122</ymin>
+      <xmax>160</xmax>
+      <ymax>127</ymax>
+    </bndbox>
+    <distance>3.991</distance>
+  </object>
+</annotation>

@@ -1,0 +1,24 @@
+<annotation>
+  <folder>JPEGImages</folder>
+  <filename>0500_00000_3.jpg</filename>
+  <source>spotgrasp synthetic, camera wrist</source>
+  <size>
+    <width>512</width>
+    <height>288</height>
+    <depth>3</depth>
+  </size>
+  <segmented>1</segmented>
+  <object>
+    <name>teddy_bear</name>
+    <pose>Unspecified</pose>
+    <truncated>1</truncated>
+    <difficult>1</difficult>
+    <bndbox>
+      <xmin>247</xmin>
+      <ymin>1</ymin>
+      <xmax>259</xmax>
+      <ymax>4</ymax>
+    </bndbox>
+    <distance>5.684</distance>
+  </object>
+</annotation>

@@ -1,0 +1,37 @@
+<annotation>
+  <folder>JPEGImages</folder>
+  <filename>0500_00001_1.jpg</filename>
+  <source>spotgrasp synthetic, camera wrist</source>
+  <size>
+    <width>512</width>
+    <height>288</height>
+    <depth>3</depth>
+  </size>
+  <segmented>1</segmented>
+  <object>
+    <name>teddy_bear</name>
+    <pose>Unspecified</pose>
+    <truncated>0</truncated>
+    <difficult>1</difficult>
+    <bndbox>
+      <xmin>374</xmin>
+      <ymin>139</ymin>
+      <xmax>455</xmax>
+      <ymax>244</ymax>
+    </bndbox>
+    <distance>1.156</distance>
+  </object>
+  <object>
+    <name>duck</name>
+    <pose>Unspecified</pose>
+    <truncated>0</truncated>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>68</xmin>
+      <ymin>45</ymin>
+      <xmax>105</xmax>
+      <ymax>78</ymax>
+    </bndbox>
+    <distance>1.681</distance>
+  </object>
+</annotation>

@@ -1,0 +1,24 @@
+<annotation>
+  <folder>JPEGImages</folder>
+  <filename>0500_00001_3.jpg</filename>
+  <source>spotgrasp synthetic, camera wrist</source>
+  <size>
+    <width>512</width>
+    <height>288</height>
+    <depth>3</depth>
+  </size>
+  <segmented>1</segmented>
+  <object>
+    <name>duck</name>
+    <pose>Unspecified</pose>
+    <truncated>0</truncated>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>402</xmin>
+      <ymin>106</ymin>
+      <xmax>414</xmax>
+      <ymax>119</ymax>
+    </bndbox>
+    <distance>4.623</distance>
+  </object>
+</annotation>

@@ -1,0 +1,24 @@
+<annotation>
+  <folder>JPEGImages</folder>
+  <filename>0500_00002_0.jpg</filename>
+  <source>spotgrasp synthetic, camera wrist</source>
+  <size>
+    <width>512</width>
+    <height>288</height>
+    <depth>3</depth>
+  </size>
+  <segmented>1</segmented>
+  <object>
+    <name>box</name>
+    <pose>Unspecified</pose>
+    <truncated>0</truncated>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>391</xmin>
+      <ymin>60</ymin>
+      <xmax>415</xmax>
+      <ymax>76</ymax>
+    </bndbox>
+    <distance>3.895</distance>
+  </object>
+</annotation>

@@ -1,0 +1,24 @@
+<annotation>
+  <folder>JPEGImages</folder>
+  <filename>0500_00002_1.jpg</filename>
+  <source>spotgrasp synthetic, camera wrist</source>
+  <size>
+    <width>512</width>
+    <height>288</height>
+    <depth>3</depth>
+  </size>
+  <segmented>1</segmented>
+  <object>
+    <name>box</name>
+    <pose>Unspecified</pose>
+    <truncated>0</truncated>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>467</xmin>
+      <ymin>31</ymin>
+      <xmax>504</xmax>
+      <ymax>59</ymax>
+    </bndbox>
+    <distance>2.638</distance>
+  </object>
+</annotation>

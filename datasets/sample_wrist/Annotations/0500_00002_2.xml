@@ -1,0 +1,37 @@
+<annotation>
+  <folder>JPEGImages</folder>
+  <filename>0500_00002_2.jpg</filename>
+  <source>spotgrasp synthetic, camera wrist</source>
+  <size>
+    <width>512</width>
+    <height>288</height>
+    <depth>3</depth>
+  </size>
+  <segmented>1</segmented>
+  <object>
+    <name>box</name>
+    <pose>Unspecified</pose>
+    <truncated>0</truncated>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>426</xmin>
+      <ymin>237</ymin>
+      <xmax>456</xmax>
+      <ymax>262</ymax>
+    </bndbox>
+    <distance>2.808</distance>
+  </object>
+  <object>
+    <name>box</name>
+    <pose>Unspecified</pose>
+    <truncated>0</truncated>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>329</xmin>
+      <ymin>259</ymin>
+      <xmax>361</xmax>
+      <ymax>287</ymax>
+    </bndbox>
+    <distance>2.472</distance>
+  </object>
+</annotation>

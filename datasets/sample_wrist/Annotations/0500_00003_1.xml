@@ -1,0 +1,37 @@
+<annotation>
+  <folder>JPEGImages</folder>
+  <filename>0500_00003_1.jpg</filename>
+  <source>spotgrasp synthetic, camera wrist</source>
+  <size>
+    <width>512</width>
+    <height>288</height>
+    <depth>3</depth>
+  </size>
+  <segmented>1</segmented>
+  <object>
+    <name>teddy_bear</name>
+    <pose>Unspecified</pose>
+    <truncated>0</truncated>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>368</xmin>
+      <ymin>89</ymin>
+      <xmax>383</xmax>
+      <ymax>109</ymax>
+    </bndbox>
+    <distance>5.553</distance>
+  </object>
+  <object>
+    <name>box</name>
+    <pose>Unspecified</pose>
+    <truncated>1</truncated>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>254</xmin>
+      <ymin>251</ymin>
+      <xmax>293</xmax>
+      <ymax>288</ymax>
+    </bndbox>
+    <distance>2.234</distance>
+  </object>
+</annotation>

@@ -1,0 +1,37 @@
+<annotation>
+  <folder>JPEGImages</folder>
+  <filename>0500_00003_2.jpg</filename>
+  <source>spotgrasp synthetic, camera wrist</source>
+  <size>
+    <width>512</width>
+    <height>288</height>
+    <depth>3</depth>
+  </size>
+  <segmented>1</segmented>
+  <object>
+    <name>teddy_bear</name>
+    <pose>Unspecified</pose>
+    <truncated>0</truncated>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>68</xmin>
+      <ymin>183</ymin>
+      <xmax>119</xmax>
+      <ymax>240</ymax>
+    </bndbox>
+    <distance>2.063</distance>
+  </object>
+  <object>
+    <name>box</name>
+    <pose>Unspecified</pose>
+    <truncated>0</truncated>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>162</xmin>
+      <ymin>31</ymin>
+      <xmax>183</xmax>
+      <ymax>46</ymax>
+    </bndbox>
+    <distance>5.053</distance>
+  </object>
+</annotation>

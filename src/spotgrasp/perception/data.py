@@ -1,0 +1,220 @@
+"""Detection datasets in PASCAL VOC layout: what the two detectors see, and reading/writing it.
+
+A dataset folder holds JPEGImages/<id>.jpg, Annotations/<id>.xml, SegmentationObject/<id>.png
+(instance masks, pixel value = 1 + the object's index in its annotation, 0 = none) and
+ImageSets/Main/{train,val,test}.txt. Images are stored as the detector sees them: resized to the
+model's input size and, for Spot's front cameras, turned upright. Each object also records its
+distance from the camera (`<distance>`, m), for recall-vs-distance benchmarks.
+"""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Literal
+
+import cv2
+import numpy as np
+import torch
+from torchvision import tv_tensors
+
+from spotgrasp.config import OBJECT_CLASSES, ConfigError
+from spotgrasp.sim.cameras import CameraName
+
+DatasetCamera = Literal["wrist", "spot"]
+SPLITS = ("train", "val", "test")
+CLASSES: tuple[str, ...] = OBJECT_CLASSES  # teddy_bear first; label 0 is the background
+TARGET_CLASS = "teddy_bear"
+
+
+@dataclass(frozen=True)
+class CameraProfile:
+    """How one detector sees: which sim cameras feed it, its input size and channels."""
+
+    cameras: tuple[CameraName, ...]
+    input_size: tuple[int, int]  # (width, height) of the upright, resized image
+    grayscale: bool
+    upright: int | None  # cv2.rotate code that turns the raw image upright; None = already
+    distance: tuple[float, float]  # m from the camera: range of object placements in datasets
+
+
+PROFILES: dict[DatasetCamera, CameraProfile] = {
+    # 1280x720 scaled by 0.4: a 0.24 m bear at 5 m is ~25 px wide (FACTS §1: f 1298 px)
+    "wrist": CameraProfile(("wrist",), (512, 288), False, None, (0.4, 6.0)),
+    # 640x480 rolled 90 deg (world up points to raw -x, so clockwise turns it upright, as the
+    # report does), scaled by 0.6: a bear at 3 m is ~20 px wide (f 416 px at the centre)
+    "spot": CameraProfile(
+        ("spot_left", "spot_right"), (288, 384), True, cv2.ROTATE_90_CLOCKWISE, (0.4, 5.0)
+    ),
+}
+
+
+def profile_of(camera: CameraName) -> DatasetCamera:
+    """Which detector serves a sim camera."""
+    return "wrist" if camera == "wrist" else "spot"
+
+
+@dataclass(frozen=True)
+class VocObject:
+    """One labelled instance; box in pixels (x0, y0, x1, y1), x1/y1 exclusive."""
+
+    name: str
+    box: tuple[float, float, float, float]
+    difficult: bool = False
+    truncated: bool = False
+    distance: float | None = None  # m from the camera to the object's centre
+
+
+@dataclass(frozen=True)
+class VocAnnotation:
+    image_id: str
+    width: int
+    height: int
+    depth: int  # channels
+    objects: tuple[VocObject, ...] = field(default_factory=tuple)
+    camera: str = ""
+
+
+def write_annotation(path: Path, ann: VocAnnotation) -> None:
+    """VOC XML; boxes as VOC's 1-based inclusive integer pixel coordinates."""
+    root = ET.Element("annotation")
+    ET.SubElement(root, "folder").text = "JPEGImages"
+    ET.SubElement(root, "filename").text = f"{ann.image_id}.jpg"
+    ET.SubElement(root, "source").text = f"spotgrasp synthetic, camera {ann.camera}"
+    size = ET.SubElement(root, "size")
+    for key, value in (("width", ann.width), ("height", ann.height), ("depth", ann.depth)):
+        ET.SubElement(size, key).text = str(value)
+    ET.SubElement(root, "segmented").text = "1"
+    for obj in ann.objects:
+        node = ET.SubElement(root, "object")
+        ET.SubElement(node, "name").text = obj.name
+        ET.SubElement(node, "pose").text = "Unspecified"
+        ET.SubElement(node, "truncated").text = str(int(obj.truncated))
+        ET.SubElement(node, "difficult").text = str(int(obj.difficult))
+        box = ET.SubElement(node, "bndbox")
+        x0, y0, x1, y1 = obj.box
+        for key, value in (("xmin", x0 + 1), ("ymin", y0 + 1), ("xmax", x1), ("ymax", y1)):
+            ET.SubElement(box, key).text = str(int(round(value)))
+        if obj.distance is not None:
+            ET.SubElement(node, "distance").text = f"{obj.distance:.3f}"
+    ET.indent(root)
+    path.write_text(ET.tostring(root, encoding="unicode") + "\n", encoding="utf-8")
+
+
+def read_annotation(path: Path) -> VocAnnotation:
+    """Parse a VOC XML file (ours or any PASCAL VOC one)."""
+    try:
+        root = ET.parse(path).getroot()
+    except (OSError, ET.ParseError) as error:
+        raise ConfigError(f"{path}: not a readable VOC annotation: {error}") from None
+    size = root.find("size")
+
+    def num(node: ET.Element | None, key: str, default: float = 0.0) -> float:
+        child = node.find(key) if node is not None else None
+        return float(child.text) if child is not None and child.text else default
+
+    objects = []
+    for node in root.iter("object"):
+        box = node.find("bndbox")
+        distance = node.find("distance")
+        objects.append(
+            VocObject(
+                name=(node.findtext("name") or "").strip(),
+                box=(
+                    num(box, "xmin") - 1,
+                    num(box, "ymin") - 1,
+                    num(box, "xmax"),
+                    num(box, "ymax"),
+                ),
+                difficult=bool(int(num(node, "difficult"))),
+                truncated=bool(int(num(node, "truncated"))),
+                distance=float(distance.text) if distance is not None and distance.text else None,
+            )
+        )
+    return VocAnnotation(
+        image_id=path.stem,
+        width=int(num(size, "width")),
+        height=int(num(size, "height")),
+        depth=int(num(size, "depth", 3)),
+        objects=tuple(objects),
+        camera=(root.findtext("source") or "").rpartition(" ")[2],
+    )
+
+
+def read_split(root: Path, split: str) -> list[str]:
+    """Image ids of one split; a missing dataset is a one-line error."""
+    path = root / "ImageSets" / "Main" / f"{split}.txt"
+    if not path.is_file():
+        raise ConfigError(f"{root}: not a VOC dataset (no ImageSets/Main/{split}.txt)")
+    return [line.strip() for line in path.read_text().splitlines() if line.strip()]
+
+
+def write_splits(root: Path, splits: dict[str, list[str]]) -> None:
+    folder = root / "ImageSets" / "Main"
+    folder.mkdir(parents=True, exist_ok=True)
+    for split in SPLITS:
+        (folder / f"{split}.txt").write_text("".join(f"{i}\n" for i in splits.get(split, [])))
+
+
+class VocDetection(torch.utils.data.Dataset):
+    """A VOC split as torchvision detection samples: (image tensor, target dict).
+
+    Targets carry `boxes` (tv_tensors.BoundingBoxes, XYXY), `labels` (1-based indices into
+    `classes`), `difficult` and `distance` (NaN when unknown). Unknown class names are skipped.
+    """
+
+    def __init__(
+        self,
+        root: Path,
+        split: str,
+        *,
+        classes: tuple[str, ...] = CLASSES,
+        grayscale: bool = False,
+        transforms=None,
+    ):
+        self.root = Path(root)
+        self.ids = read_split(self.root, split)
+        self.classes = classes
+        self.grayscale = grayscale
+        self.transforms = transforms
+        self.annotations = [
+            read_annotation(self.root / "Annotations" / f"{i}.xml") for i in self.ids
+        ]
+
+    def __len__(self) -> int:
+        return len(self.ids)
+
+    def __getitem__(self, index: int):
+        ann = self.annotations[index]
+        path = self.root / "JPEGImages" / f"{ann.image_id}.jpg"
+        array = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE if self.grayscale else cv2.IMREAD_COLOR)
+        if array is None:
+            raise ConfigError(f"{path}: not a readable image")
+        if self.grayscale:
+            tensor = torch.from_numpy(array)[None]
+        else:
+            tensor = torch.from_numpy(cv2.cvtColor(array, cv2.COLOR_BGR2RGB)).permute(2, 0, 1)
+        image = tv_tensors.Image(tensor)
+        objects = [o for o in ann.objects if o.name in self.classes]
+        boxes = torch.tensor([o.box for o in objects], dtype=torch.float32).reshape(-1, 4)
+        target = {
+            "boxes": tv_tensors.BoundingBoxes(
+                boxes, format="XYXY", canvas_size=tuple(image.shape[-2:])
+            ),
+            "labels": torch.tensor(
+                [self.classes.index(o.name) + 1 for o in objects], dtype=torch.int64
+            ),
+            "difficult": torch.tensor([o.difficult for o in objects], dtype=torch.bool),
+            "distance": torch.tensor(
+                [np.nan if o.distance is None else o.distance for o in objects], dtype=torch.float32
+            ),
+        }
+        if self.transforms is not None:
+            image, target = self.transforms(image, target)
+        return image, target
+
+
+def collate(batch: list) -> tuple[list, list]:
+    """Detection batches are lists: images may differ in size, targets in length."""
+    return tuple(zip(*batch, strict=True))  # type: ignore[return-value]

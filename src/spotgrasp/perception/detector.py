@@ -1,0 +1,267 @@
+"""The two detectors: SSDLite heads on a MobileNetV3 backbone, trained from scratch on our data.
+
+torchvision's SSDLite320 taps strides 16 and 32 with anchors scaled to a square 320 px input; a
+bear 5 m from the wrist camera is ~25 px in our 512 x 288 input, so we also tap stride 8 and lay
+anchors out in pixels (square in pixels whatever the input's shape, and the same on training
+crops as on whole images). Weights are a plain state dict (`torch.load(..., weights_only=True)`)
+beside a JSON sidecar that holds everything needed to rebuild the model.
+"""
+
+from __future__ import annotations
+
+import json
+from collections import OrderedDict
+from dataclasses import asdict, dataclass, field
+from functools import partial
+from importlib import resources
+from pathlib import Path
+
+import cv2
+import numpy as np
+import torch
+from torch import Tensor, nn
+from torchvision.models import mobilenet_v3_large
+from torchvision.models.detection.anchor_utils import DefaultBoxGenerator
+from torchvision.models.detection.image_list import ImageList
+from torchvision.models.detection.ssd import SSD
+from torchvision.models.detection.ssdlite import SSDLiteHead, _extra_block, _normal_init
+
+from spotgrasp.config import ConfigError
+from spotgrasp.perception.data import CLASSES, PROFILES, DatasetCamera, profile_of
+from spotgrasp.perception.types import Detection
+from spotgrasp.sim.cameras import CameraFrame
+
+WEIGHTS_DIR = Path(str(resources.files("spotgrasp"))).parents[1] / "weights"
+WIDTH_MULT = 0.5  # MobileNetV3-Large at half width: ~30 FPS on 2 CPU cores at 512 x 288
+# anchor sizes (px) for the stride 8, 16, 32, 64 and 128 maps: a 10 px far bear to a full view
+ANCHOR_SIZES = (12.0, 32.0, 72.0, 150.0, 280.0, 400.0)
+ASPECT_RATIOS = (2.0,)  # plus their inverses: bears stand, ducks and boxes lie
+EXTRA_CHANNELS = (256, 128)  # two extra SSDLite blocks after the backbone: strides 64, 128
+BN = partial(nn.BatchNorm2d, eps=0.001, momentum=0.03)  # torchvision SSDLite's settings
+INFERENCE_THREADS = 1
+DEFAULT_SCORE = 0.5  # detections below this score are not reported by `Detector`
+EVAL_SCORE = 0.01  # the model keeps low scores too, for precision-recall curves
+NMS_IOU = 0.5
+
+
+@dataclass(frozen=True)
+class ModelSpec:
+    """What the sidecar records: enough to rebuild the network and feed it."""
+
+    camera: DatasetCamera
+    input_size: tuple[int, int]  # (width, height)
+    grayscale: bool
+    classes: tuple[str, ...] = CLASSES
+    width_mult: float = WIDTH_MULT
+    anchor_sizes: tuple[float, ...] = ANCHOR_SIZES
+    extra: dict = field(default_factory=dict)  # training record: dataset, seed, metrics, commit
+
+    @classmethod
+    def for_camera(cls, camera: DatasetCamera) -> ModelSpec:
+        profile = PROFILES[camera]
+        return cls(camera, profile.input_size, profile.grayscale)
+
+    def to_json(self) -> dict:
+        return asdict(self)
+
+    @classmethod
+    def from_json(cls, data: dict) -> ModelSpec:
+        data = dict(data)
+        for key in ("input_size", "classes", "anchor_sizes"):
+            data[key] = tuple(data[key])
+        return cls(**data)
+
+
+class PixelBoxGenerator(DefaultBoxGenerator):
+    """SSD default boxes with sizes in pixels: level k has squares of s_k and sqrt(s_k s_k+1)
+    and s_k at each aspect ratio, centred on the map's cells."""
+
+    def __init__(self, sizes: tuple[float, ...], aspect_ratios: tuple[float, ...]):
+        super().__init__([list(aspect_ratios)] * (len(sizes) - 1))
+        wh = []
+        for k in range(len(sizes) - 1):
+            pairs = [(sizes[k], sizes[k]), ((sizes[k] * sizes[k + 1]) ** 0.5,) * 2]
+            for ratio in aspect_ratios:
+                pairs += [(sizes[k] * ratio**0.5, sizes[k] / ratio**0.5)]
+                pairs += [(sizes[k] / ratio**0.5, sizes[k] * ratio**0.5)]
+            wh.append(torch.tensor(pairs))
+        self.pixel_wh = wh
+
+    def forward(self, image_list: ImageList, feature_maps: list[Tensor]) -> list[Tensor]:
+        height, width = image_list.tensors.shape[-2:]
+        levels = []
+        for wh, fmap in zip(self.pixel_wh, feature_maps, strict=True):
+            rows, cols = fmap.shape[-2:]
+            ys = (torch.arange(rows, dtype=torch.float32) + 0.5) * (height / rows)
+            xs = (torch.arange(cols, dtype=torch.float32) + 0.5) * (width / cols)
+            cy, cx = torch.meshgrid(ys, xs, indexing="ij")
+            centres = torch.stack([cx, cy], dim=-1).reshape(-1, 1, 2)
+            half = wh.reshape(1, -1, 2) / 2.0
+            levels.append(torch.cat([centres - half, centres + half], dim=-1).reshape(-1, 4))
+        boxes = torch.cat(levels).to(feature_maps[0].device, feature_maps[0].dtype)
+        return [boxes] * len(image_list.image_sizes)
+
+
+class MobileNetFeatures(nn.Module):
+    """MobileNetV3 cut at the expansions before its stride-16 and stride-32 blocks (as SSDLite
+    does at C4), its last layer, and extra blocks: five maps, strides 8 to 128."""
+
+    def __init__(self, backbone: nn.Sequential):
+        super().__init__()
+        taps = [i for i, block in enumerate(backbone) if getattr(block, "_is_cn", False)][-2:]
+        stages, start, tail = [], 0, []
+        for tap in taps:
+            stages.append(nn.Sequential(*tail, *backbone[start:tap], backbone[tap].block[0]))
+            tail, start = [backbone[tap].block[1:]], tap + 1
+        stages.append(nn.Sequential(*tail, *backbone[start:]))
+        self.stages = nn.ModuleList(stages)
+        channels, extra = backbone[-1].out_channels, []
+        for out in EXTRA_CHANNELS:
+            extra.append(_extra_block(channels, out, BN))
+            channels = out
+        self.extra = nn.ModuleList(extra)
+        _normal_init(self.extra)
+
+    def forward(self, x: Tensor) -> dict[str, Tensor]:
+        out = []
+        for block in [*self.stages, *self.extra]:
+            x = block(x)
+            out.append(x)
+        return OrderedDict((str(i), v) for i, v in enumerate(out))
+
+
+def build_model(spec: ModelSpec, *, score_thresh: float = EVAL_SCORE) -> SSD:
+    """An untrained SSDLite detector for `spec` (no weights are ever downloaded)."""
+    backbone = mobilenet_v3_large(
+        weights=None, width_mult=spec.width_mult, reduced_tail=True, norm_layer=BN
+    )
+    _normal_init(backbone)
+    features = backbone.features
+    if spec.grayscale:
+        stem = features[0][0]
+        features[0][0] = nn.Conv2d(1, stem.out_channels, 3, stride=2, padding=1, bias=False)
+    extractor = MobileNetFeatures(features)
+    anchors = PixelBoxGenerator(spec.anchor_sizes, ASPECT_RATIOS)
+    width, height = spec.input_size
+    with torch.no_grad():
+        probe = extractor.eval()(torch.zeros(1, 1 if spec.grayscale else 3, height, width))
+    channels = [f.shape[1] for f in probe.values()]
+    extractor.train()
+    num_classes = len(spec.classes) + 1
+    mean_std = [0.5] * (1 if spec.grayscale else 3)  # [0, 1] -> [-1, 1], as SSDLite
+    model = SSD(
+        extractor,
+        anchors,
+        (width, height),
+        num_classes,
+        head=SSDLiteHead(channels, anchors.num_anchors_per_location(), num_classes, BN),
+        image_mean=mean_std,
+        image_std=mean_std,
+        score_thresh=score_thresh,
+        nms_thresh=NMS_IOU,
+        detections_per_img=100,
+        topk_candidates=200,
+        _skip_resize=True,  # training crops stay at their pixel scale
+    )
+    return model.to(memory_format=torch.channels_last)  # ~1.5x faster on CPU (measured)
+
+
+def save_weights(model: nn.Module, spec: ModelSpec, path: Path) -> Path:
+    """Write the state dict and its JSON sidecar (`<path>.json`)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    torch.save(model.state_dict(), path)
+    sidecar = path.with_suffix(".json")
+    sidecar.write_text(json.dumps(spec.to_json(), indent=2) + "\n")
+    return sidecar
+
+
+def resolve_weights(model: str | Path) -> Path:
+    """`wrist`, `spot` or a path to a .pt file; missing files are a one-line error."""
+    path = WEIGHTS_DIR / f"{model}.pt" if str(model) in PROFILES else Path(model)
+    if not path.is_file():
+        raise ConfigError(f"{path}: no detector weights here (run `make weights` to train them)")
+    if not path.with_suffix(".json").is_file():
+        raise ConfigError(f"{path.with_suffix('.json')}: the weights' JSON sidecar is missing")
+    return path
+
+
+def load_model(model: str | Path) -> tuple[SSD, ModelSpec]:
+    path = resolve_weights(model)
+    try:
+        spec = ModelSpec.from_json(json.loads(path.with_suffix(".json").read_text()))
+        net = build_model(spec)
+        net.load_state_dict(torch.load(path, map_location="cpu", weights_only=True))
+    except (OSError, ValueError, TypeError, KeyError, RuntimeError) as error:
+        raise ConfigError(f"{path}: cannot load detector weights: {error}") from None
+    return net.eval(), spec
+
+
+def boxes_to_raw(boxes: np.ndarray, rotation: int | None, raw_size: tuple[int, int]) -> np.ndarray:
+    """Map xyxy boxes from the upright image back to the raw one (raw_size = width, height)."""
+    if rotation is None or len(boxes) == 0:
+        return boxes
+    width, height = raw_size
+    x0, y0, x1, y1 = boxes.T
+    if rotation == cv2.ROTATE_90_CLOCKWISE:  # upright (x, y) = (H - y_raw, x_raw)
+        return np.stack([y0, height - x1, y1, height - x0], axis=1)
+    if rotation == cv2.ROTATE_90_COUNTERCLOCKWISE:  # upright (x, y) = (y_raw, W - x_raw)
+        return np.stack([width - y1, x0, width - y0, x1], axis=1)
+    raise ValueError(f"unsupported rotation code {rotation}")
+
+
+class Detector:
+    """A trained detector: images or camera frames in, `Detection`s in raw-image pixels out."""
+
+    def __init__(self, model: SSD, spec: ModelSpec, *, score_threshold: float = DEFAULT_SCORE):
+        self.model = model.eval()
+        self.model.score_thresh = score_threshold  # drop low scores before NMS: much faster
+        self.spec = spec
+        self.score_threshold = score_threshold
+
+    @classmethod
+    def load(cls, model: str | Path, *, score_threshold: float = DEFAULT_SCORE) -> Detector:
+        # One thread for inference: beside rendering and physics on a small CPU, torch's
+        # threads spin against the other work (measured on 2 loaded cores: 33 ms per wrist
+        # frame on one thread, 900 ms on two).
+        torch.set_num_threads(INFERENCE_THREADS)
+        net, spec = load_model(model)
+        return cls(net, spec, score_threshold=score_threshold)
+
+    @classmethod
+    def for_camera(cls, camera: str, **kwargs) -> Detector:
+        return cls.load(profile_of(camera), **kwargs)
+
+    def detect(self, frame: CameraFrame) -> list[Detection]:
+        """Detect in a camera frame; boxes in the frame's raw image pixels."""
+        return self.detect_raw(frame.image, frame.camera)
+
+    def detect_raw(self, image: np.ndarray, camera: str) -> list[Detection]:
+        """Detect in a camera's raw image: Spot's rolled images are turned upright first."""
+        rotation = PROFILES[profile_of(camera)].upright
+        upright = image if rotation is None else cv2.rotate(image, rotation)
+        found = self.detect_image(upright)
+        raw_size = (image.shape[1], image.shape[0])
+        boxes = boxes_to_raw(
+            np.array([d.box_xyxy for d in found]).reshape(-1, 4), rotation, raw_size
+        )
+        return [Detection(d.label, d.score, b) for d, b in zip(found, boxes, strict=True)]
+
+    def detect_image(self, image: np.ndarray) -> list[Detection]:
+        """Detect in an upright image (H x W x 3 RGB or H x W gray, uint8), any size: it is
+        resized to the model's input and the boxes scaled back."""
+        width, height = self.spec.input_size
+        if self.spec.grayscale and image.ndim == 3:
+            image = cv2.cvtColor(image, cv2.COLOR_RGB2GRAY)
+        elif not self.spec.grayscale and image.ndim == 2:
+            image = cv2.cvtColor(image, cv2.COLOR_GRAY2RGB)
+        small = cv2.resize(image, (width, height), interpolation=cv2.INTER_AREA)
+        tensor = torch.from_numpy(np.ascontiguousarray(small))
+        tensor = tensor[None] if tensor.ndim == 2 else tensor.permute(2, 0, 1)
+        with torch.inference_mode():
+            out = self.model([tensor.float() / 255.0])[0]
+        scale = np.array([image.shape[1] / width, image.shape[0] / height] * 2)
+        return [
+            Detection(self.spec.classes[int(label) - 1], float(score), box.numpy() * scale)
+            for box, score, label in zip(out["boxes"], out["scores"], out["labels"], strict=True)
+            if score >= self.score_threshold
+        ]

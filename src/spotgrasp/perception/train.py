@@ -1,0 +1,228 @@
+"""`train-detector`: train one detector from scratch on a VOC dataset, with warm-up and a cosine
+schedule, a full checkpoint every epoch (`resume`), per-epoch VOC mAP on the val split, and the
+best weights so far (by teddy_bear AP@0.5 on val: the bear is what the robot looks for) always on
+disk with their sidecar and training curve. What is evaluated and shipped is an exponential
+moving average of the weights: from scratch, the raw weights' val AP swings by +-0.2 from one
+epoch to the next (measured on the first shipped models), the average's much less."""
+
+from __future__ import annotations
+
+import json
+import logging
+import math
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import matplotlib
+import torch
+from torch import Tensor
+from torch.optim.swa_utils import AveragedModel
+from torch.utils.data import DataLoader
+
+from spotgrasp.config import ConfigError
+from spotgrasp.perception.data import (
+    PROFILES,
+    TARGET_CLASS,
+    DatasetCamera,
+    VocDetection,
+    collate,
+)
+from spotgrasp.perception.detector import ModelSpec, build_model, load_model, save_weights
+from spotgrasp.perception.engine import Progress, evaluate, train_one_epoch
+from spotgrasp.perception.presets import Preset, eval_transforms, train_transforms
+from spotgrasp.provenance import git_commit
+
+matplotlib.use("Agg")
+from matplotlib import pyplot as plt  # noqa: E402 - after choosing the headless backend
+
+log = logging.getLogger(__name__)
+
+# training crops (height, width): ~2/3 of the input's pixels, at the input's pixel scale
+CROP_SIZES: dict[DatasetCamera, tuple[int, int]] = {"wrist": (256, 384), "spot": (320, 256)}
+FINAL_LR_SHARE = 0.02  # the cosine schedule ends at 2 % of the peak learning rate
+EMA_DECAY = 0.997  # weight average with a half-life of ~230 steps (~3 epochs of 1350 images)
+EMA_RAMP = 10  # early steps weigh more: decay = min(EMA_DECAY, (1 + n) / (EMA_RAMP + n))
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    dataset: Path
+    camera: DatasetCamera
+    out: Path  # weights file (.pt); the JSON sidecar and the curve PNG go beside it
+    epochs: int = 10
+    batch_size: int = 16
+    lr: float = 3e-3  # AdamW peak
+    weight_decay: float = 1e-4
+    warmup_steps: int = 100
+    preset: Preset = "full"
+    seed: int = 0
+    workers: int = 0
+    threads: int | None = None
+    max_steps: int | None = None  # per epoch; for smoke tests
+    resume: bool = False
+    eval_only: bool = False
+    checkpoint_dir: Path = Path("runs/detector")  # git-ignored; one full checkpoint per model
+
+    @property
+    def checkpoint(self) -> Path:
+        return self.checkpoint_dir / f"{self.out.stem}.checkpoint.pt"
+
+
+def train_detector(
+    config: TrainConfig,
+    *,
+    progress: Progress | None = None,
+    on_epoch: Callable[[dict], None] | None = None,
+) -> dict:
+    """Train (or with `eval_only`, evaluate) a detector; returns a JSON-able summary."""
+    if config.threads:
+        torch.set_num_threads(config.threads)
+    torch.manual_seed(config.seed)
+    profile = PROFILES[config.camera]
+    val = VocDetection(
+        config.dataset, "val", grayscale=profile.grayscale, transforms=eval_transforms()
+    )
+    val_loader = DataLoader(val, batch_size=config.batch_size, collate_fn=collate)
+    if config.eval_only:
+        model, spec = load_model(config.out)
+        return {"weights": str(config.out), "val": evaluate(model, val_loader, spec.classes)}
+    train = VocDetection(
+        config.dataset,
+        "train",
+        grayscale=profile.grayscale,
+        transforms=train_transforms(
+            config.preset, crop_size=CROP_SIZES[config.camera], grayscale=profile.grayscale
+        ),
+    )
+    if len(train) < config.batch_size:
+        raise ConfigError(f"{config.dataset}: {len(train)} training images < batch size")
+    loader = DataLoader(
+        train,
+        batch_size=config.batch_size,
+        shuffle=True,
+        drop_last=True,
+        num_workers=config.workers,
+        collate_fn=collate,
+        generator=torch.Generator().manual_seed(config.seed),
+    )
+    steps_per_epoch = min(len(loader), config.max_steps or len(loader))
+    spec = ModelSpec.for_camera(config.camera)
+    model = build_model(spec)
+    optimizer = torch.optim.AdamW(model.parameters(), config.lr, weight_decay=config.weight_decay)
+    total = steps_per_epoch * config.epochs
+    scheduler = torch.optim.lr_scheduler.LambdaLR(
+        optimizer, lambda step: _lr_share(step, config.warmup_steps, total)
+    )
+    ema = AveragedModel(model, avg_fn=_ema_step, use_buffers=True)
+    config.out.parent.mkdir(parents=True, exist_ok=True)
+    config.checkpoint_dir.mkdir(parents=True, exist_ok=True)
+    history: list[dict] = []
+    start_epoch, best = 0, -1.0
+    if config.resume:
+        if not config.checkpoint.is_file():
+            raise ConfigError(f"{config.checkpoint}: no checkpoint to resume from")
+        state = torch.load(config.checkpoint, map_location="cpu", weights_only=True)
+        model.load_state_dict(state["model"])
+        ema.load_state_dict(state["ema"])
+        optimizer.load_state_dict(state["optimizer"])
+        scheduler.load_state_dict(state["scheduler"])
+        start_epoch, history = state["epoch"] + 1, json.loads(state["history"])
+        best = max((_score(h) for h in history), default=-1.0)
+        log.info("resumed from %s at epoch %d", config.checkpoint, start_epoch)
+        if start_epoch >= config.epochs:
+            raise ConfigError(f"{config.checkpoint}: already trained for {config.epochs} epochs")
+    for epoch in range(start_epoch, config.epochs):
+        started = time.perf_counter()
+        losses = train_one_epoch(
+            model,
+            optimizer,
+            loader,
+            scheduler,
+            ema=ema,
+            max_steps=config.max_steps,
+            progress=progress,
+        )
+        metrics = evaluate(ema.module, val_loader, spec.classes)
+        record = {
+            "epoch": epoch,
+            "losses": {k: round(v, 4) for k, v in losses.items()},
+            "val": metrics,
+            "lr": optimizer.param_groups[0]["lr"],
+            "wall_time_s": round(time.perf_counter() - started, 1),
+        }
+        history.append(record)
+        log.info("epoch %d: loss %.4f, val mAP@0.5 %s", epoch, losses["loss"], metrics["map50"])
+        torch.save(
+            {
+                "model": model.state_dict(),
+                "ema": ema.state_dict(),
+                "optimizer": optimizer.state_dict(),
+                "scheduler": scheduler.state_dict(),
+                "epoch": epoch,
+                "history": json.dumps(history),
+            },
+            config.checkpoint,
+        )
+        if _score(record) > best:
+            best = _score(record)
+            _save(ema.module, spec, config, history)
+        if on_epoch is not None:
+            on_epoch(record)
+    return {
+        "weights": str(config.out),
+        "sidecar": str(config.out.with_suffix(".json")),
+        "curve": str(config.out.with_suffix(".png")),
+        "best_val_teddy_ap50": best,
+        "history": history,
+    }
+
+
+def _score(record: dict) -> float:
+    """What picks the weights to keep: the target class's AP on the val split."""
+    return record["val"]["ap50"][TARGET_CLASS] or 0.0
+
+
+def _ema_step(average: Tensor, current: Tensor, count: Tensor | int) -> Tensor:
+    decay = min(EMA_DECAY, (1 + int(count)) / (EMA_RAMP + int(count)))
+    return decay * average + (1 - decay) * current
+
+
+def _lr_share(step: int, warmup: int, total: int) -> float:
+    """Linear warm-up, then cosine decay to FINAL_LR_SHARE of the peak."""
+    if step < warmup:
+        return (step + 1) / warmup
+    progress = min(1.0, (step - warmup) / max(1, total - warmup))
+    return FINAL_LR_SHARE + (1 - FINAL_LR_SHARE) * 0.5 * (1 + math.cos(math.pi * progress))
+
+
+def _save(model, spec: ModelSpec, config: TrainConfig, history: list[dict]) -> None:
+    """Weights, sidecar (classes, input size, data, seed, metrics, commit) and the curve PNG."""
+    dataset_info = config.dataset / "dataset.json"
+    extra = {
+        "dataset": str(config.dataset),
+        "dataset_info": json.loads(dataset_info.read_text()) if dataset_info.is_file() else None,
+        "train": {k: str(v) if isinstance(v, Path) else v for k, v in asdict(config).items()},
+        "best_epoch": max(history, key=_score)["epoch"],
+        "val_metrics": max(history, key=_score)["val"],
+        "train_wall_time_s": round(sum(h["wall_time_s"] for h in history), 1),
+        "commit": git_commit(),
+        "history": history,
+    }
+    save_weights(model, ModelSpec(**{**asdict(spec), "extra": extra}), config.out)
+    figure, (ax_loss, ax_map) = plt.subplots(1, 2, figsize=(9, 3.5))
+    epochs = [h["epoch"] for h in history]
+    for key in ("loss", "classification", "bbox_regression"):
+        ax_loss.plot(epochs, [h["losses"][key] for h in history], marker="o", label=key)
+    ax_loss.set(xlabel="epoch", ylabel="training loss", title=f"{spec.camera} detector")
+    ax_loss.legend()
+    ax_map.plot(epochs, [h["val"]["map50"] for h in history], marker="o", label="mAP@0.5")
+    ax_map.plot(
+        epochs, [h["val"]["ap50"]["teddy_bear"] for h in history], marker="s", label="teddy_bear"
+    )
+    ax_map.set(xlabel="epoch", ylabel="val AP@0.5", ylim=(0, 1))
+    ax_map.legend()
+    figure.tight_layout()
+    figure.savefig(config.out.with_suffix(".png"), dpi=100)
+    plt.close(figure)

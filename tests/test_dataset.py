@@ -1,0 +1,99 @@
+"""Synthetic VOC datasets: layout, boxes against the instance masks, determinism, upright Spot."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+
+from spotgrasp.config import ConfigError
+from spotgrasp.perception.data import (
+    CLASSES,
+    PROFILES,
+    SPLITS,
+    VocAnnotation,
+    VocDetection,
+    VocObject,
+    read_annotation,
+    read_split,
+    write_annotation,
+)
+from spotgrasp.perception.synth import generate_dataset
+
+BOX_TOLERANCE_PX = 1.5  # boxes are measured at full resolution, masks stored at input size
+
+
+@pytest.fixture(scope="module")
+def wrist_dataset(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("voc") / "wrist"
+    calls = []
+    generate_dataset(out, "wrist", 10, seed=3, progress=lambda i, n: calls.append((i, n)))
+    assert calls[-1] == (10, 10)
+    return out
+
+
+def test_layout_is_valid_voc(wrist_dataset: Path) -> None:
+    splits = {split: read_split(wrist_dataset, split) for split in SPLITS}
+    ids = sorted(p.stem for p in (wrist_dataset / "JPEGImages").glob("*.jpg"))
+    assert len(ids) == 10
+    assert sorted(sum(splits.values(), [])) == ids, "the splits partition the images"
+    width, height = PROFILES["wrist"].input_size
+    for image_id in ids:
+        image = cv2.imread(str(wrist_dataset / "JPEGImages" / f"{image_id}.jpg"))
+        ann = read_annotation(wrist_dataset / "Annotations" / f"{image_id}.xml")
+        assert image.shape == (height, width, 3) == (ann.height, ann.width, ann.depth)
+        assert (wrist_dataset / "SegmentationObject" / f"{image_id}.png").is_file()
+        for obj in ann.objects:
+            assert obj.name in CLASSES
+            x0, y0, x1, y1 = obj.box
+            assert 0 <= x0 < x1 <= width and 0 <= y0 < y1 <= height
+            assert obj.distance is not None and 0.2 < obj.distance < 9.0
+
+
+def test_boxes_match_the_masks(wrist_dataset: Path) -> None:
+    checked = 0
+    for xml in sorted((wrist_dataset / "Annotations").glob("*.xml")):
+        ann = read_annotation(xml)
+        mask = cv2.imread(str(wrist_dataset / "SegmentationObject" / f"{ann.image_id}.png"), 0)
+        for index, obj in enumerate(ann.objects, start=1):
+            ys, xs = np.nonzero(mask == index)
+            if len(xs) < 4:  # a sliver that vanished when the mask was resized
+                continue
+            from_mask = np.array([xs.min(), ys.min(), xs.max() + 1, ys.max() + 1])
+            assert np.abs(from_mask - np.array(obj.box)).max() <= BOX_TOLERANCE_PX, obj
+            checked += 1
+        assert mask.max() <= len(ann.objects)
+    assert checked >= 5, "the dataset should hold several labelled objects"
+
+
+def test_same_seed_same_dataset(tmp_path: Path) -> None:
+    for name in ("a", "b"):
+        generate_dataset(tmp_path / name, "spot", 2, seed=9)
+    for xml in (tmp_path / "a" / "Annotations").glob("*.xml"):
+        assert xml.read_text() == (tmp_path / "b" / "Annotations" / xml.name).read_text()
+
+
+def test_spot_images_are_grayscale_portrait(tmp_path: Path) -> None:
+    generate_dataset(tmp_path, "spot", 2, seed=4)
+    width, height = PROFILES["spot"].input_size
+    assert height > width, "Spot's 640 x 480 raw image turned upright is portrait"
+    for path in (tmp_path / "JPEGImages").glob("*.jpg"):
+        assert cv2.imread(str(path), cv2.IMREAD_UNCHANGED).shape == (height, width)
+
+
+def test_annotation_round_trip(tmp_path: Path) -> None:
+    ann = VocAnnotation(
+        "x", 64, 48, 3, (VocObject("duck", (2.0, 3.0, 20.0, 30.0), True, False, 1.25),), "wrist"
+    )
+    write_annotation(tmp_path / "x.xml", ann)
+    assert read_annotation(tmp_path / "x.xml") == ann
+
+
+def test_bad_dataset_is_a_config_error(tmp_path: Path) -> None:
+    with pytest.raises(ConfigError, match="not a VOC dataset"):
+        VocDetection(tmp_path, "train")
+    (tmp_path / "bad.xml").write_text("<annotation><size>")
+    with pytest.raises(ConfigError, match="not a readable VOC annotation"):
+        read_annotation(tmp_path / "bad.xml")

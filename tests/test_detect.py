@@ -1,0 +1,81 @@
+"""The shipped detectors on the configs/ scenes, and `detect`'s handling of bad input."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+
+from spotgrasp.config import ConfigError, load_scene
+from spotgrasp.perception.detect import detect_in_image, detect_in_scene
+
+REPO = Path(__file__).resolve().parents[1]
+MIN_IOU = 0.5
+
+
+def bear_iou(result: dict) -> float:
+    bear = next(t for t in result["truth"] if t["name"] == "bear")
+    return bear["best_iou"]
+
+
+@pytest.mark.parametrize(
+    ("scene", "camera"),
+    [("scene.yaml", "wrist"), ("spot_camera_teddy.yaml", "spot_left")],
+    ids=["wrist-3m", "spot-front-0.9m"],
+)
+def test_shipped_weights_find_the_bear_in_config_scenes(scene: str, camera: str) -> None:
+    result = detect_in_scene(load_scene(REPO / "configs" / scene), camera)
+    assert bear_iou(result) >= MIN_IOU, result
+    assert {"camera", "detections", "latency_ms", "truth"} <= set(result)
+
+
+def test_spot_front_camera_finds_the_bear_at_1_5_m(make_scene, tmp_path: Path) -> None:
+    # Spot's front-left camera (body (0.42, 0.04, 0.02), 0.46 m up) looks 33 deg right, 20 deg
+    # down (FACTS §2): a bear at (1.65, -0.75) is 1.5 m from it, near its optical axis.
+    scene = make_scene([{"name": "bear", "class": "teddy_bear", "x": 1.65, "y": -0.75}])
+    result = detect_in_scene(scene, "spot_left", out=tmp_path / "boxes.png")
+    assert bear_iou(result) >= MIN_IOU, result
+    assert cv2.imread(str(tmp_path / "boxes.png")).shape == (480, 640, 3)
+
+
+def test_image_file_gives_json_detections(tmp_path: Path) -> None:
+    image = REPO / "datasets" / "sample_wrist" / "JPEGImages"
+    result = detect_in_image(next(image.glob("*.jpg")), model="wrist")
+    for d in result["detections"]:
+        assert set(d) == {"label", "score", "bbox_xyxy"} and len(d["bbox_xyxy"]) == 4
+
+
+def test_bad_image_and_missing_weights_are_config_errors(tmp_path: Path) -> None:
+    fake = tmp_path / "photo.png"
+    fake.write_text("not an image")
+    with pytest.raises(ConfigError, match="not a readable image"):
+        detect_in_image(fake)
+    with pytest.raises(ConfigError, match="no such image file"):
+        detect_in_image(tmp_path / "missing.png")
+    with pytest.raises(ConfigError, match="no detector weights"):
+        detect_in_image(fake, model=tmp_path / "none.pt")
+    gray = np.zeros((10, 10), np.uint8)
+    cv2.imwrite(str(tmp_path / "ok.png"), gray)
+    with pytest.raises(ConfigError, match="--out"):
+        detect_in_image(tmp_path / "ok.png", out=tmp_path / "boxes.txt")
+
+
+@pytest.mark.parametrize(
+    "args",
+    [["--image", "no/such.png"], ["--image", "README.md"], ["--image", "x.png", "--model", "n.pt"]],
+    ids=["missing-image", "not-an-image", "missing-weights"],
+)
+def test_cli_bad_input_exits_2(args: list[str]) -> None:
+    result = subprocess.run(
+        [sys.executable, "-m", "spotgrasp", "detect", *args],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        cwd=REPO,
+    )
+    assert result.returncode == 2, result.stderr
+    assert len(result.stderr.strip().splitlines()) == 1 and "Traceback" not in result.stderr

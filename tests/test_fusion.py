@@ -1,0 +1,105 @@
+"""Fusion: measurements average down, outliers are gated out, and a consistent run of them
+restarts the track; a stale camera pose cannot move the estimate."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from spotgrasp.config import load_scene
+from spotgrasp.geometry import Pose
+from spotgrasp.perception.fusion import ObjectTrack
+from spotgrasp.perception.localise import Measurement, measure
+from spotgrasp.perception.oracle import box_from_mask
+from spotgrasp.sim.world import World
+
+CONFIGS = Path(__file__).resolve().parent.parent / "configs"
+
+
+def fake(position, *, sigma=0.01, systematic=0.003, time=0.0, camera="wrist") -> Measurement:
+    return Measurement(
+        camera=camera,
+        time=time,
+        label="teddy_bear",
+        box_xyxy=np.zeros(4),
+        position=np.asarray(position, dtype=float),
+        covariance=np.eye(3) * (sigma**2 + systematic**2),
+        systematic=np.eye(3) * systematic**2,
+        method="depth",
+        reason="depth",
+        origin=np.zeros(3),
+        range_m=1.0,
+        height_m=0.28,
+    )
+
+
+def test_fusion_averages_noise_but_keeps_the_repeating_error():
+    rng = np.random.default_rng(1)
+    truth = np.array([2.0, 0.5, 0.14])
+    track = ObjectTrack("teddy_bear")
+    for i in range(50):
+        assert track.update(fake(truth + rng.normal(0, 0.01, 3), time=0.2 * i))
+    assert np.linalg.norm(track.position - truth) < 0.006
+    std = np.sqrt(np.diag(track.covariance))
+    assert np.all(std < 0.005) and np.all(std > 0.003)  # the 3 mm repeating error stays
+
+
+def test_an_injected_outlier_is_rejected_and_does_not_move_the_estimate():
+    track = ObjectTrack("teddy_bear")
+    for i in range(5):
+        track.update(fake([2.0, 0.5, 0.14], time=0.2 * i))
+    before = track.position
+    assert not track.update(fake([2.3, 0.4, 0.14], time=1.0))
+    assert np.allclose(track.position, before) and track.rejected == 1
+
+
+def test_consistent_rejections_restart_the_track():
+    """A track begun on an outlier is replaced once three measurements agree elsewhere."""
+    track = ObjectTrack("teddy_bear")
+    track.update(fake([3.0, 0.0, 0.14]))
+    results = [track.update(fake([2.0, 0.5, 0.14], time=0.2 * i)) for i in range(1, 4)]
+    assert results == [False, False, True]
+    assert np.linalg.norm(track.position - [2.0, 0.5, 0.14]) < 1e-6
+    assert track.restarts == 1
+
+
+@pytest.fixture(scope="module")
+def spot_frames():
+    with World(load_scene(CONFIGS / "spot_camera_teddy.yaml")) as world:
+        frames = []
+        for _ in range(4):
+            frames.append(world.capture("spot_left", segmentation=True))
+            world.run(0.2)
+        box = box_from_mask(frames[0].image_segmentation, world.objects["bear"])
+        yield frames, box, world.object_pose("bear").position
+
+
+def test_a_stale_pose_measurement_cannot_make_the_estimate_jump(spot_frames):
+    """A frame stamped with the pose Spot had before it turned 0.15 rad is gated out."""
+    frames, box, truth = spot_frames
+    track = ObjectTrack("teddy_bear")
+    for frame in frames[:3]:
+        assert track.update(measure(frame, box, "teddy_bear"))
+    before = track.position
+    turn = Pose((0.0, 0.0, 0.0), Rotation.from_euler("z", 0.15).as_quat())
+    stale = dataclasses.replace(
+        frames[3], image_pose=turn @ frames[3].image_pose, depth_pose=turn @ frames[3].depth_pose
+    )
+    outlier = measure(stale, box, "teddy_bear")
+    assert np.linalg.norm(outlier.position - truth) > 0.1
+    assert not track.update(outlier)
+    assert np.allclose(track.position, before)
+    assert np.linalg.norm(track.position - truth) < 0.03
+
+
+def test_track_accumulates_object_points(spot_frames):
+    frames, box, _ = spot_frames
+    track = ObjectTrack("teddy_bear")
+    for frame in frames[:2]:
+        track.update(measure(frame, box, "teddy_bear"))
+    assert set(track.latest_points) == {"spot_left"}
+    assert len(track.points) >= len(track.latest_points["spot_left"]) * 0.5

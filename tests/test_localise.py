@@ -1,0 +1,147 @@
+"""The localiser against the scenes it sees: geometry round trips, accuracy on the shipped scenes,
+the floor-ray fallback, and the recording of measurements. Boxes are oracle boxes (masks)."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from spotgrasp.config import load_scene
+from spotgrasp.geometry import Intrinsics, Pose
+from spotgrasp.perception.localise import measure, registered_depth
+from spotgrasp.perception.oracle import ORACLE_BOXES, box_from_mask
+from spotgrasp.record import Recorder, measurement_path, recorded_entity_paths
+from spotgrasp.sim.cameras import CAMERAS
+from spotgrasp.sim.world import World
+from spotgrasp.tasks.localise import run_localise
+
+CONFIGS = Path(__file__).resolve().parent.parent / "configs"
+LENSES = [CAMERAS["wrist"].image, CAMERAS["wrist"].depth, CAMERAS["spot_left"].image]
+
+
+@pytest.mark.parametrize("lens", LENSES, ids=["wrist_colour", "wrist_depth", "spot_fisheye"])
+def test_back_projecting_a_projected_point_returns_it(lens: Intrinsics):
+    rng = np.random.default_rng(0)
+    points = np.column_stack([rng.uniform(-0.5, 0.5, (50, 2)), rng.uniform(0.3, 4.0, 50)])
+    pixels = lens.project(points)
+    assert np.allclose(lens.back_project(pixels, points[:, 2]), points, atol=1e-9)
+
+
+def test_registration_maps_a_depth_point_to_its_image_pixel():
+    """A point seen by the depth sensor lands on the image pixel the image sensor sees it at."""
+    spec = CAMERAS["wrist"]
+    image_pose = Pose.identity()
+    depth_pose = Pose((0.0275, 0.0096, 0.0), (0.0, 0.0, 0.0, 1.0))  # ~3 cm apart (FACTS §1)
+    target = np.array([0.2, -0.1, 2.0])  # in the image sensor's optical frame
+    pixel = spec.depth.project(depth_pose.inverse().apply(target))[0]
+    depth_mm = np.zeros((spec.depth.height, spec.depth.width), np.uint16)
+    col, row = np.floor(pixel).astype(int)
+    depth_mm[row, col] = round(depth_pose.inverse().apply(target)[2] * 1000)
+    frame = _synthetic_frame(spec, image_pose, depth_pose, depth_mm)
+    points, pixels, _ = registered_depth(frame)
+    assert len(points) == 1
+    expected = spec.image.project(target)[0]
+    # the depth pixel's centre is within half a depth pixel (3.6 colour px) of the target
+    assert np.linalg.norm(pixels[0] - expected) < 0.5 * spec.image.fx / spec.depth.fx * 1.5
+
+
+def _synthetic_frame(spec, image_pose, depth_pose, depth_mm):
+    from spotgrasp.sim.cameras import CameraFrame
+
+    return CameraFrame(
+        camera=spec.name,
+        time=0.0,
+        image=np.zeros((spec.image.height, spec.image.width, 3), np.uint8),
+        depth_mm=depth_mm,
+        image_intrinsics=spec.image,
+        depth_intrinsics=spec.depth,
+        image_pose=image_pose,
+        depth_pose=depth_pose,
+    )
+
+
+@pytest.fixture(scope="module")
+def spot_shot():
+    """Spot's front-left camera looking at the bear 1.2 m ahead (configs/spot_camera_teddy)."""
+    with World(load_scene(CONFIGS / "spot_camera_teddy.yaml")) as world:
+        frame = world.capture("spot_left", segmentation=True)
+        box = box_from_mask(frame.image_segmentation, world.objects["bear"])
+        yield world, frame, box, world.object_pose("bear").position
+
+
+@pytest.mark.parametrize(
+    ("scene", "camera"), [("scene.yaml", "wrist"), ("spot_camera_teddy.yaml", "spot_left")]
+)
+def test_estimate_within_3_cm_in_shipped_scenes(scene, camera):
+    """configs/scene.yaml: the bear 3 m ahead, realistic depth noise; spot_camera_teddy: 1.2 m."""
+    result = run_localise(
+        load_scene(CONFIGS / scene),
+        camera=camera,
+        frames=2,
+        recorder=Recorder.disabled(),
+        boxes=ORACLE_BOXES,
+    )
+    assert result["detector"] == "oracle boxes"
+    assert all(m["method"] == "depth" for m in result["measurements"])
+    assert result["error_m"] < 0.03
+    distance = np.linalg.norm(np.subtract(result["truth_odom"][:2], [0.0, 0.0]))
+    assert distance == pytest.approx(3.0 if camera == "wrist" else 1.2, abs=0.1)
+
+
+def test_depth_points_belong_to_the_object(spot_shot):
+    world, frame, box, truth = spot_shot
+    measurement = measure(frame, box, "teddy_bear")
+    low, high = (np.asarray(c) for c in world.sim.client.getAABB(world.objects["bear"]))
+    points = measurement.points_odom
+    inside = np.all((points > low - 0.01) & (points < high + 0.01), axis=1)
+    assert len(points) > 500 and inside.mean() > 0.97
+
+
+def test_a_box_with_no_depth_falls_back_to_the_floor_ray(spot_shot):
+    _, frame, box, truth = spot_shot
+    with_depth = measure(frame, box, "teddy_bear")
+    blind = dataclasses.replace(frame, depth_mm=np.zeros_like(frame.depth_mm))
+    fallback = measure(blind, box, "teddy_bear")
+    assert with_depth.method == "depth"
+    assert fallback.method == "floor_ray" and "no usable depth" in fallback.reason
+    assert len(fallback.points_odom) == 0
+    assert np.linalg.norm(fallback.position - truth) < 0.08
+    assert np.trace(fallback.covariance) > 3 * np.trace(with_depth.covariance)
+
+
+def test_an_object_beside_the_depth_view_uses_the_floor_ray(make_scene):
+    """Spot's depth image is narrower than its grayscale image (FACTS §2)."""
+    with World(make_scene([{"name": "bear", "class": "teddy_bear", "x": 1.1, "y": -0.01}])) as w:
+        frame = w.capture("spot_left", segmentation=True)
+        box = box_from_mask(frame.image_segmentation, w.objects["bear"])
+        measurement = measure(frame, box, "teddy_bear")
+        truth = w.object_pose("bear").position
+    assert measurement.method == "floor_ray"
+    assert measurement.reason == "box outside the depth sensor's view"
+    assert np.linalg.norm(measurement.position - truth) < 0.08
+
+
+def test_a_box_cut_off_by_the_image_border_gives_no_measurement(spot_shot):
+    _, frame, box, _ = spot_shot
+    cut = box.copy()
+    cut[3] = frame.image_intrinsics.height
+    assert measure(frame, cut, "teddy_bear") is None
+
+
+def test_recording_shows_rays_points_and_estimate(tmp_path):
+    path = tmp_path / "localise.rrd"
+    with Recorder.to_file(path) as recorder:
+        run_localise(
+            load_scene(CONFIGS / "spot_camera_teddy.yaml"),
+            camera="spot_left",
+            frames=1,
+            recorder=recorder,
+            boxes=ORACLE_BOXES,
+        )
+    entities = recorded_entity_paths(path)
+    base = measurement_path("bear", "spot_left")
+    assert {f"{base}/ray", f"{base}/points", "world/estimates/bear"} <= entities
+    assert "world/cameras/spot_left/detections" in entities

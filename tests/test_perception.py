@@ -1,0 +1,151 @@
+"""Detector building blocks: VOC metrics, box mapping, anchors, augmentation, training steps."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+import torch
+from torch.utils.data import DataLoader
+
+from spotgrasp.config import ConfigError
+from spotgrasp.perception.data import PROFILES, VocDetection, collate
+from spotgrasp.perception.detector import Detector, ModelSpec, boxes_to_raw, build_model
+from spotgrasp.perception.evaluate import benchmark_detector, write_detection_report
+from spotgrasp.perception.metrics import iou_matrix, match, voc_ap
+from spotgrasp.perception.presets import train_transforms
+from spotgrasp.perception.train import CROP_SIZES, TrainConfig, train_detector
+from spotgrasp.sim.world import World
+
+SAMPLES = Path(__file__).resolve().parents[1] / "datasets"
+
+
+def test_iou_and_ap_by_hand() -> None:
+    assert iou_matrix([[0, 0, 2, 2]], [[1, 1, 3, 3]])[0, 0] == pytest.approx(1 / 7)
+    # two positives; detections: hit, miss, hit -> precision 1, 1/2, 2/3 at recall 1/2, 1/2, 1
+    assert voc_ap(np.array([0.5, 0.5, 1.0]), np.array([1.0, 0.5, 2 / 3])) == pytest.approx(
+        0.5 * 1.0 + 0.5 * 2 / 3
+    )
+
+
+def test_match_ignores_difficult_and_duplicates() -> None:
+    gt = np.array([[0, 0, 10, 10], [20, 20, 30, 30]], float)
+    boxes = np.array([[0, 0, 10, 10], [0, 0, 10, 11], [20, 20, 30, 30]], float)
+    result = match(boxes, np.array([0.9, 0.8, 0.7]), gt, np.array([False, True]))
+    assert result.true_positive.tolist() == [True, False, False]  # a duplicate is a miss
+    assert result.ignored.tolist() == [False, False, True]  # found a difficult one: no count
+    assert result.positives == 1 and result.hit_score.tolist() == [0.9, -1.0]
+
+
+@pytest.mark.parametrize("rotation", [cv2.ROTATE_90_CLOCKWISE, cv2.ROTATE_90_COUNTERCLOCKWISE])
+def test_boxes_map_back_to_the_raw_image(rotation: int) -> None:
+    raw = np.zeros((48, 64), np.uint8)
+    raw[5:12, 40:60] = 1
+    ys, xs = np.nonzero(cv2.rotate(raw, rotation))
+    upright_box = np.array([[xs.min(), ys.min(), xs.max() + 1, ys.max() + 1]], float)
+    assert boxes_to_raw(upright_box, rotation, (64, 48)).tolist() == [[40, 5, 60, 12]]
+
+
+def test_spot_images_turned_upright_stand_the_bear_up(make_scene) -> None:
+    """A sitting bear is taller than wide; Spot's rolled raw image shows it lying on its side."""
+    scene = make_scene([{"name": "bear", "class": "teddy_bear", "x": 1.5, "y": -0.6}])
+    with World(scene) as world:
+        frame = world.capture("spot_left", segmentation=True)
+        mask = (frame.image_segmentation == world.objects["bear"]).astype(np.uint8)
+    for image, tall in ((mask, False), (cv2.rotate(mask, PROFILES["spot"].upright), True)):
+        ys, xs = np.nonzero(image)
+        assert (np.ptp(ys) > np.ptp(xs)) == tall
+
+
+@pytest.mark.parametrize("camera", ["wrist", "spot"])
+def test_model_runs_at_its_input_size(camera: str) -> None:
+    spec = ModelSpec.for_camera(camera)
+    model = build_model(spec).eval()
+    width, height = spec.input_size
+    channels = 1 if spec.grayscale else 3
+    with torch.inference_mode():
+        out = model([torch.rand(channels, height, width)])[0]
+    assert set(out) == {"boxes", "scores", "labels"}
+    anchors = model.anchor_generator.pixel_wh[0]
+    assert anchors[0, 0] == anchors[0, 1], "the first anchor is square in pixels"
+
+
+def test_full_preset_keeps_boxes_and_labels_together() -> None:
+    torch.manual_seed(0)
+    data = VocDetection(
+        SAMPLES / "sample_wrist",
+        "train",
+        transforms=train_transforms("full", crop_size=CROP_SIZES["wrist"], grayscale=False),
+    )
+    for i in range(len(data)):
+        image, target = data[i]
+        assert image.shape[1:] == CROP_SIZES["wrist"] and image.dtype == torch.float32
+        n = len(target["boxes"])
+        assert len(target["labels"]) == len(target["difficult"]) == len(target["distance"]) == n
+        boxes = target["boxes"]
+        assert bool((boxes[:, 2:] > boxes[:, :2]).all())
+        assert bool((boxes[:, 2] <= image.shape[2]).all() and (boxes[:, 3] <= image.shape[1]).all())
+
+
+@pytest.mark.parametrize("camera", ["wrist", "spot"])
+def test_two_training_steps_lower_the_loss(camera: str) -> None:
+    torch.manual_seed(0)
+    profile = PROFILES[camera]
+    data = VocDetection(SAMPLES / f"sample_{camera}", "train", grayscale=profile.grayscale)
+    images, targets = next(iter(DataLoader(data, batch_size=4, collate_fn=collate)))
+    images = [i.float() / 255 for i in images]
+    targets = [{k: t[k] for k in ("boxes", "labels")} for t in targets]
+    model = build_model(ModelSpec.for_camera(camera)).train()
+    optimizer = torch.optim.AdamW(model.parameters(), lr=1e-3)
+
+    def loss() -> torch.Tensor:
+        return sum(model(images, targets).values())
+
+    with torch.no_grad():
+        before = loss().item()
+    for _ in range(2):
+        optimizer.zero_grad()
+        loss().backward()
+        optimizer.step()
+    with torch.no_grad():
+        assert loss().item() < before
+
+
+def test_train_writes_weights_that_load_and_resume(tmp_path: Path) -> None:
+    out = tmp_path / "wrist.pt"
+    config = TrainConfig(
+        SAMPLES / "sample_wrist",
+        "wrist",
+        out,
+        epochs=1,
+        batch_size=4,
+        max_steps=1,
+        warmup_steps=1,
+        checkpoint_dir=tmp_path,
+    )
+    summary = train_detector(config)
+    assert out.is_file() and out.with_suffix(".png").is_file()
+    sidecar = json.loads(out.with_suffix(".json").read_text())
+    assert sidecar["classes"] == ["teddy_bear", "duck", "mug", "box"]
+    assert sidecar["input_size"] == [512, 288] and "val_metrics" in sidecar["extra"]
+    assert len(summary["history"]) == 1
+    detector = Detector.load(out)  # weights_only=True
+    assert isinstance(detector.detect_image(np.zeros((720, 1280, 3), np.uint8)), list)
+    resumed = train_detector(TrainConfig(**{**config.__dict__, "epochs": 2, "resume": True}))
+    assert [h["epoch"] for h in resumed["history"]] == [0, 1]
+    with pytest.raises(ConfigError, match="already trained"):
+        train_detector(TrainConfig(**{**config.__dict__, "epochs": 2, "resume": True}))
+
+
+def test_detection_bench_reports_recall_by_distance_and_speed(tmp_path: Path) -> None:
+    result = benchmark_detector("wrist", SAMPLES / "sample_wrist", split="train")
+    assert result["images"] == 12 and result["latency"]["frames"] >= 100
+    table = result["recall_by_distance"]
+    assert sum(row["bears"] for row in table) == result["teddy_bear_instances"] > 0
+    assert all(0.0 <= row["recall"] <= 1.0 for row in table)
+    files = write_detection_report([result], tmp_path)
+    assert [f.name for f in files] == ["detection.json", "detection.md", "detection.png"]
+    assert "| wrist | 12 |" in files[1].read_text()
