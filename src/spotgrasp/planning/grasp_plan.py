@@ -85,23 +85,11 @@ class GraspPlanner:
         time_limit: float = PLAN_TIME,
     ) -> GraspPlan | PlanFailure:
         started = time.perf_counter()
-        self.scene.set_base(base)
-        self.set_object(estimate)
+        candidates, feasible = self.feasible(estimate, base=base, q_now=q_now, generator=generator)
         free = self.scene.collision_fn()
-        touching = self.scene.collision_fn(touch_object=True)
-        candidates = GENERATORS[generator](estimate, np.array([base.x, base.y]))
-        feasible = []
-        for candidate in candidates:
-            lines = self._lines(candidate, base, q_now, free, touching)
-            if lines is not None:
-                score = ik.joint_distance(lines[0][0], q_now) + TILT_PENALTY * candidate.tilt
-                feasible.append((score, candidate, *lines))
-                if len(feasible) >= FEASIBLE_ENOUGH or generator == "spherical":
-                    break  # the report's pipeline takes the first feasible candidate
         if not feasible:
             return PlanFailure("unreachable", time.perf_counter() - started, candidates)
-        feasible.sort(key=lambda item: item[0])
-        for _, candidate, approach, lift in feasible:
+        for candidate, approach, lift in feasible:
             left = time_limit - (time.perf_counter() - started)
             path = motion.plan(q_now, approach[0], free, self.limits, max(left, 0.05))
             if path is None:
@@ -119,6 +107,38 @@ class GraspPlanner:
                 ee_path=self._ee_path(base, [transit.positions, approach, lift]),
             )
         return PlanFailure("planning_failed", time.perf_counter() - started, candidates)
+
+    def prepare(self, estimate: ObjectEstimate, base: SE2):
+        """Put the planning scene where Spot and the object are believed to be; returns the
+        free-space validity function."""
+        self.scene.set_base(base)
+        self.set_object(estimate)
+        return self.scene.collision_fn()
+
+    def feasible(
+        self,
+        estimate: ObjectEstimate,
+        *,
+        base: SE2,
+        q_now: np.ndarray,
+        generator: str = "pose_aware",
+        enough: int = FEASIBLE_ENOUGH,
+    ) -> tuple[list[GraspCandidate], list[tuple[GraspCandidate, np.ndarray, np.ndarray]]]:
+        """All candidates, and up to `enough` the arm can do from `base` as (candidate, approach
+        line, lift line), least arm motion first. The planning scene is left at `base`."""
+        free = self.prepare(estimate, base)
+        touching = self.scene.collision_fn(touch_object=True)
+        candidates = GENERATORS[generator](estimate, np.array([base.x, base.y]))
+        scored = []
+        for candidate in candidates:
+            lines = self._lines(candidate, base, q_now, free, touching)
+            if lines is not None:
+                score = ik.joint_distance(lines[0][0], q_now) + TILT_PENALTY * candidate.tilt
+                scored.append((score, candidate, *lines))
+                if len(scored) >= enough or generator == "spherical":
+                    break  # the report's pipeline takes the first feasible candidate
+        scored.sort(key=lambda item: item[0])
+        return candidates, [item[1:] for item in scored]
 
     def _lines(self, candidate, base, q_now, free, touching):
         """IK at the pre-grasp, then the straight approach and lift; None if any part fails."""

@@ -35,6 +35,14 @@ class ObjectEstimate:
     covariance: np.ndarray  # 3x3
     points: np.ndarray  # N x 3 foreground depth points
 
+    def merged(self, other: ObjectEstimate) -> ObjectEstimate:
+        """Both views of one object: the information-weighted centre and all the points, so a
+        view that sees only part of it (too close, or from one side) cannot shrink its shape."""
+        info_a, info_b = np.linalg.inv(self.covariance), np.linalg.inv(other.covariance)
+        covariance = np.linalg.inv(info_a + info_b)
+        position = covariance @ (info_a @ self.position + info_b @ other.position)
+        return ObjectEstimate(position, covariance, np.vstack([self.points, other.points]))
+
 
 @dataclass(frozen=True)
 class Footprint:

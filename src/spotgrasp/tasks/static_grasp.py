@@ -24,11 +24,12 @@ from spotgrasp.planning import ik
 from spotgrasp.planning.grasp_plan import GraspPlan, GraspPlanner, PlanFailure
 from spotgrasp.planning.grasps import ObjectEstimate
 from spotgrasp.record import Recorder
+from spotgrasp.sim.cameras import CAMERA_NAMES
 from spotgrasp.sim.kinematics import load_arm_chain
-from spotgrasp.sim.robot import ArmTrajectory
+from spotgrasp.sim.robot import LOOK_NEAR_POSE, LOOK_POSE, ArmTrajectory
 from spotgrasp.sim.world import World
+from spotgrasp.tasks.execution import Executor
 from spotgrasp.tasks.outcome import HOLD_SUCCESS, LiftWatch
-from spotgrasp.tasks.run_log import RunLogger
 
 log = logging.getLogger(__name__)
 
@@ -36,12 +37,12 @@ Perceiver = Callable[[World], ObjectEstimate | str]
 
 GRIP_FORCE = 40.0  # N: sinks the pads ~1 cm into the plush; 100 N pops rigid hulls out (FACTS §3)
 CLOSE_TIME = 1.0  # s for the fingers to close (0.085 m at 0.15 m/s takes 0.57 s, FACTS §1)
-SETTLE = 0.3  # s after each arm move for the tracking to settle
 HOLD_MAX = 2.5  # s of holding at most while waiting for the 1 s hold
 MISSED_OPENING = 0.01  # m: fingers closer than this hold nothing (the robot's own sensing)
-COLLISION_ERROR = 0.2  # rad of tracking error: something blocks the arm
-LOG_EVERY = 12  # physics steps between logged poses (20 Hz at 240 Hz physics)
 MAX_ATTEMPTS = 3
+# Where the wrist camera looks when perception fails: the near view first (the grasp region,
+# 0.6-1.2 m ahead), then the far one.
+LOOK_AROUND = (LOOK_NEAR_POSE, LOOK_POSE)
 RETRIED = (
     "not_detected",
     "no_depth",
@@ -86,6 +87,7 @@ class StaticGrasp:
         perceiver: Perceiver,
         *,
         recorder: Recorder,
+        executor: Executor | None = None,
         generator: str = "pose_aware",
         max_attempts: int = MAX_ATTEMPTS,
         grip_force: float = GRIP_FORCE,
@@ -93,7 +95,7 @@ class StaticGrasp:
         self.world = world
         self.perceiver = perceiver
         self.recorder = recorder
-        self.run_log = RunLogger(world, recorder)
+        self.executor = executor or Executor(world, recorder)
         self.generator = generator
         self.max_attempts = max_attempts
         self.grip_force = grip_force
@@ -105,9 +107,9 @@ class StaticGrasp:
     def close(self) -> None:
         self.planner.close()
 
-    def run(self) -> StaticGraspResult:
-        self.run_log.log_setup(cameras=("wrist", "spot_left", "spot_right"))
-        first_seen: float | None = None
+    def run(self, *, first_seen: float | None = None) -> StaticGraspResult:
+        """Grasp from where Spot stands; `first_seen` is when the target was first detected,
+        if earlier than this (the clock of grasp_time_s starts there)."""
         failure: str | None = None
         planning_time = None
         height = 0.0
@@ -117,7 +119,7 @@ class StaticGrasp:
             estimate = self.perceiver(self.world)
             if isinstance(estimate, str):
                 failure = estimate
-                self._wait(SETTLE)
+                self.executor.move_arm_to(LOOK_AROUND[(attempts - 1) % len(LOOK_AROUND)])
                 continue
             first_seen = self.world.time if first_seen is None else first_seen
             self.recorder.log_estimate(
@@ -137,7 +139,7 @@ class StaticGrasp:
                 continue
             self.recorder.log_grasp(plan.candidate.pose)
             self.recorder.log_ee_path(plan.ee_path)
-            failure, height, retry = self._execute(plan)
+            failure, height, retry = self._execute(plan, estimate)
             if failure is None:
                 return self._result(True, None, first_seen, height, attempts, planning_time)
             if not retry or failure not in RETRIED:
@@ -158,26 +160,26 @@ class StaticGrasp:
         )
 
     # --- execution ------------------------------------------------------------------------
-    def _execute(self, plan: GraspPlan) -> tuple[str | None, float, bool]:
+    def _execute(self, plan: GraspPlan, estimate: ObjectEstimate) -> tuple[str | None, float, bool]:
         """Reach, close, lift and hold: the failure reason (None on success), the lift height,
         and whether the robot, by its own sensing, sees a reason to try again."""
         robot = self.world.robot
         robot.open_gripper()
-        if not self._track(plan.transit):
+        if not self.executor.track(plan.transit):
             self._back_off(plan)
             return "collision", 0.0, True
-        plan = self._refine(plan)
-        if not self._track(plan.approach):
+        plan = self._refine(plan, estimate)
+        if not self.executor.track(plan.approach):
             self._back_off(plan)
             return "collision", 0.0, True
         robot.close_gripper(self.grip_force)
-        self._wait(CLOSE_TIME)
+        self.executor.wait(CLOSE_TIME)
         watch = LiftWatch.start(self.world, self.target)
-        self._track(plan.lift, watch=watch, check_collision=False)
+        self.executor.track(plan.lift, watch=watch, check_collision=False)
         self._lifted_at = self.world.time
         end = self.world.time + HOLD_MAX
         while self.world.time < end and watch.held_for < HOLD_SUCCESS:
-            self._step(watch)
+            self.executor.step(watch)
         height = watch.height()
         # The robot decides by its own sensing whether to try again; the reason is scored by
         # physics either way.
@@ -187,16 +189,18 @@ class StaticGrasp:
         self._back_off(plan)
         return reason, height, True
 
-    def _refine(self, plan: GraspPlan) -> GraspPlan:
+    def _refine(self, plan: GraspPlan, first: ObjectEstimate) -> GraspPlan:
         """Look again from the pre-grasp, where the wrist camera sees the object from above.
 
         Spot's body cameras see only the object's front, which biases its centre towards them by
         up to half its depth; from above both sides of the part to grasp are in view (the real
-        Spot Arm's gaze step does the same). A failed look or plan keeps the first plan.
+        Spot Arm's gaze step does the same). The views are merged: from this close the camera
+        may see only part of the object. A failed look or plan keeps the first plan.
         """
-        estimate = self.perceiver(self.world)
-        if isinstance(estimate, str):
+        view = self.perceiver(self.world)
+        if isinstance(view, str):
             return plan
+        estimate = first.merged(view)
         self.recorder.log_estimate(
             self.target, position=estimate.position, covariance=estimate.covariance
         )
@@ -207,7 +211,7 @@ class StaticGrasp:
             q_now=self.world.robot.arm_positions(),
             generator=self.generator,
         )
-        if isinstance(refined, PlanFailure) or not self._track(refined.transit):
+        if isinstance(refined, PlanFailure) or not self.executor.track(refined.transit):
             return plan
         self.recorder.log_grasp(refined.candidate.pose)
         # keep the first transit's start: a retry backs off to where the run began
@@ -218,42 +222,8 @@ class StaticGrasp:
     def _back_off(self, plan: GraspPlan) -> None:
         """Open and return to the start of the transit, so a retry starts from a known pose."""
         self.world.robot.open_gripper()
-        self._wait(CLOSE_TIME)
-        self.world.robot.move_arm_to(plan.transit.positions[0])
-        while not self.world.robot.arm_done():
-            self._step()
-        self._wait(SETTLE)
-
-    def _track(
-        self,
-        trajectory: ArmTrajectory,
-        *,
-        watch: LiftWatch | None = None,
-        check_collision: bool = True,
-    ) -> bool:
-        """Follow a trajectory; False if the arm falls far behind (it is blocked)."""
-        robot = self.world.robot
-        robot.command_arm(trajectory)
-        started = self.world.time
-        while not robot.arm_done():
-            self._step(watch)
-            wanted, _ = trajectory.sample(self.world.time - started)
-            if check_collision and np.max(np.abs(robot.arm_positions() - wanted)) > COLLISION_ERROR:
-                return False
-        self._wait(SETTLE, watch)
-        return True
-
-    def _wait(self, seconds: float, watch: LiftWatch | None = None) -> None:
-        end = self.world.time + seconds
-        while self.world.time < end:
-            self._step(watch)
-
-    def _step(self, watch: LiftWatch | None = None) -> None:
-        if self.world.sim.steps % LOG_EVERY == 0:
-            self.run_log.log_step()
-        self.world.step()
-        if watch is not None:
-            watch.update()
+        self.executor.wait(CLOSE_TIME)
+        self.executor.move_arm_to(plan.transit.positions[0])
 
 
 def run_static_grasp(
@@ -269,6 +239,7 @@ def run_static_grasp(
         task = StaticGrasp(
             world, perceiver, recorder=recorder, generator=generator, max_attempts=max_attempts
         )
+        task.executor.run_log.log_setup(cameras=CAMERA_NAMES)
         try:
             return task.run()
         finally:

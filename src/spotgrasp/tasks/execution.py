@@ -1,0 +1,64 @@
+"""Running the robot through time: every physics step goes through here, so that the run's
+poses are logged at one rate and tasks share one way to follow arm trajectories."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from spotgrasp.record import Recorder
+from spotgrasp.sim.robot import ArmTrajectory
+from spotgrasp.sim.world import World
+from spotgrasp.tasks.outcome import LiftWatch
+from spotgrasp.tasks.run_log import RunLogger
+
+SETTLE = 0.3  # s after each arm move for the tracking to settle
+COLLISION_ERROR = 0.2  # rad of tracking error: something blocks the arm
+LOG_EVERY = 12  # physics steps between logged poses (20 Hz at 240 Hz physics)
+
+
+class Executor:
+    """Steps one world, logging the robot and objects; follows and waits for arm motions."""
+
+    def __init__(self, world: World, recorder: Recorder):
+        self.world = world
+        self.recorder = recorder
+        self.run_log = RunLogger(world, recorder)
+
+    def step(self, watch: LiftWatch | None = None) -> None:
+        if self.world.sim.steps % LOG_EVERY == 0:
+            self.run_log.log_step()
+        self.world.step()
+        if watch is not None:
+            watch.update()
+
+    def wait(self, seconds: float, watch: LiftWatch | None = None) -> None:
+        end = self.world.time + seconds
+        while self.world.time < end:
+            self.step(watch)
+
+    def track(
+        self,
+        trajectory: ArmTrajectory,
+        *,
+        watch: LiftWatch | None = None,
+        check_collision: bool = True,
+        settle: float = SETTLE,
+    ) -> bool:
+        """Follow a trajectory; False if the arm falls far behind (it is blocked)."""
+        robot = self.world.robot
+        robot.command_arm(trajectory)
+        started = self.world.time
+        while not robot.arm_done():
+            self.step(watch)
+            wanted, _ = trajectory.sample(self.world.time - started)
+            if check_collision and np.max(np.abs(robot.arm_positions() - wanted)) > COLLISION_ERROR:
+                return False
+        self.wait(settle, watch)
+        return True
+
+    def move_arm_to(self, q: np.ndarray | tuple[float, ...]) -> None:
+        """A smooth joint move (no planning: between known free poses), then settle."""
+        self.world.robot.move_arm_to(q)
+        while not self.world.robot.arm_done():
+            self.step()
+        self.wait(SETTLE)
