@@ -1,5 +1,5 @@
-# spotgrasp: `make install` sets everything up, `make test` runs the tests, `make demo` runs the
-# default scene and records it, `make bench` measures.
+# spotgrasp: `make install` sets everything up, `make test` runs the tests, `make demo` grasps
+# the bear of the default scene on the move and records it, `make bench` measures.
 PYTHON ?= python3.11
 VENV ?= .venv
 BIN := $(VENV)/bin
@@ -17,10 +17,11 @@ test: install
 	$(BIN)/python -m pytest -q
 
 demo: install
-	$(BIN)/spotgrasp scene --scene configs/scene.yaml --duration 6 --record runs/demo.rrd
+	$(BIN)/spotgrasp grasp-dynamic --scene configs/scene.yaml --strategy continuous --record runs/demo.rrd
 
+# The standard dynamic-grasp benchmark: 200 scenes x 3 strategies (about an hour on 2 cores).
 bench: install
-	$(BIN)/spotgrasp bench sim --out bench/results
+	$(BIN)/spotgrasp bench --scenes 200 --seed 0 --workers 2 --out bench/results
 
 lint: install
 	$(BIN)/ruff check src tests
@@ -32,3 +33,19 @@ format: install
 
 clean:
 	rm -rf $(VENV) .pytest_cache .ruff_cache src/*.egg-info
+
+# `make weights` reproduces weights/{wrist,spot}.{pt,json,png} and the held-out test sets of the
+# detection benchmark (issue 3), reusing any dataset already generated. Each model trains on one
+# cosine schedule, then resumes on a longer one (a warm restart); the commands and their wall
+# times are in datasets/README.md.
+.PHONY: weights
+weights: install
+	test -f datasets/wrist/dataset.json || nice -n 19 $(BIN)/spotgrasp dataset generate --camera wrist --images 1500 --seed 1 --out datasets/wrist
+	test -f datasets/spot/dataset.json || nice -n 19 $(BIN)/spotgrasp dataset generate --camera spot --images 1500 --seed 2 --out datasets/spot
+	test -f datasets/wrist_test/dataset.json || nice -n 19 $(BIN)/spotgrasp dataset generate --camera wrist --images 400 --seed 1001 --test-only --out datasets/wrist_test
+	test -f datasets/spot_test/dataset.json || nice -n 19 $(BIN)/spotgrasp dataset generate --camera spot --images 400 --seed 1002 --test-only --out datasets/spot_test
+	nice -n 19 $(BIN)/spotgrasp train-detector --dataset datasets/wrist --camera wrist --out weights/wrist.pt --epochs 14 --threads 1 --force
+	nice -n 19 $(BIN)/spotgrasp train-detector --dataset datasets/wrist --camera wrist --out weights/wrist.pt --epochs 22 --threads 1 --resume
+	nice -n 19 $(BIN)/spotgrasp train-detector --dataset datasets/spot --camera spot --out weights/spot.pt --epochs 18 --threads 1 --force
+	nice -n 19 $(BIN)/spotgrasp train-detector --dataset datasets/spot --camera spot --out weights/spot.pt --epochs 30 --threads 1 --resume
+	nice -n 19 $(BIN)/spotgrasp bench detection --wrist datasets/wrist_test --spot datasets/spot_test --out bench/results

@@ -93,3 +93,74 @@ def test_an_existing_recording_is_replaced_only_by_a_finished_one(tmp_path):
     result = spotgrasp("scene", "--scene", "missing.yaml", "--record", str(rrd))
     assert result.returncode == 2
     assert rrd.read_bytes() == b"the user's earlier recording"
+
+
+@pytest.mark.parametrize(
+    ("command", "args", "message"),
+    [
+        ("localise", ["--camera", "nose"], "--camera"),
+        ("plan", ["--generator", "magic"], "--generator"),
+        ("grasp-static", ["--generator", "magic"], "--generator"),
+        ("grasp-dynamic", ["--strategy", "teleport"], "--strategy"),
+    ],
+)
+def test_bad_options_exit_2(command, args, message):
+    result = spotgrasp(command, "--scene", str(DEFAULT_SCENE), *args)
+    assert result.returncode == 2, result.stderr
+    assert message in result.stderr and "Traceback" not in result.stderr
+
+
+def test_grasp_static_json_lifts_the_bear_in_near_teddy(tmp_path):
+    """The whole stationary grasp from the command line: trained detectors, physics judge."""
+    rrd = tmp_path / "grasp.rrd"
+    scene = REPO / "configs" / "near_teddy.yaml"
+    result = spotgrasp("grasp-static", "--scene", str(scene), "--json", "--record", str(rrd))
+    assert result.returncode == 0, result.stderr
+    report = json.loads(result.stdout)
+    assert report["success"], report
+    assert report["lift_height_m"] >= 0.10
+    assert report["strategy"] == "static" and report["recording"] == str(rrd)
+    paths = recorded_entity_paths(rrd)
+    assert {"world/plan/grasp", "world/plan/ee_path", "world/estimates/bear"} <= paths
+    assert "world/cameras/wrist/detections" in paths
+
+
+def test_unreachable_bear_is_a_clean_failure():
+    """The default scene's bear, 3 m away: the wrist camera sees it, a standing arm cannot
+    reach it."""
+    result = spotgrasp("grasp-static", "--scene", str(DEFAULT_SCENE), "--json")
+    assert result.returncode == 0, result.stderr
+    report = json.loads(result.stdout)
+    assert report["success"] is False
+    assert report["failure"] == "unreachable"
+
+
+def test_grasp_dynamic_json_and_recording(tmp_path):
+    """DESIGN §3.3's fields, the time split by phase, and the plan in the recording."""
+    rrd = tmp_path / "dynamic.rrd"
+    scene = REPO / "configs" / "dynamic_exact.yaml"
+    result = spotgrasp(
+        "grasp-dynamic",
+        "--scene",
+        str(scene),
+        "--strategy",
+        "continuous",
+        "--json",
+        "--record",
+        str(rrd),
+    )
+    assert result.returncode == 0, result.stderr
+    report = json.loads(result.stdout)
+    assert {"success", "strategy", "grasp_time_s", "lift_height_m", "failure", "recording"} <= set(
+        report
+    )
+    assert report["success"] and report["strategy"] == "continuous"
+    assert abs(sum(report["phases"].values()) - report["grasp_time_s"]) < 2.0
+    paths = recorded_entity_paths(rrd)
+    assert {"world/plan/base_goal", "world/plan/grasp", "world/estimates/bear"} <= paths
+
+
+def test_bench_rejects_an_unknown_strategy():
+    result = spotgrasp("bench", "--scenes", "1", "--strategies", "sequential,teleport")
+    assert result.returncode == 2
+    assert "--strategies" in result.stderr and "Traceback" not in result.stderr

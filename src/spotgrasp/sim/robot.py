@@ -31,6 +31,12 @@ HOME_POSE = (0.0, 0.26, math.pi, -2.27, 0.0, 0.96, math.pi / 2)  # FACTS §1
 # Folded arm, wrist camera pitched 27 deg down: it sees the floor from 1.54 m to 5.4 m ahead of
 # Spot's centre (checked by forward kinematics with the colour camera's 31 deg vertical FOV).
 LOOK_POSE = (0.0, -0.9, math.pi, -2.55, 0.0, -0.4, math.pi / 2)
+# The same, pitched 33 deg further down: it sees a bear from 0.6 m to 1.2 m ahead of Spot's
+# centre, where the grasp happens (checked against the bear's segmentation mask).
+LOOK_NEAR_POSE = (0.0, -0.9, math.pi, -2.55, 0.0, -1.0, math.pi / 2)
+# Pitched 14 deg up from LOOK_POSE: a whole bear from 2.5 m to beyond 5 m is in view (at 4.7 m
+# LOOK_POSE cuts its top off; checked against the segmentation mask).
+LOOK_FAR_POSE = (0.0, -0.9, math.pi, -2.55, 0.0, -0.15, math.pi / 2)
 ARM_POSES = {"home": HOME_POSE, "look": LOOK_POSE}
 
 BASE_MOTOR_FORCE = 1e5  # N: the base follows its commanded velocity exactly (black box)
@@ -131,6 +137,19 @@ class SimRobot:
         for joint in self._fingers:
             client.resetJointState(self.body, joint, FINGER_OPEN)
         self._arm_hold = np.asarray(arm, dtype=float)
+        self._arm_servo_velocity = np.zeros(len(self._arm))
+
+    def reset_pose(self, base: SE2, arm: tuple[float, ...] | np.ndarray) -> None:
+        """Teleport the base and arm (no physics): for rendering many views of one scene when
+        generating datasets, never during a run."""
+        client = self.sim.client
+        for joint, value in zip(self._base, (base.x, base.y, base.yaw), strict=True):
+            client.resetJointState(self.body, joint, value)
+        for joint, value in zip(self._arm, arm, strict=True):
+            client.resetJointState(self.body, joint, float(value))
+        self._arm_trajectory = None
+        self._arm_hold = np.asarray(arm, dtype=float)
+        self._arm_servo_velocity = np.zeros(len(self._arm))
 
     # --- base ---------------------------------------------------------------------------------
     def base_pose(self) -> SE2:
@@ -160,6 +179,7 @@ class SimRobot:
 
     def command_arm(self, trajectory: ArmTrajectory) -> None:
         """Start tracking a joint trajectory now."""
+        self._arm_servo_velocity = np.zeros(len(self._arm))
         self._arm_trajectory = trajectory
         self._arm_trajectory_start = self.sim.time
 
@@ -174,6 +194,12 @@ class SimRobot:
         trajectory = smooth_trajectory(start, np.asarray(goal, dtype=float), duration)
         self.command_arm(trajectory)
         return trajectory
+
+    def servo_arm(self, position: np.ndarray, velocity: np.ndarray) -> None:
+        """Track a joint target that the caller updates every control tick (closed loop)."""
+        self._arm_trajectory = None
+        self._arm_hold = np.asarray(position, dtype=float)
+        self._arm_servo_velocity = np.asarray(velocity, dtype=float)
 
     def arm_done(self) -> bool:
         trajectory = self._arm_trajectory
@@ -237,7 +263,7 @@ class SimRobot:
 
     def _control_arm(self) -> None:
         if self._arm_trajectory is None:
-            target, velocity = self._arm_hold, np.zeros(len(self._arm))
+            target, velocity = self._arm_hold, self._arm_servo_velocity
         else:
             target, velocity = self._arm_trajectory.sample(
                 self.sim.time - self._arm_trajectory_start

@@ -1,0 +1,310 @@
+"""The dynamic-grasp benchmark (`spotgrasp bench`): every chosen strategy on the same random
+scenes, in worker processes; success with a 95% interval, grasp time, speed-up against
+sequential on the scenes both solved, and the failure reasons.
+
+Scenes are drawn from a seed: the bear 2.5-5 m from Spot within the wrist camera's view at a
+random yaw, two or three distractors off the walking line, Spot's seed tracking error and
+realistic depth noise. Perception is the shipped detectors; nothing reads the truth but the
+physics judge.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import multiprocessing
+import os
+import shutil
+import statistics
+import tempfile
+from collections import Counter
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from pathlib import Path
+
+import numpy as np
+
+from spotgrasp.config import SceneConfig, parse_scene
+
+TARGET_RANGE = (2.5, 5.0)  # m from Spot's centre (issue 6)
+TARGET_BEARING = math.radians(20.0)  # the wrist camera sees +-26 deg in the look pose (FACTS §1)
+DISTRACTOR_RANGE = (1.2, 5.5)
+DISTRACTOR_BEARING = math.radians(45.0)
+DISTRACTOR_CLASSES = ("duck", "mug", "box")
+PATH_CLEARANCE = 0.6  # m between a distractor and the line Spot walks (its body is 1.1 m long)
+OBJECT_SPACING = 0.5  # m between objects (configs layout rule: >= 0.35)
+Z95 = 1.959964
+CHECKPOINT_EVERY = 30  # trials between partial reports
+
+
+def random_scene(seed: int, index: int) -> SceneConfig:
+    """Scene `index` of the set drawn from `seed` (the same on every machine)."""
+    rng = np.random.default_rng([seed, index])
+    distance = rng.uniform(*TARGET_RANGE)
+    bearing = rng.uniform(-TARGET_BEARING, TARGET_BEARING)
+    bear = np.array([distance * math.cos(bearing), distance * math.sin(bearing)])
+    objects = [
+        {
+            "name": "bear",
+            "class": "teddy_bear",
+            "x": float(bear[0]),
+            "y": float(bear[1]),
+            "yaw": float(rng.uniform(-math.pi, math.pi)),
+        }
+    ]
+    placed = [bear]
+    wanted = int(rng.integers(2, 4))
+    for _ in range(200):
+        if len(placed) > wanted:
+            break
+        r = rng.uniform(*DISTRACTOR_RANGE)
+        b = rng.uniform(-DISTRACTOR_BEARING, DISTRACTOR_BEARING)
+        xy = np.array([r * math.cos(b), r * math.sin(b)])
+        along = float(np.clip(xy @ bear / (bear @ bear), 0.0, 1.0))
+        off_path = np.linalg.norm(xy - along * bear)
+        if (
+            off_path < PATH_CLEARANCE
+            or min(np.linalg.norm(xy - p) for p in placed) < OBJECT_SPACING
+        ):
+            continue
+        kind = DISTRACTOR_CLASSES[int(rng.integers(len(DISTRACTOR_CLASSES)))]
+        objects.append(
+            {
+                "name": f"{kind}{len(placed)}",
+                "class": kind,
+                "x": float(xy[0]),
+                "y": float(xy[1]),
+                "yaw": float(rng.uniform(-math.pi, math.pi)),
+            }
+        )
+        placed.append(xy)
+    return parse_scene(
+        {
+            "name": f"bench_{seed}_{index}",
+            "seed": int(rng.integers(1 << 31)),
+            "objects": objects,
+            "target": "bear",
+            "noise": {"base_tracking": "seed", "depth": "realistic"},
+        }
+    )
+
+
+def _quiet_worker() -> None:
+    """Workers' native chatter (pybullet's EGL plugin) would bury the progress bar."""
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, 1)
+    os.dup2(devnull, 2)
+
+
+def _run_one(seed: int, index: int, strategy: str, weights: dict[str, Path]) -> dict:
+    """One trial in a worker process (detectors loaded there, from the run's own copy)."""
+    from spotgrasp.record import Recorder
+    from spotgrasp.tasks.dynamic_grasp import run_dynamic_grasp
+    from spotgrasp.tasks.perceive import TrainedDetectors
+
+    scene = random_scene(seed, index)
+    target = scene.target_object
+    detect = TrainedDetectors(weights=weights)
+    result = run_dynamic_grasp(
+        scene, strategy=strategy, detect=detect, recorder=Recorder.disabled()
+    )
+    return {
+        "scene": index,
+        "distance_m": round(math.hypot(target.x, target.y), 3),
+        **result.to_json(),
+    }
+
+
+def bench_dynamic(
+    *,
+    scenes: int,
+    strategies: Sequence[str],
+    seed: int = 0,
+    workers: int = 2,
+    progress: Callable[[int, int], None] = lambda done, total: None,
+    checkpoint: Callable[[dict], None] = lambda report: None,
+) -> dict:
+    """Run every strategy on scenes 0..scenes-1 of `seed`; the report (JSON-able).
+
+    `checkpoint` receives the report so far every CHECKPOINT_EVERY trials (`complete` false),
+    so a long run that is cut off keeps what it measured. The detectors are copied first:
+    weights replaced on disk during the run cannot mix into it.
+    """
+    jobs = [(seed, i, s) for i in range(scenes) for s in strategies]
+    trials: list[dict] = []
+    context = multiprocessing.get_context("spawn")  # each worker builds its own simulators
+    with tempfile.TemporaryDirectory() as copy:
+        weights = {name: _copy_weights(name, Path(copy)) for name in ("wrist", "spot")}
+        detectors = {name: _sha256(path) for name, path in weights.items()}
+        with ProcessPoolExecutor(
+            max_workers=workers, mp_context=context, initializer=_quiet_worker
+        ) as pool:
+            futures = [pool.submit(_run_one, *job, weights) for job in jobs]
+            for done, future in enumerate(as_completed(futures), start=1):
+                trials.append(future.result())
+                progress(done, len(jobs))
+                if done % CHECKPOINT_EVERY == 0 and done < len(jobs):
+                    checkpoint(_report(trials, scenes, seed, strategies, workers, detectors))
+    return {**_report(trials, scenes, seed, strategies, workers, detectors), "complete": True}
+
+
+def _report(trials, scenes, seed, strategies, workers, detectors) -> dict:
+    trials = sorted(trials, key=lambda t: (t["scene"], strategies.index(t["strategy"])))
+    summary = {s: _summary([t for t in trials if t["strategy"] == s]) for s in strategies}
+    if "sequential" in strategies:
+        for strategy in strategies:
+            summary[strategy]["vs_sequential"] = _speedup(trials, strategy)
+    return {
+        "scenes": scenes,
+        "seed": seed,
+        "strategies": list(strategies),
+        "workers": workers,
+        "complete": False,
+        "detectors_sha256": detectors,
+        "summary": summary,
+        "trials": trials,
+    }
+
+
+def _copy_weights(name: str, folder: Path) -> Path:
+    from spotgrasp.perception.detector import resolve_weights
+
+    source = resolve_weights(name)
+    for suffix in (".pt", ".json"):
+        shutil.copy2(source.with_suffix(suffix), folder / f"{name}{suffix}")
+    return folder / f"{name}.pt"
+
+
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()[:16]
+
+
+def wilson_interval(successes: int, n: int) -> tuple[float, float]:
+    """95% Wilson score interval of a success rate (sound near 0% and 100%)."""
+    if n == 0:
+        return (0.0, 1.0)
+    p = successes / n
+    centre = (p + Z95**2 / (2 * n)) / (1 + Z95**2 / n)
+    half = Z95 * math.sqrt(p * (1 - p) / n + Z95**2 / (4 * n * n)) / (1 + Z95**2 / n)
+    return (max(centre - half, 0.0), min(centre + half, 1.0))
+
+
+def _summary(trials: list[dict]) -> dict:
+    wins = [t for t in trials if t["success"]]
+    times = sorted(t["grasp_time_s"] for t in wins)
+    low, high = wilson_interval(len(wins), len(trials))
+    errors = [t["base_error_m"] for t in trials if t["base_error_m"] is not None]
+    return {
+        "trials": len(trials),
+        "successes": len(wins),
+        "success_rate": len(wins) / len(trials) if trials else 0.0,
+        "success_ci95": [round(low, 4), round(high, 4)],
+        "grasp_time_median_s": statistics.median(times) if times else None,
+        "grasp_time_p25_s": float(np.percentile(times, 25)) if times else None,
+        "grasp_time_p75_s": float(np.percentile(times, 75)) if times else None,
+        "base_error_median_m": statistics.median(errors) if errors else None,
+        "failures": dict(Counter(t["failure"] for t in trials if not t["success"])),
+    }
+
+
+def _speedup(trials: list[dict], strategy: str) -> dict:
+    """Against sequential on the scenes both solved: how much shorter the grasp was."""
+    by_scene = {(t["scene"], t["strategy"]): t for t in trials}
+    pairs = [
+        (by_scene[(i, strategy)]["grasp_time_s"], by_scene[(i, "sequential")]["grasp_time_s"])
+        for i in {t["scene"] for t in trials}
+        if by_scene.get((i, strategy), {}).get("success")
+        and by_scene.get((i, "sequential"), {}).get("success")
+    ]
+    if not pairs:
+        return {"scenes_both_solved": 0}
+    mine = statistics.median(p[0] for p in pairs)
+    theirs = statistics.median(p[1] for p in pairs)
+    return {
+        "scenes_both_solved": len(pairs),
+        "median_s": round(mine, 3),
+        "sequential_median_s": round(theirs, 3),
+        "shorter_by": round(1.0 - mine / theirs, 4),
+        "per_scene_shorter_by_median": round(statistics.median(1.0 - a / b for a, b in pairs), 4),
+    }
+
+
+def dynamic_table(report: dict) -> str:
+    """The Markdown report."""
+    done = len(report["trials"]) // max(len(report["strategies"]), 1)
+    lines = [
+        "# Dynamic grasp benchmark\n",
+        *([] if report["complete"] else [f"**Partial: {done} of {report['scenes']} scenes.**\n"]),
+        f"{report['processor']}, {report['cpus']} CPUs (load {report['load_average_1min']}), "
+        f"commit {report['commit']}, {report['date']}.",
+        f"`spotgrasp bench --scenes {report['scenes']} --seed {report['seed']} "
+        f"--workers {report['workers']}`: {report['scenes']} random scenes (bear 2.5-5 m away "
+        "in the wrist camera's view, random yaw, distractors), Spot's seed tracking error, "
+        "realistic depth, the shipped detectors. Grasp time: simulated, first detection to lift.\n",
+        "| strategy | success | 95% interval | grasp time median (p25-p75) | vs sequential "
+        "(scenes both solved) | median base error | failures |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for strategy in report["strategies"]:
+        s = report["summary"][strategy]
+        low, high = s["success_ci95"]
+        time = (
+            f"{s['grasp_time_median_s']:.2f} s ({s['grasp_time_p25_s']:.2f}-"
+            f"{s['grasp_time_p75_s']:.2f})"
+            if s["grasp_time_median_s"] is not None
+            else "-"
+        )
+        versus = s.get("vs_sequential", {})
+        speed = (
+            f"{versus['shorter_by']:.0%} shorter ({versus['scenes_both_solved']})"
+            if versus.get("scenes_both_solved")
+            else "-"
+        )
+        error = s["base_error_median_m"]
+        failures = ", ".join(f"{k} {v}" for k, v in sorted(s["failures"].items())) or "-"
+        lines.append(
+            f"| {strategy} | {s['successes']}/{s['trials']} ({s['success_rate']:.1%}) | "
+            f"{low:.1%}-{high:.1%} | {time} | {speed} | "
+            f"{'-' if error is None else f'{100 * error:.0f} cm'} | {failures} |"
+        )
+    lines.append("\n![plots](dynamic_grasp.png)\n")
+    return "\n".join(lines)
+
+
+def plot_dynamic(report: dict, path: Path) -> None:
+    """Success with its interval, grasp-time spread and failure reasons per strategy."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib import pyplot as plt
+
+    names = report["strategies"]
+    summary = report["summary"]
+    figure, (rates, times, failures) = plt.subplots(1, 3, figsize=(15, 4.5))
+    rate = [summary[n]["success_rate"] for n in names]
+    errors = np.array(
+        [
+            [r - summary[n]["success_ci95"][0], summary[n]["success_ci95"][1] - r]
+            for n, r in zip(names, rate, strict=True)
+        ]
+    ).T
+    rates.bar(names, rate, yerr=errors, capsize=6, color="tab:blue")
+    rates.set(ylim=(0, 1.05), ylabel="success rate (95% interval)", title="Success")
+    spread = [
+        [t["grasp_time_s"] for t in report["trials"] if t["strategy"] == n and t["success"]]
+        for n in names
+    ]
+    times.boxplot([s or [np.nan] for s in spread], tick_labels=names)
+    times.set(ylabel="grasp time (s, simulated)", title="Grasp time of successes")
+    reasons = sorted({r for n in names for r in summary[n]["failures"]})
+    width = 0.8 / max(len(names), 1)
+    for i, n in enumerate(names):
+        counts = [summary[n]["failures"].get(r, 0) for r in reasons]
+        failures.bar(np.arange(len(reasons)) + i * width, counts, width, label=n)
+    failures.set_xticks(np.arange(len(reasons)) + width * (len(names) - 1) / 2, reasons)
+    failures.tick_params(axis="x", rotation=30)
+    failures.set(ylabel="trials", title="Failure reasons")
+    failures.legend()
+    figure.tight_layout()
+    figure.savefig(path, dpi=100)
+    plt.close(figure)

@@ -1,0 +1,269 @@
+"""`spotgrasp bench ...`: benchmarks that write JSON and a Markdown table under --out."""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from spotgrasp.cli.common import (
+    JsonOption,
+    OutOption,
+    UsageError,
+    load_scene_option,
+    progress_bar,
+    run_command,
+)
+from spotgrasp.cli.run_commands import perceiver
+
+app = typer.Typer(invoke_without_command=True)
+
+
+@app.callback()
+def bench_dynamic_command(
+    ctx: typer.Context,
+    scenes: Annotated[int, typer.Option("--scenes", min=1, help="Random scenes.")] = 200,
+    strategies: Annotated[
+        str, typer.Option("--strategies", help="Comma-separated strategies to compare.")
+    ] = "sequential,two-stage,continuous",
+    seed: Annotated[int, typer.Option("--seed", min=0, help="Seed of the scene set.")] = 0,
+    workers: Annotated[int, typer.Option("--workers", min=1, help="Worker processes.")] = 2,
+    out: OutOption = Path("bench/results"),
+    json_output: JsonOption = False,
+) -> None:
+    """Without a subcommand: the dynamic-grasp benchmark, every strategy on the same random
+    scenes (bear 2.5-5 m away, seed tracking error, realistic depth). Subcommands measure parts."""
+    if ctx.invoked_subcommand is not None:
+        return
+
+    def command() -> dict:
+        from spotgrasp.tasks.dynamic_grasp import STRATEGIES
+
+        chosen = [s.strip() for s in strategies.split(",") if s.strip()]
+        unknown = [s for s in chosen if s not in STRATEGIES]
+        if unknown or not chosen:
+            raise UsageError(
+                f"--strategies: expected some of {', '.join(STRATEGIES)}, got '{strategies}'"
+            )
+        from spotgrasp.bench import write_report
+        from spotgrasp.bench_dynamic import bench_dynamic, dynamic_table, plot_dynamic
+        from spotgrasp.provenance import machine_info
+
+        def save(report: dict) -> dict:
+            report = {**report, **machine_info()}
+            out.mkdir(parents=True, exist_ok=True)
+            plot_dynamic(report, out / "dynamic_grasp.png")
+            files = write_report(report, dynamic_table(report), out, "dynamic_grasp")
+            return {**report, "files": [str(f) for f in [*files, out / "dynamic_grasp.png"]]}
+
+        with progress_bar(f"{scenes} scenes x {len(chosen)} strategies") as advance:
+            report = bench_dynamic(
+                scenes=scenes,
+                strategies=chosen,
+                seed=seed,
+                workers=workers,
+                progress=advance,
+                checkpoint=save,
+            )
+        return save(report)
+
+    def render(report: dict) -> str:
+        from spotgrasp.bench_dynamic import dynamic_table
+
+        return dynamic_table(report) + "\nwritten: " + ", ".join(report["files"])
+
+    run_command(command, json_output, render)
+
+
+@app.command("sim")
+def bench_sim(
+    scene: Annotated[Path, typer.Option("--scene", help="Scene YAML file.")] = Path(
+        "configs/scene.yaml"
+    ),
+    duration: Annotated[
+        float, typer.Option("--duration", min=0.5, help="Simulated seconds per run.")
+    ] = 4.0,
+    out: OutOption = Path("bench/results"),
+    json_output: JsonOption = False,
+) -> None:
+    """Real-time factor with all cameras off, at 5 Hz and at 15 Hz, for each renderer."""
+
+    def command() -> dict:
+        config = load_scene_option(scene, None)
+        from spotgrasp.bench import bench_sim_speed, sim_speed_table, write_report
+
+        report = bench_sim_speed(
+            config, duration=duration, progress=lambda m: logging.info("bench: %s", m)
+        )
+        files = write_report(report, sim_speed_table(report), out, "sim_speed")
+        return {**report, "files": [str(f) for f in files]}
+
+    def render(report: dict) -> str:
+        from spotgrasp.bench import sim_speed_table
+
+        return sim_speed_table(report) + "\nwritten: " + ", ".join(report["files"])
+
+    run_command(command, json_output, render)
+
+
+@app.command("planning")
+def bench_planning_command(
+    targets: Annotated[
+        int, typer.Option("--targets", min=1, help="Random reachable targets.")
+    ] = 200,
+    seed: Annotated[int, typer.Option("--seed", min=0, help="Seed of the targets.")] = 0,
+    planner: Annotated[str, typer.Option("--planner", help="OMPL planner name.")] = "RRTConnect",
+    out: OutOption = Path("bench/results"),
+    json_output: JsonOption = False,
+) -> None:
+    """IK + OMPL planning time and success over random reachable targets in front of Spot."""
+
+    def command() -> dict:
+        from spotgrasp.planning.motion import PLANNERS
+
+        if planner not in PLANNERS:
+            raise UsageError(
+                f"--planner: unknown planner '{planner}' (choose from {', '.join(PLANNERS)})"
+            )
+        from spotgrasp.bench import write_report
+        from spotgrasp.bench_grasp import bench_planning, planning_table
+        from spotgrasp.provenance import machine_info
+
+        report = {**bench_planning(targets, seed=seed, planner=planner), **machine_info()}
+        files = write_report(report, planning_table(report), out, "planning")
+        return {**report, "files": [str(f) for f in files]}
+
+    def render(report: dict) -> str:
+        from spotgrasp.bench_grasp import planning_table
+
+        return planning_table(report) + "\nwritten: " + ", ".join(report["files"])
+
+    run_command(command, json_output, render)
+
+
+@app.command("localise")
+def bench_localise(
+    scenes: Annotated[int, typer.Option("--scenes", min=1, help="Scenes per distance.")] = 10,
+    draws: Annotated[int, typer.Option("--draws", min=1, help="Noise draws per scene.")] = 100,
+    fused_scenes: Annotated[int, typer.Option("--fused-scenes", min=1)] = 20,
+    boxes: Annotated[
+        str, typer.Option("--boxes", help="oracle (masks: localisation alone) or trained.")
+    ] = "oracle",
+    seed: Annotated[int, typer.Option("--seed", min=0)] = 0,
+    out: OutOption = Path("bench/results"),
+    json_output: JsonOption = False,
+) -> None:
+    """Localisation error and spread vs distance per camera, and fused (the report's Table 5.3)."""
+
+    def command() -> dict:
+        if boxes not in ("oracle", "trained"):
+            raise UsageError(f"--boxes: expected oracle or trained, got '{boxes}'")
+        from spotgrasp.bench import write_report
+        from spotgrasp.perception.localise_bench import bench_localisation, localisation_table
+        from spotgrasp.perception.oracle import ORACLE_BOXES
+        from spotgrasp.provenance import machine_info
+        from spotgrasp.tasks.perceive import trained_boxes
+
+        source = ORACLE_BOXES if boxes == "oracle" else trained_boxes()
+        report = bench_localisation(
+            scenes=scenes,
+            draws=draws,
+            fused_scenes=fused_scenes,
+            seed=seed,
+            boxes=source,
+            progress=lambda m: logging.info("bench: %s", m),
+        )
+        report = {**report, **machine_info()}
+        name = "localisation" if boxes == "oracle" else "localisation_trained"
+        files = write_report(report, localisation_table(report), out, name)
+        return {**report, "files": [str(f) for f in files]}
+
+    def render(report: dict) -> str:
+        from spotgrasp.perception.localise_bench import localisation_table
+
+        return localisation_table(report) + "\nwritten: " + ", ".join(report["files"])
+
+    run_command(command, json_output, render)
+
+
+@app.command("grasp-map")
+def bench_grasp_map(
+    yaws: Annotated[int, typer.Option("--yaws", min=1, help="Random yaws per grid cell.")] = 2,
+    seed: Annotated[int, typer.Option("--seed", min=0)] = 0,
+    out: OutOption = Path("bench/results"),
+    json_output: JsonOption = False,
+) -> None:
+    """Stationary-grasp success over a grid of placements around Spot, with the report's pie."""
+
+    def command() -> dict:
+        from spotgrasp.bench import write_report
+        from spotgrasp.bench_grasp import (
+            MAP_XS,
+            MAP_YS,
+            bench_stationary_map,
+            map_scene,
+            plot_map,
+            stationary_map_table,
+        )
+        from spotgrasp.provenance import machine_info
+        from spotgrasp.record import Recorder
+        from spotgrasp.tasks.perceive import TRAINED
+
+        report = bench_stationary_map(
+            map_scene,
+            perceiver(Recorder.disabled()),
+            xs=MAP_XS,
+            ys=MAP_YS,
+            yaws_per_cell=yaws,
+            seed=seed,
+            progress=lambda m: logging.info("bench: %s", m),
+        )
+        report = {**report, **machine_info(), "perceiver": TRAINED}
+        out.mkdir(parents=True, exist_ok=True)
+        plot_map(report, out / "stationary_grasp_map.png")
+        files = write_report(report, stationary_map_table(report), out, "stationary_grasp_map")
+        return {**report, "files": [str(f) for f in files]}
+
+    def render(report: dict) -> str:
+        from spotgrasp.bench_grasp import stationary_map_table
+
+        return stationary_map_table(report) + "\nwritten: " + ", ".join(report["files"])
+
+    run_command(command, json_output, render)
+
+
+@app.command("detection")
+def bench_detection_command(
+    wrist: Annotated[
+        Path | None, typer.Option("--wrist", help="Held-out wrist dataset (test split).")
+    ] = Path("datasets/wrist_test"),
+    spot: Annotated[
+        Path | None, typer.Option("--spot", help="Held-out Spot dataset (test split).")
+    ] = Path("datasets/spot_test"),
+    out: OutOption = Path("bench/results"),
+    json_output: JsonOption = False,
+) -> None:
+    """Detector mAP@0.5, recall and precision vs distance, false bears, frames per second."""
+
+    def command() -> dict:
+        from spotgrasp.perception.evaluate import bench_detection
+
+        datasets = {k: v for k, v in (("wrist", wrist), ("spot", spot)) if v is not None}
+        for path in datasets.values():
+            if not (path / "ImageSets" / "Main" / "test.txt").is_file():
+                raise UsageError(
+                    f"{path}: no held-out test split (see `spotgrasp dataset generate --help`)"
+                )
+        with progress_bar("bench detection") as advance:
+            return bench_detection(
+                datasets, out, progress=lambda done, total, _losses: advance(done, total)
+            )
+
+    def render(report: dict) -> str:
+        from spotgrasp.perception.evaluate import detection_table
+
+        return detection_table(report["results"]) + "\nwritten: " + ", ".join(report["files"])
+
+    run_command(command, json_output, render)

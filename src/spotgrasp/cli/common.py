@@ -1,0 +1,151 @@
+"""What every command shares: the option types, bad-input handling (one line, exit code 2),
+clean stdout for --json, scene and recorder loading, and progress reporting."""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import logging
+import os
+import sys
+from collections.abc import Callable, Iterator
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+
+SceneOption = Annotated[
+    Path, typer.Option("--scene", help="Scene YAML file (see configs/scene.yaml).")
+]
+RecordOption = Annotated[
+    Path | None,
+    typer.Option("--record", help="Write a Rerun recording to this .rrd file.", dir_okay=False),
+]
+SpawnOption = Annotated[bool, typer.Option("--spawn", help="Also stream to a new Rerun viewer.")]
+JsonOption = Annotated[bool, typer.Option("--json", help="Print one JSON object on stdout.")]
+SeedOption = Annotated[int | None, typer.Option("--seed", min=0, help="Override the scene's seed.")]
+OutOption = Annotated[Path, typer.Option("--out", file_okay=False, help="Output folder.")]
+GeneratorOption = Annotated[
+    str, typer.Option("--generator", help="Grasp generator: pose_aware or spherical.")
+]
+CameraOption = Annotated[str, typer.Option("--camera", help="wrist, spot_left, spot_right or all.")]
+
+
+class UsageError(Exception):
+    """Bad input from the user: reported as one line, exit code 2."""
+
+
+def fail(message: str) -> typer.Exit:
+    typer.echo(f"error: {message}", err=True)
+    return typer.Exit(code=2)
+
+
+@contextlib.contextmanager
+def native_output_to_stderr() -> Iterator[Any]:
+    """Send what C extensions print (pybullet's EGL plugin talks on fd 1) to stderr.
+
+    Yields a text stream on the real stdout for the command's own output.
+    """
+    sys.stdout.flush()
+    saved = os.dup(1)
+    os.dup2(2, 1)
+    real_stdout = os.fdopen(os.dup(saved), "w")
+    try:
+        yield real_stdout
+    finally:
+        sys.stdout.flush()
+        os.dup2(saved, 1)
+        os.close(saved)
+        real_stdout.flush()
+        real_stdout.close()
+
+
+def load_scene_option(path: Path, seed: int | None):
+    from spotgrasp.config import load_scene
+
+    scene = load_scene(path)
+    return scene if seed is None else scene.model_copy(update={"seed": seed})
+
+
+def recorder_option(path: Path | None, spawn: bool):
+    from spotgrasp.record import Recorder
+
+    if path is None and not spawn:
+        return Recorder.disabled()
+    if path is not None and path.suffix != ".rrd":
+        raise UsageError(f"--record: expected a .rrd file name, got '{path}'")
+    return Recorder.to_file(path or Path("spotgrasp.rrd"), spawn=spawn)
+
+
+def _import_pybullet_quietly() -> None:
+    """pybullet prints its build time on stderr when imported: keep bad-input errors one line."""
+    sys.stderr.flush()
+    saved = os.dup(2)
+    with open(os.devnull, "w") as devnull:
+        os.dup2(devnull.fileno(), 2)
+        try:
+            import pybullet  # noqa: F401
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+
+
+def run_command(command, as_json: bool, render) -> None:
+    """Run a command body with clean stdout; bad input exits 2 with one line."""
+    from spotgrasp.config import ConfigError
+
+    logging.basicConfig(level=logging.INFO, format="%(message)s", stream=sys.stderr)
+    _import_pybullet_quietly()
+    with native_output_to_stderr() as out:
+        try:
+            result = command()
+        except (ConfigError, UsageError) as error:
+            raise fail(str(error)) from None
+        if as_json:
+            out.write(json.dumps(result) + "\n")
+        else:
+            out.write(render(result) + "\n")
+
+
+def parse_goal(text: str | None):
+    from spotgrasp.geometry import SE2
+
+    if text is None:
+        return None
+    try:
+        x, y, yaw = (float(part) for part in text.split(","))
+    except ValueError:
+        raise UsageError(
+            f"--goal: expected 'x,y,yaw' in metres and radians, got '{text}'"
+        ) from None
+    return SE2(x, y, yaw)
+
+
+@contextlib.contextmanager
+def progress_bar(description: str) -> Iterator[Callable[..., None]]:
+    """A progress bar on stderr; yields `advance(done, total, **fields)` for library callbacks."""
+    from rich.console import Console
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
+
+    columns = (
+        TextColumn("{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+        TimeRemainingColumn(),
+        TextColumn("{task.fields[note]}"),
+    )
+    with Progress(*columns, console=Console(stderr=True), transient=False) as bar:
+        task = bar.add_task(description, total=None, note="")
+
+        def advance(done: int, total: int, note: str = "") -> None:
+            bar.update(task, completed=done, total=total, note=note)
+
+        yield advance

@@ -1,0 +1,220 @@
+"""The detector's commands: detect, train-detector and `dataset generate`."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from spotgrasp.cli.common import (
+    JsonOption,
+    RecordOption,
+    SeedOption,
+    SpawnOption,
+    UsageError,
+    load_scene_option,
+    progress_bar,
+    recorder_option,
+    run_command,
+)
+
+app = typer.Typer()
+dataset_app = typer.Typer(help="Synthetic, labelled detector datasets.", no_args_is_help=True)
+app.add_typer(dataset_app, name="dataset")
+
+DatasetCameraOption = Annotated[
+    str, typer.Option("--camera", help="wrist (colour) or spot (grayscale front cameras).")
+]
+
+
+def _dataset_camera(camera: str) -> str:
+    if camera not in ("wrist", "spot"):
+        raise UsageError(f"--camera: expected wrist or spot, got '{camera}'")
+    return camera
+
+
+@app.command()
+def detect(
+    scene: Annotated[
+        Path | None, typer.Option("--scene", help="Render a camera of this scene and detect.")
+    ] = None,
+    camera: Annotated[
+        str, typer.Option("--camera", help="With --scene: wrist, spot_left or spot_right.")
+    ] = "wrist",
+    image: Annotated[
+        Path | None, typer.Option("--image", help="Detect in this image file instead.")
+    ] = None,
+    model: Annotated[
+        str | None,
+        typer.Option("--model", help="wrist, spot or a .pt file (default: the camera's model)."),
+    ] = None,
+    score: Annotated[
+        float, typer.Option("--score", min=0.0, max=1.0, help="Minimum detection score.")
+    ] = 0.5,
+    out: Annotated[
+        Path | None, typer.Option("--out", dir_okay=False, help="Write the image with boxes.")
+    ] = None,
+    record: RecordOption = None,
+    spawn: SpawnOption = False,
+    json_output: JsonOption = False,
+    seed: SeedOption = None,
+) -> None:
+    """Detect objects in one camera of a scene (with the true boxes beside) or in an image."""
+
+    def command() -> dict:
+        from spotgrasp.sim.cameras import CAMERA_NAMES
+
+        if (scene is None) == (image is None):
+            raise UsageError("give exactly one of --scene FILE or --image FILE")
+        if out is not None and out.exists():
+            raise UsageError(f"--out: {out} exists; choose a new file name")
+        from spotgrasp.perception.detect import detect_in_image, detect_in_scene
+
+        with recorder_option(record, spawn) as recorder:
+            if image is not None:
+                return detect_in_image(
+                    image, model=model or "wrist", out=out, recorder=recorder, score_threshold=score
+                )
+            if camera not in CAMERA_NAMES:
+                raise UsageError(
+                    f"--camera: expected one of {', '.join(CAMERA_NAMES)}, got '{camera}'"
+                )
+            config = load_scene_option(scene, seed)
+            return detect_in_scene(
+                config, camera, model=model, out=out, recorder=recorder, score_threshold=score
+            )
+
+    def render(result: dict) -> str:
+        lines = [
+            f"{result['camera']}: {len(result['detections'])} detections in "
+            f"{result['latency_ms']:.0f} ms ({result['model']} model)"
+        ]
+        lines += [
+            f"  {d['label']} {d['score']:.2f} at {', '.join(f'{v:.0f}' for v in d['bbox_xyxy'])}"
+            for d in result["detections"]
+        ]
+        lines += [
+            f"  truth {t['name']} ({t['class']}): best IoU {t['best_iou']:.2f}"
+            for t in result.get("truth", [])
+        ]
+        if "image" in result:
+            lines.append(f"image: {result['image']}")
+        return "\n".join(lines)
+
+    run_command(command, json_output, render)
+
+
+@app.command("train-detector")
+def train_detector(
+    dataset: Annotated[Path, typer.Option("--dataset", help="VOC dataset folder.")],
+    camera: DatasetCameraOption = "wrist",
+    out: Annotated[
+        Path | None, typer.Option("--out", dir_okay=False, help="Weights file (weights/CAMERA.pt).")
+    ] = None,
+    epochs: Annotated[int, typer.Option("--epochs", min=1)] = 26,
+    batch_size: Annotated[int, typer.Option("--batch-size", min=1)] = 16,
+    lr: Annotated[float, typer.Option("--lr", min=0.0, help="Peak learning rate (AdamW).")] = 3e-3,
+    preset: Annotated[
+        str,
+        typer.Option(
+            "--preset", help="Augmentation: full, report (rotations and crops only) or none."
+        ),
+    ] = ("full"),
+    seed: Annotated[int, typer.Option("--seed", min=0)] = 0,
+    threads: Annotated[int | None, typer.Option("--threads", min=1)] = None,
+    max_steps: Annotated[
+        int | None, typer.Option("--max-steps", min=1, help="Steps per epoch (smoke runs).")
+    ] = None,
+    resume: Annotated[bool, typer.Option("--resume", help="Continue from the checkpoint.")] = False,
+    eval_only: Annotated[
+        bool, typer.Option("--eval-only", help="Only evaluate the weights on val.")
+    ] = False,
+    force: Annotated[
+        bool, typer.Option("--force", help="Replace existing weights at --out.")
+    ] = False,
+    json_output: JsonOption = False,
+) -> None:
+    """Train an SSD-MobileNetV3 detector from scratch on a VOC dataset (best weights kept)."""
+
+    def command() -> dict:
+        from spotgrasp.perception.presets import PRESETS
+
+        kind = _dataset_camera(camera)
+        if preset not in PRESETS:
+            raise UsageError(f"--preset: expected one of {', '.join(PRESETS)}, got '{preset}'")
+        if not (dataset / "ImageSets" / "Main").is_dir():
+            raise UsageError(f"--dataset: {dataset} is not a VOC dataset (no ImageSets/Main)")
+        from spotgrasp.perception.detector import WEIGHTS_DIR
+        from spotgrasp.perception.train import TrainConfig, train_detector
+
+        weights = out or WEIGHTS_DIR / f"{kind}.pt"
+        if weights.exists() and not (force or resume or eval_only):
+            raise UsageError(f"--out: {weights} exists; pass --force to replace it")
+        config = TrainConfig(
+            dataset=dataset,
+            camera=kind,
+            out=weights,
+            epochs=epochs,
+            batch_size=batch_size,
+            lr=lr,
+            preset=preset,
+            seed=seed,
+            threads=threads,
+            max_steps=max_steps,
+            resume=resume,
+            eval_only=eval_only,
+        )
+        with progress_bar(f"train {kind}") as advance:
+            summary = train_detector(
+                config,
+                progress=lambda step, steps, losses: advance(
+                    step, steps, f"loss {losses.get('loss', float('nan')):.3f}"
+                ),
+            )
+        return summary
+
+    def render(summary: dict) -> str:
+        if "val" in summary:
+            return f"{summary['weights']}: val mAP@0.5 {summary['val']['map50']:.3f}"
+        return (
+            f"{summary['weights']}: best val teddy_bear AP@0.5 "
+            f"{summary['best_val_teddy_ap50']:.3f}; sidecar {summary['sidecar']}, "
+            f"curve {summary['curve']}"
+        )
+
+    run_command(command, json_output, render)
+
+
+@dataset_app.command("generate")
+def dataset_generate(
+    out: Annotated[Path, typer.Option("--out", file_okay=False, help="New dataset folder.")],
+    camera: DatasetCameraOption = "wrist",
+    images: Annotated[int, typer.Option("--images", min=1, help="Images to render.")] = 1000,
+    seed: Annotated[int, typer.Option("--seed", min=0)] = 0,
+    test_only: Annotated[
+        bool, typer.Option("--test-only", help="Put every image in the test split (held out).")
+    ] = False,
+    json_output: JsonOption = False,
+) -> None:
+    """Render labelled images (PASCAL VOC) with domain randomisation, deterministic from --seed."""
+
+    def command() -> dict:
+        kind = _dataset_camera(camera)
+        if out.exists() and any(out.iterdir()):
+            raise UsageError(f"--out: {out} is not empty; choose a new folder")
+        from spotgrasp.perception.synth import FRACTIONS, generate_dataset
+
+        fractions = (0.0, 0.0, 1.0) if test_only else FRACTIONS
+        with progress_bar(f"render {kind}") as advance:
+            return generate_dataset(
+                out, kind, images, seed=seed, fractions=fractions, progress=advance
+            )
+
+    def render(summary: dict) -> str:
+        return (
+            f"{summary['dataset']}: {summary['images']} images, splits {summary['splits']}, "
+            f"instances {summary['instances']} ({summary['wall_time_s']:.0f} s)"
+        )
+
+    run_command(command, json_output, render)

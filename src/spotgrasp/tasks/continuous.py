@@ -1,0 +1,323 @@
+"""The continuous strategy: grasp on the move, closed loop at the camera rate.
+
+While Spot walks, the arm keeps the wrist camera on the object; every camera period the fused
+estimate takes in the new views (the front cameras too, once near), and the base goal and the
+grasp are corrected when it moves. As soon as the pre-grasp is within reach the arm tracks it
+in the odom frame (planning/servo.py), so Spot's tracking error and sway are absorbed by the arm
+instead of being planned around; once Spot has slowed and the tool is at the pre-grasp, Spot is
+told to stop, and the tool goes straight down, closes, and lifts: one motion, no re-plan.
+If Spot stands still with the grasp out of reach (a large tracking error), it is sent a short
+corrective walk; a missed grasp opens, rises back to the pre-grasp and tries again.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from spotgrasp.geometry import SE2, Pose
+from spotgrasp.planning import ik, servo
+from spotgrasp.planning.base import STANDOFF, base_goal, reachable_goal
+from spotgrasp.planning.grasp_plan import LIFT, REACH, body_matrix
+from spotgrasp.planning.grasps import GraspCandidate, ObjectEstimate
+from spotgrasp.sim.base_controller import BaseStatus
+from spotgrasp.sim.robot import DEFAULT_BASE_LIMITS, LOOK_POSE
+from spotgrasp.tasks.dynamic_grasp import DynamicGrasp, DynamicGraspResult
+from spotgrasp.tasks.outcome import HOLD_SUCCESS, LiftWatch
+from spotgrasp.tasks.perceive import DetectingPerceiver
+from spotgrasp.tasks.static_grasp import CLOSE_TIME, GRIP_FORCE, HOLD_MAX, MISSED_OPENING
+
+log = logging.getLogger(__name__)
+
+SERVO_EVERY = 4  # physics steps per servo tick: 60 Hz at 240 Hz physics
+FRONT_RANGE = 2.0  # m from Spot's centre: nearer, the front cameras join the wrist camera
+REACH_MARGIN = 0.06  # m inside the arm's reach before the pre-grasp is tracked
+AT_PRE_GRASP = (0.015, 0.06)  # m, rad: the tool is at the pre-grasp
+SLOW_BASE = 0.25  # m/s: slow enough to go down (the servo absorbs the rest of the stop)
+DESCEND_SPEED = 0.15  # m/s along the approach: a gentle contact
+LIFT_SPEED = 0.25  # m/s up, holding the object
+AT_TARGET = 0.01  # m: the tool reached the end of a straight move
+SETTLE_MAX = 0.3  # s after a straight move's end, at most, for the tool to reach it
+REPLAN_MOVE = 0.03  # m the estimate moves before the grasp is chosen again
+REGOAL_MOVE = 0.06  # m it moves before Spot's goal is corrected while walking
+STUCK_TIME = 1.0  # s standing without being able to grasp before a corrective walk
+STILL_SPEED = 0.03  # m/s: Spot is standing
+MAX_CORRECTIONS = 2
+MAX_ATTEMPTS = 3  # grasps (closings) before giving up
+MISSED_AGAIN = 0.02  # m: a candidate this near a grasp that closed on nothing is not retried
+TIMEOUT = 45.0  # s of simulated time after the first detection
+
+
+@dataclass
+class Grasp:
+    """The chosen grasp in the odom frame."""
+
+    candidate: GraspCandidate
+    q_pre: np.ndarray  # the joints at the pre-grasp, from where it was checked
+    pre_grasp: Pose
+    pose: Pose
+    chosen_at: np.ndarray  # the estimate it was chosen for
+
+
+class ContinuousGrasp:
+    """One closed-loop grasp on the move; `run()` returns the result."""
+
+    def __init__(self, task: DynamicGrasp):
+        self.task = task
+        self.world = task.world
+        self.robot = task.world.robot
+        self.track = task.track
+        self.look_tool = ik.forward(task.chain, np.asarray(LOOK_POSE))
+        rate = task.world.scene.cameras.wrist or 5.0
+        self.look_period = 1.0 / rate
+        self.grasp: Grasp | None = None
+        self.missed: list[np.ndarray] = []  # where grasps closed on nothing
+        self.mode = "gaze"
+        self.q_goal = self.robot.arm_positions()
+        self.corrections = 0
+        self.attempts = 0
+
+    # --- the loop -----------------------------------------------------------------------
+    def run(self) -> DynamicGraspResult:
+        task = self.task
+        estimate = task.first_look()
+        if not self.track.initialised:
+            return task.finish(estimate)
+        if isinstance(estimate, str):  # beyond the depth range: walk at it, look on the way
+            goal = base_goal(self.robot.base_pose(), self.track.position[:2])
+        else:
+            goal = reachable_goal(
+                task.planner, estimate, self.robot.base_pose(), self.robot.arm_positions()
+            )
+            if goal is None or not self._choose_grasp(estimate, goal):
+                return task.finish("unreachable")
+        self._send(goal)
+        task.clock.enter("walk_and_reach")
+        return self._loop()
+
+    def _send(self, goal: SE2) -> None:
+        self.task.goal = goal
+        self.task.recorder.log_base_goal(goal.to_pose(0.0))
+        self.robot.command_base_goal(goal)
+
+    def _loop(self) -> DynamicGraspResult:
+        task, robot = self.task, self.robot
+        deadline = task.first_seen + TIMEOUT
+        next_look = self.world.time + self.look_period
+        stuck_since: float | None = None
+        while self.world.time < deadline:
+            if self.world.time >= next_look:
+                next_look += self.look_period
+                self._look()
+            reachable = self._pre_grasp_reachable()
+            self._servo(self.grasp.pre_grasp if reachable else None)
+            task.executor.step()
+            if self._passing_the_sweet_spot():
+                robot.command_base_velocity((0.0, 0.0, 0.0), math.inf)
+            if reachable and self._ready_to_descend():
+                stuck_since = None
+                outcome = self._grasp()
+                if outcome is not None:
+                    return outcome
+                if self.attempts >= MAX_ATTEMPTS:
+                    return task.finish("grasp_missed", attempts=self.attempts)
+                continue
+            if robot.base_status() not in (BaseStatus.AT, BaseStatus.IDLE) or not self._still():
+                stuck_since = None
+                continue
+            stuck_since = stuck_since or self.world.time
+            if self.world.time - stuck_since > STUCK_TIME:
+                failure = self._correct_base()
+                if failure is not None:
+                    return task.finish(failure, attempts=max(self.attempts, 1))
+                stuck_since = None
+        return task.finish("timeout", attempts=max(self.attempts, 1))
+
+    def _still(self) -> bool:
+        return bool(np.linalg.norm(self.robot.base_velocity_odom()[:2]) < STILL_SPEED)
+
+    def _passing_the_sweet_spot(self) -> bool:
+        """Walking with the object about to come nearer than the grasp's best stand-off: Spot
+        is overshooting its goal (its tracking error), so stop it here, braking at its limit."""
+        if self.robot.base_status() in (BaseStatus.AT, BaseStatus.IDLE):
+            return False
+        speed = float(np.linalg.norm(self.robot.base_velocity_odom()[:2]))
+        base = self.robot.base_pose()
+        ahead = base.to_pose(0.0).inverse().apply(self.track.position)[0]
+        braking = speed**2 / (2.0 * DEFAULT_BASE_LIMITS.linear_accel)
+        return ahead - braking <= STANDOFF
+
+    # --- perception and choices -----------------------------------------------------------
+    def _look(self) -> None:
+        """One look with the wrist camera (and the front ones once near); corrections follow."""
+        base = self.robot.base_pose()
+        distance = np.hypot(*(self.track.position[:2] - [base.x, base.y]))
+        cameras = ("wrist", "spot_left", "spot_right") if distance < FRONT_RANGE else ("wrist",)
+        look = self.task.perceiver(cameras)
+        estimate = look.estimate(self.track, seen=look.observe(self.world, self.track))
+        if isinstance(estimate, str):
+            return
+        self.task.recorder.log_estimate(
+            self.world.scene.target, position=estimate.position, covariance=estimate.covariance
+        )
+        if self.grasp is not None and (
+            np.linalg.norm(estimate.position - self.grasp.chosen_at) < REPLAN_MOVE
+        ):
+            return
+        walking = self.robot.base_status() not in (BaseStatus.AT, BaseStatus.IDLE)
+        if walking:
+            goal = reachable_goal(
+                self.task.planner, estimate, self.robot.base_pose(), self.robot.arm_positions()
+            )
+            old = self.task.goal
+            if goal is not None and np.hypot(goal.x - old.x, goal.y - old.y) > REGOAL_MOVE:
+                self._send(goal)
+        self._choose_grasp(estimate, self.task.goal if walking else self.robot.base_pose())
+
+    def _choose_grasp(self, estimate: ObjectEstimate, base: SE2) -> bool:
+        """The grasp as seen from `base` (where Spot will stand), least arm motion first."""
+        _, feasible = self.task.planner.feasible(
+            estimate, base=base, q_now=self.robot.arm_positions(), generator=self.task.generator
+        )
+        if not feasible:
+            return self.grasp is not None  # keep the last good grasp
+        untried = [
+            f
+            for f in feasible
+            if all(np.linalg.norm(f[0].pose.position - p) > MISSED_AGAIN for p in self.missed)
+        ]
+        candidate, approach, _ = (untried or feasible)[0]
+        self.grasp = Grasp(
+            candidate, approach[0], candidate.pre_grasp, candidate.pose, estimate.position
+        )
+        self.mode = "new grasp"  # the next tick starts from its joints
+        self.task.recorder.log_grasp(candidate.pose)
+        return True
+
+    def _pre_grasp_reachable(self) -> bool:
+        if self.grasp is None:
+            return False
+        body = body_matrix(self.task.chain, self.robot.base_pose(), self.grasp.pre_grasp)
+        return np.linalg.norm(body[:3, 3] - self.task.planner.shoulder) < REACH - REACH_MARGIN
+
+    def _ready_to_descend(self) -> bool:
+        speed = np.linalg.norm(self.robot.base_velocity_odom()[:2])
+        body = body_matrix(self.task.chain, self.robot.base_pose(), self.grasp.pre_grasp)
+        position, angle = servo.tool_error(self.task.chain, self.robot.arm_positions(), body)
+        return speed < SLOW_BASE and position < AT_PRE_GRASP[0] and angle < AT_PRE_GRASP[1]
+
+    def _correct_base(self) -> str | None:
+        """Spot stopped where it cannot grasp: a short walk from here; or why not."""
+        self.corrections += 1
+        estimate = DetectingPerceiver.estimate(self.track, seen=True)
+        if isinstance(estimate, str):
+            return estimate
+        if self.corrections > MAX_CORRECTIONS:
+            return "unreachable"
+        goal = reachable_goal(
+            self.task.planner, estimate, self.robot.base_pose(), self.robot.arm_positions()
+        )
+        if goal is None:
+            return "unreachable"
+        log.info("continuous: grasp out of reach where Spot stopped; corrective walk")
+        self._send(goal)
+        self._choose_grasp(estimate, goal)
+        return None
+
+    # --- the arm --------------------------------------------------------------------------
+    def _servo(self, target: Pose | None, *, touching: bool = False) -> None:
+        """One servo tick every SERVO_EVERY steps: towards `target` (odom), or gazing at the
+        object when None. A state the planning scene finds in collision is not commanded."""
+        if self.world.sim.steps % SERVO_EVERY:
+            return
+        base = self.robot.base_pose()
+        chain = self.task.chain
+        mode = "gaze" if target is None else "grasp"
+        if mode != self.mode:  # start from the branch the grasp was checked on
+            self.mode = mode
+            self.q_goal = self.robot.arm_positions() if target is None else self.grasp.q_pre
+        if target is None:
+            point = base.to_pose(chain.body_height).inverse().apply(self.track.position)
+            body = servo.gaze_target(self.look_tool, point)
+        else:
+            body = body_matrix(chain, base, target)
+        dt = SERVO_EVERY * self.world.sim.timestep
+        q_goal = servo.solve_near(chain, self.q_goal, body, self.task.limits)
+        goal_velocity, self.q_goal = (q_goal - self.q_goal) / dt, q_goal
+        q = self.robot.arm_positions()
+        q_next, qd = servo.joint_step(q, q_goal, goal_velocity, self.task.limits, dt)
+        scene = self.task.planner.scene
+        scene.set_base(base)
+        if not scene.collision_fn(touch_object=touching)(q_next):
+            q_next, qd = q, np.zeros_like(q)
+        self.robot.servo_arm(q_next, qd)
+
+    def _move_tool(
+        self, start: Pose, end: Pose, speed: float, watch: LiftWatch | None = None
+    ) -> None:
+        """Slide the odom-frame target along a straight line at `speed`, servoing, until the
+        tool is there (or SETTLE_MAX after the target got there)."""
+        duration = max(float(np.linalg.norm(end.position - start.position)) / speed, 0.1)
+        began = self.world.time
+        while self.world.time - began < duration + SETTLE_MAX:
+            share = min((self.world.time - began) / duration, 1.0)
+            target = Pose(start.position + share * (end.position - start.position), end.quaternion)
+            self._servo(target, touching=True)
+            self.task.executor.step(watch)
+            if share >= 1.0 and self._tool_error(end) < AT_TARGET:
+                break
+
+    def _tool_error(self, target: Pose) -> float:
+        body = body_matrix(self.task.chain, self.robot.base_pose(), target)
+        return servo.tool_error(self.task.chain, self.robot.arm_positions(), body)[0]
+
+    def _grasp(self) -> DynamicGraspResult | None:
+        """Stop Spot, go down, close, lift, hold. The result, or None to try again."""
+        task, robot = self.task, self.robot
+        self.attempts += 1
+        task.clock.enter("grasp")
+        robot.command_base_velocity((0.0, 0.0, 0.0), float("inf"))
+        grasp = self.grasp
+        robot.open_gripper()
+        self._move_tool(grasp.pre_grasp, grasp.pose, DESCEND_SPEED)
+        robot.close_gripper(GRIP_FORCE)
+        self._hold_at(grasp.pose, CLOSE_TIME)
+        task.clock.enter("lift")
+        watch = LiftWatch.start(self.world, self.world.scene.target)
+        lifted = Pose(grasp.pose.position + np.array([0.0, 0.0, LIFT]), grasp.pose.quaternion)
+        self._move_tool(grasp.pose, lifted, LIFT_SPEED, watch)
+        lifted_at = self.world.time
+        end = self.world.time + HOLD_MAX
+        while self.world.time < end and watch.held_for < HOLD_SUCCESS:
+            self._servo(lifted, touching=True)
+            task.executor.step(watch)
+        if watch.success:
+            return task.finish(
+                None,
+                lift_height=watch.height(),
+                grasp_time=lifted_at - task.first_seen,
+                attempts=self.attempts,
+            )
+        if robot.gripper_opening() >= MISSED_OPENING:  # holding something, but not high enough
+            return task.finish(watch.failure(), lift_height=watch.height(), attempts=self.attempts)
+        robot.open_gripper()
+        self._hold_at(lifted, CLOSE_TIME)
+        self.missed.append(grasp.pose.position)
+        estimate = DetectingPerceiver.estimate(self.track, seen=True)
+        if not isinstance(estimate, str):
+            self._choose_grasp(estimate, self.robot.base_pose())
+        task.clock.enter("walk_and_reach")
+        return None
+
+    def _hold_at(self, target: Pose, seconds: float) -> None:
+        end = self.world.time + seconds
+        while self.world.time < end:
+            self._servo(target, touching=True)
+            self.task.executor.step()
+
+
+def run_continuous(task: DynamicGrasp) -> DynamicGraspResult:
+    return ContinuousGrasp(task).run()

@@ -1,0 +1,376 @@
+"""Dynamic grasping: the object is metres away; Spot must walk to it and grasp it.
+
+Description: three strategies over the same robot and perception, chosen by name.
+- `sequential`: detect with the wrist camera, walk (arm still), stop, re-detect (every camera),
+  plan from where Spot stands, grasp: the stationary grasp after a walk.
+- `two-stage`: the report's method. The arm moves to hover 0.15 m above the object point, planned
+  for the base goal and timed to arrive with Spot (its requirement 5), open loop; Spot stops;
+  the front cameras re-detect; the second stage grasps from the hover.
+- `continuous`: closed loop at the camera rate, grasping as Spot arrives (tasks/continuous.py).
+Randomisations: those of the scene; with `noise.base_tracking: seed` Spot misses its goals as
+in the report's Table 5.4, worse while the arm moves.
+Success conditions: by physics only (tasks/outcome.py). grasp_time_s runs from the first
+detection to the end of the lift, on the simulated clock; `phases` splits it.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from spotgrasp.config import SceneConfig
+from spotgrasp.geometry import SE2, Pose
+from spotgrasp.perception.fusion import ObjectTrack
+from spotgrasp.perception.types import DetectFn
+from spotgrasp.planning import ik, motion
+from spotgrasp.planning.base import (
+    REPORT_HEADING_OFFSET,
+    STANDOFF,
+    base_goal,
+    reachable_goal,
+    walk_time,
+)
+from spotgrasp.planning.grasp_plan import GraspPlanner, body_matrix
+from spotgrasp.planning.grasps import ObjectEstimate, footprint
+from spotgrasp.record import Recorder
+from spotgrasp.sim.base_controller import BaseStatus
+from spotgrasp.sim.cameras import CAMERA_NAMES, CameraName
+from spotgrasp.sim.kinematics import load_arm_chain
+from spotgrasp.sim.robot import DEFAULT_BASE_LIMITS, LOOK_FAR_POSE, ArmTrajectory
+from spotgrasp.sim.world import World
+from spotgrasp.tasks.execution import Executor
+from spotgrasp.tasks.perceive import DetectingPerceiver
+from spotgrasp.tasks.static_grasp import StaticGrasp, StaticGraspResult
+
+log = logging.getLogger(__name__)
+
+STRATEGIES = ("sequential", "two-stage", "continuous")
+DEFAULT_GENERATOR = {
+    "sequential": "pose_aware",
+    "two-stage": "spherical",
+    "continuous": "pose_aware",
+}
+# The first look: from the arm's pose at the start, then twice pitched up for far objects,
+# before the run ends "not_detected".
+FIRST_LOOKS = (None, LOOK_FAR_POSE, LOOK_FAR_POSE)
+LOOK_PAUSE = 0.2  # s between looks from one pose (one camera period)
+DEPTH_STANDOFF = 2.5  # m: well inside the wrist depth sensor's 4 m range (FACTS §1)
+MAX_CORRECTIONS = 2  # sequential: short walks when the grasp is out of reach where Spot stopped
+CORRECTED = ("unreachable", "not_detected", "no_depth")
+WALK_TIMEOUT = 30.0  # s of simulated walking before giving up
+HOVER = 0.15  # m above the object: the report's artificial object point (FACTS §5)
+HOVER_TURNS = (0.0, math.pi / 2, -math.pi / 2, math.pi)  # tool yaws about the ray to try
+FRONT_CAMERAS: tuple[CameraName, ...] = ("spot_left", "spot_right")
+
+
+@dataclass
+class PhaseClock:
+    """Simulated seconds spent in each phase of a run, in the order first entered."""
+
+    world: World
+    phases: dict[str, float] = field(default_factory=dict)
+    _current: str | None = None
+    _since: float = 0.0
+
+    def enter(self, name: str) -> None:
+        now = self.world.time
+        if self._current is not None:
+            self.phases[self._current] = self.phases.get(self._current, 0.0) + now - self._since
+        self._current, self._since = name, now
+
+    def split(self) -> dict[str, float]:
+        self.enter("done")
+        return {k: round(v, 3) for k, v in self.phases.items() if k != "done"}
+
+
+@dataclass(frozen=True)
+class DynamicGraspResult:
+    success: bool
+    strategy: str
+    failure: str | None
+    grasp_time_s: float | None
+    lift_height_m: float
+    phases: dict[str, float]
+    base_goal: SE2 | None
+    base_error_m: float | None  # where Spot stopped vs the goal it was sent to (odometry)
+    attempts: int
+    generator: str
+    recording: str | None = None
+
+    def to_json(self) -> dict:
+        goal = self.base_goal
+        return {
+            "success": self.success,
+            "strategy": self.strategy,
+            "grasp_time_s": None if self.grasp_time_s is None else round(self.grasp_time_s, 3),
+            "lift_height_m": round(self.lift_height_m, 4),
+            "failure": self.failure,
+            "recording": self.recording,
+            "phases": self.phases,
+            "base_goal": None if goal is None else {"x": goal.x, "y": goal.y, "yaw": goal.yaw},
+            "base_error_m": None if self.base_error_m is None else round(self.base_error_m, 4),
+            "attempts": self.attempts,
+            "grasp_generator": self.generator,
+        }
+
+
+class DynamicGrasp:
+    """What the strategies share: the world, its executor, the planner and the first look."""
+
+    def __init__(
+        self,
+        world: World,
+        detect: DetectFn,
+        *,
+        recorder: Recorder,
+        strategy: str,
+        generator: str = "pose_aware",
+        standoff: float = STANDOFF,
+    ):
+        self.world = world
+        self.detect = detect
+        self.recorder = recorder
+        self.strategy = strategy
+        self.generator = generator
+        self.standoff = standoff
+        self.executor = Executor(world, recorder)
+        self.clock = PhaseClock(world)
+        self.chain = load_arm_chain()
+        self.limits = ik.planning_limits(world.robot.arm_limits)
+        self.planner = GraspPlanner(self.chain, self.limits, seed=world.scene.seed)
+        self.track = ObjectTrack(world.scene.target_object.object_class, None)
+        self.first_seen: float | None = None
+        self.goal: SE2 | None = None
+
+    def close(self) -> None:
+        self.planner.close()
+
+    def perceiver(self, cameras: Sequence[CameraName]) -> DetectingPerceiver:
+        return DetectingPerceiver(self.detect, recorder=self.recorder, cameras=cameras)
+
+    def first_look(self) -> ObjectEstimate | str:
+        """Find the target with the wrist camera from where Spot stands (the far view), fusing
+        into the run's track. "no_depth" with an initialised track means it was seen beyond the
+        depth sensor's range: its floor-ray position is known."""
+        look = self.perceiver(("wrist",))
+        track = self.track
+        self.clock.enter("detect")
+        estimate: ObjectEstimate | str = "not_detected"
+        for pose in FIRST_LOOKS:
+            if pose is not None and not np.allclose(
+                self.world.robot.arm_positions(), pose, atol=0.01
+            ):
+                self.executor.move_arm_to(pose)
+            estimate = look.estimate(track, seen=look.observe(self.world, track))
+            if track.initialised:
+                self.first_seen = self.world.time
+                self.recorder.log_estimate(
+                    self.world.scene.target, position=track.position, covariance=track.covariance
+                )
+                return estimate
+            self.executor.wait(LOOK_PAUSE)
+        return estimate
+
+    def look_from_nearer(self, estimate: ObjectEstimate | str) -> ObjectEstimate | str:
+        """Seen beyond the depth sensor's range: walk to within it along the floor ray, arm
+        still, and look again (the stop-and-go strategies do this; continuous looks on the
+        move)."""
+        if estimate != "no_depth" or not self.track.initialised:
+            return estimate
+        self.clock.enter("walk")
+        base = self.world.robot.base_pose()
+        if not self.walk(base_goal(base, self.track.position[:2], standoff=DEPTH_STANDOFF)):
+            return "base_timeout"
+        first_seen = self.first_seen
+        estimate = self.first_look()
+        self.first_seen = first_seen
+        return estimate
+
+    def walk(self, goal: SE2) -> bool:
+        """Send a goal and step until Spot stands at it (as it believes); False on timeout."""
+        robot = self.world.robot
+        self.goal = goal
+        self.recorder.log_base_goal(goal.to_pose(0.0))
+        robot.command_base_goal(goal)
+        end = self.world.time + WALK_TIMEOUT
+        while self.world.time < end:
+            self.executor.step()
+            if robot.base_status() == BaseStatus.AT and robot.arm_done():
+                return True
+        return False
+
+    def base_error(self) -> float | None:
+        if self.goal is None:
+            return None
+        pose = self.world.robot.base_pose()
+        return math.hypot(pose.x - self.goal.x, pose.y - self.goal.y)
+
+    def finish(
+        self,
+        failure: str | None,
+        *,
+        lift_height: float = 0.0,
+        grasp_time: float | None = None,
+        attempts: int = 1,
+    ) -> DynamicGraspResult:
+        """The run's result; success is the physics judge's (no failure reason)."""
+        return DynamicGraspResult(
+            success=failure is None,
+            strategy=self.strategy,
+            failure=failure,
+            grasp_time_s=grasp_time if failure is None else None,
+            lift_height_m=lift_height,
+            phases=self.clock.split(),
+            base_goal=self.goal,
+            base_error_m=self.base_error(),
+            attempts=attempts,
+            generator=self.generator,
+            recording=str(self.recorder.path) if self.recorder.path else None,
+        )
+
+    def finish_static(self, static: StaticGraspResult) -> DynamicGraspResult:
+        """A stationary grasp ended the run: its outcome, on the run's clock."""
+        return self.finish(
+            None if static.success else static.failure,
+            lift_height=static.lift_height_m,
+            grasp_time=static.grasp_time_s,
+            attempts=static.attempts,
+        )
+
+    def grasp_from_here(self, cameras: Sequence[CameraName]) -> StaticGraspResult:
+        """The stationary grasp where Spot stands, on the run's clock and executor."""
+        self.clock.enter("grasp")
+        task = StaticGrasp(
+            self.world,
+            self.perceiver(cameras),
+            recorder=self.recorder,
+            executor=self.executor,
+            generator=self.generator,
+        )
+        try:
+            return task.run(first_seen=self.first_seen)
+        finally:
+            task.close()
+
+
+def run_sequential(task: DynamicGrasp) -> DynamicGraspResult:
+    """Detect, walk with the arm still, stop, re-detect, plan from standing, grasp; if Spot
+    stopped where the grasp is out of reach or out of view, a short corrective walk."""
+    estimate = task.look_from_nearer(task.first_look())
+    if isinstance(estimate, str):
+        return task.finish(estimate)
+    robot = task.world.robot
+    for _ in range(1 + MAX_CORRECTIONS):
+        goal = reachable_goal(
+            task.planner,
+            estimate,
+            robot.base_pose(),
+            robot.arm_positions(),
+            generator=task.generator,
+        )
+        if goal is None:
+            return task.finish("unreachable")
+        task.clock.enter("walk")
+        if not task.walk(goal):
+            return task.finish("base_timeout")
+        static = task.grasp_from_here(CAMERA_NAMES)
+        if static.success or static.failure not in CORRECTED:
+            break
+    return task.finish_static(static)
+
+
+def run_two_stage(task: DynamicGrasp) -> DynamicGraspResult:
+    """The report's method: hover planned for the goal, timed with the walk, open loop."""
+    estimate = task.look_from_nearer(task.first_look())
+    if isinstance(estimate, str):
+        return task.finish(estimate)
+    robot = task.world.robot
+    start = robot.base_pose()
+    goal = base_goal(
+        start,
+        estimate.position[:2],
+        standoff=task.standoff,
+        heading_offset=REPORT_HEADING_OFFSET,
+    )
+    hover = _hover_trajectory(task, estimate, start, goal)
+    if hover is None:
+        return task.finish("unreachable")
+    task.clock.enter("walk")
+    robot.command_arm(hover)  # both start together and are timed to arrive together
+    if not task.walk(goal):
+        return task.finish("base_timeout")
+    return task.finish_static(task.grasp_from_here(FRONT_CAMERAS))
+
+
+def _hover_trajectory(
+    task: DynamicGrasp, estimate: ObjectEstimate, start: SE2, goal: SE2
+) -> ArmTrajectory | None:
+    """The first stage's arm motion: tool pointing down HOVER above the object (above its top:
+    the report's point was on the object's surface), planned
+    as if Spot will stand exactly at `goal`, stretched to last as long as the walk."""
+    top = footprint(estimate.points).top
+    point = np.array([*estimate.position[:2], top + HOVER])
+    down = Pose.from_matrix(np.diag([1.0, -1.0, -1.0, 1.0]))  # tool z pointing at the floor
+    ray = math.atan2(point[1] - goal.y, point[0] - goal.x)
+    free = task.planner.prepare(estimate, goal)
+    q_now = task.world.robot.arm_positions()
+    solutions: list[np.ndarray] = []
+    for turn in HOVER_TURNS:
+        tool = SE2(0.0, 0.0, ray + turn).to_pose(0.0) @ down
+        solutions = ik.solve(
+            task.chain,
+            body_matrix(task.chain, goal, Pose(point, tool.quaternion)),
+            limits=task.limits,
+            is_valid=free,
+            seeds=[q_now],
+            rng=task.planner.rng,
+            reference=q_now,
+        )
+        if solutions:
+            break
+    if not solutions:
+        return None
+    path = motion.plan(q_now, solutions[0], free, task.limits, 1.0)
+    if path is None:
+        return None
+    trajectory = motion.time_parametrise(path.waypoints, task.limits)
+    duration = walk_time(start, goal, DEFAULT_BASE_LIMITS)
+    stretch = max(duration / max(trajectory.duration, 1e-6), 1.0)
+    return ArmTrajectory(trajectory.times * stretch, trajectory.positions)
+
+
+def run_dynamic_grasp(
+    scene: SceneConfig,
+    *,
+    strategy: str,
+    detect: DetectFn,
+    recorder: Recorder,
+    generator: str = "pose_aware",
+    standoff: float = STANDOFF,
+) -> DynamicGraspResult:
+    """`spotgrasp grasp-dynamic`: build the scene and run one strategy."""
+    from spotgrasp.tasks.continuous import run_continuous
+
+    runners = {
+        "sequential": run_sequential,
+        "two-stage": run_two_stage,
+        "continuous": run_continuous,
+    }
+    with World(scene) as world:
+        task = DynamicGrasp(
+            world,
+            detect,
+            recorder=recorder,
+            strategy=strategy,
+            generator=generator,
+            standoff=standoff,
+        )
+        task.executor.run_log.log_setup(cameras=CAMERA_NAMES)
+        try:
+            return runners[strategy](task)
+        finally:
+            task.close()
