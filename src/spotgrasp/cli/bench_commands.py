@@ -51,8 +51,10 @@ def bench_dynamic_command(
         from spotgrasp.bench_dynamic import bench_dynamic, dynamic_table, plot_dynamic
         from spotgrasp.provenance import machine_info
 
+        measured_on = machine_info()  # the commit the workers run, before anything can change
+
         def save(report: dict) -> dict:
-            report = {**report, **machine_info()}
+            report = {**report, **measured_on, "saved": machine_info()["date"]}
             out.mkdir(parents=True, exist_ok=True)
             plot_dynamic(report, out / "dynamic_grasp.png")
             files = write_report(report, dynamic_table(report), out, "dynamic_grasp")

@@ -40,7 +40,7 @@ from spotgrasp.record import Recorder
 from spotgrasp.sim.base_controller import BaseStatus
 from spotgrasp.sim.cameras import CAMERA_NAMES, CameraName
 from spotgrasp.sim.kinematics import load_arm_chain
-from spotgrasp.sim.robot import DEFAULT_BASE_LIMITS, LOOK_FAR_POSE, ArmTrajectory
+from spotgrasp.sim.robot import DEFAULT_BASE_LIMITS, LOOK_FAR_POSE, LOOK_POSE, ArmTrajectory
 from spotgrasp.sim.world import World
 from spotgrasp.tasks.execution import Executor
 from spotgrasp.tasks.perceive import DetectingPerceiver
@@ -54,9 +54,9 @@ DEFAULT_GENERATOR = {
     "two-stage": "spherical",
     "continuous": "pose_aware",
 }
-# The first look: from the arm's pose at the start, then twice pitched up for far objects,
-# before the run ends "not_detected".
-FIRST_LOOKS = (None, LOOK_FAR_POSE, LOOK_FAR_POSE)
+# The first look: from the arm's pose as it is, then the look pose, then pitched up for far
+# objects, before the run ends "not_detected".
+FIRST_LOOKS = (None, LOOK_POSE, LOOK_FAR_POSE)
 LOOK_PAUSE = 0.2  # s between looks from one pose (one camera period)
 DEPTH_STANDOFF = 2.5  # m: well inside the wrist depth sensor's 4 m range (FACTS §1)
 MAX_CORRECTIONS = 2  # sequential: short walks when the grasp is out of reach where Spot stopped
