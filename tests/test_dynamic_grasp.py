@@ -1,0 +1,55 @@
+"""Dynamic grasps end to end with the shipped detectors, judged by physics: the bear is metres
+away, Spot walks, the bear must rise and stay held."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from spotgrasp.config import load_scene
+from spotgrasp.record import Recorder
+from spotgrasp.tasks.dynamic_grasp import STRATEGIES, run_dynamic_grasp
+from spotgrasp.tasks.outcome import LIFT_SUCCESS
+from spotgrasp.tasks.perceive import TrainedDetectors
+
+CONFIGS = Path(__file__).resolve().parents[1] / "configs"
+
+
+def grasp(scene_file: str, strategy: str) -> dict:
+    result = run_dynamic_grasp(
+        load_scene(CONFIGS / scene_file),
+        strategy=strategy,
+        detect=TrainedDetectors(),
+        recorder=Recorder.disabled(),
+    )
+    return result.to_json()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("strategy", STRATEGIES)
+def test_each_strategy_grasps_the_bear_without_noise(strategy):
+    result = grasp("dynamic_exact.yaml", strategy)
+    assert result["success"], result
+    assert result["lift_height_m"] >= LIFT_SUCCESS
+    assert result["grasp_time_s"] > 0
+    assert any("walk" in phase for phase in result["phases"])
+    assert result["base_error_m"] < 0.02  # noise none: Spot stops where it was sent
+
+
+@pytest.mark.slow
+def test_with_the_real_robots_error_two_stage_misses_and_continuous_succeeds():
+    """The report's failure: Spot misses its goal while the arm moves, and the open-loop hover
+    no longer fits; the closed loop absorbs the same miss."""
+    two_stage = grasp("regression_two_stage.yaml", "two-stage")
+    continuous = grasp("regression_two_stage.yaml", "continuous")
+    assert not two_stage["success"], two_stage
+    assert two_stage["base_error_m"] > 0.2  # it was sent somewhere and ended far from it
+    assert continuous["success"], continuous
+
+
+@pytest.mark.slow
+def test_the_same_seed_gives_the_same_result():
+    first = grasp("scene.yaml", "continuous")
+    again = grasp("scene.yaml", "continuous")
+    assert first == again
