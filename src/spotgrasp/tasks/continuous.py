@@ -140,15 +140,18 @@ class ContinuousGrasp:
         return bool(np.linalg.norm(self.robot.base_velocity_odom()[:2]) < STILL_SPEED)
 
     def _passing_the_sweet_spot(self) -> bool:
-        """Walking with the object about to come nearer than the grasp's best stand-off: Spot
-        is overshooting its goal (its tracking error), so stop it here, braking at its limit."""
+        """Spot has reached its goal still walking, with the object about to come nearer than
+        the grasp's best stand-off: it is overshooting (its tracking error), so stop it here,
+        braking at its limit. A corrective walk, turning near the object, is left alone."""
         if self.robot.base_status() in (BaseStatus.AT, BaseStatus.IDLE):
             return False
         speed = float(np.linalg.norm(self.robot.base_velocity_odom()[:2]))
-        base = self.robot.base_pose()
-        ahead = base.to_pose(0.0).inverse().apply(self.track.position)[0]
         braking = speed**2 / (2.0 * DEFAULT_BASE_LIMITS.linear_accel)
-        return ahead - braking <= STANDOFF
+        to_body = self.robot.base_pose().to_pose(0.0).inverse()
+        ahead = to_body.apply(self.track.position)[0]
+        goal = self.task.goal
+        goal_ahead = to_body.apply(np.array([goal.x, goal.y, 0.0]))[0]
+        return goal_ahead <= braking and ahead - braking <= STANDOFF
 
     # --- perception and choices -----------------------------------------------------------
     def _look(self) -> None:

@@ -166,8 +166,9 @@ class DynamicGrasp:
             ):
                 self.executor.move_arm_to(pose)
             estimate = look.estimate(track, seen=look.observe(self.world, track))
-            if track.initialised:
+            if track.initialised and self.first_seen is None:
                 self.first_seen = self.world.time
+            if not isinstance(estimate, str):
                 self.recorder.log_estimate(
                     self.world.scene.target, position=track.position, covariance=track.covariance
                 )
@@ -185,10 +186,7 @@ class DynamicGrasp:
         base = self.world.robot.base_pose()
         if not self.walk(base_goal(base, self.track.position[:2], standoff=DEPTH_STANDOFF)):
             return "base_timeout"
-        first_seen = self.first_seen
-        estimate = self.first_look()
-        self.first_seen = first_seen
-        return estimate
+        return self.first_look()
 
     def walk(self, goal: SE2) -> bool:
         """Send a goal and step until Spot stands at it (as it believes); False on timeout."""
