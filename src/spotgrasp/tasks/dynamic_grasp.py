@@ -15,7 +15,6 @@ detection to the end of the lift, on the simulated clock; `phases` splits it.
 
 from __future__ import annotations
 
-import logging
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -46,14 +45,7 @@ from spotgrasp.tasks.execution import Executor
 from spotgrasp.tasks.perceive import DetectingPerceiver
 from spotgrasp.tasks.static_grasp import StaticGrasp, StaticGraspResult
 
-log = logging.getLogger(__name__)
-
 STRATEGIES = ("sequential", "two-stage", "continuous")
-DEFAULT_GENERATOR = {
-    "sequential": "pose_aware",
-    "two-stage": "spherical",
-    "continuous": "pose_aware",
-}
 # The first look: from the arm's pose as it is, then the look pose, then pitched up for far
 # objects, before the run ends "not_detected".
 FIRST_LOOKS = (None, LOOK_POSE, LOOK_FAR_POSE)
