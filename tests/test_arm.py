@@ -47,3 +47,15 @@ def test_gripper_opens_and_closes_to_its_stroke(world):
     robot.open_gripper()
     world.run(1.0)
     assert robot.gripper_opening() == pytest.approx(2 * FINGER_OPEN, abs=0.002)
+
+
+def test_a_repeated_sample_holds_still_instead_of_sending_nan():
+    """A trajectory ending on a repeated sample (a zero-length last segment) must not make 0/0
+    velocities: pybullet turns a NaN motor target into a diverged simulation."""
+    from spotgrasp.sim.robot import ArmTrajectory
+
+    q = np.linspace(0.0, 0.6, 7)
+    trajectory = ArmTrajectory(np.array([0.0, 0.5, 1.0, 1.0]), np.stack([q, q + 0.1, q, q]))
+    for t in (0.0, 0.25, 0.5, 0.75, 1.0, 2.0):
+        position, velocity = trajectory.sample(t)
+        assert np.all(np.isfinite(position)) and np.all(np.isfinite(velocity))

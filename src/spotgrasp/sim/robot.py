@@ -48,6 +48,10 @@ FINGER_OPEN = 0.0425  # m per finger: 0.085 m stroke (FACTS §1)
 DEFAULT_BASE_LIMITS = BaseLimits()
 
 
+class SimDiverged(RuntimeError):
+    """The physics produced non-finite states (a solver blow-up): the run cannot go on."""
+
+
 @dataclass(frozen=True)
 class JointLimits:
     """Limits read from the URDF, so it stays the one source of the numbers."""
@@ -70,7 +74,9 @@ class ArmTrajectory:
         t = float(np.clip(t, self.times[0], self.times[-1]))
         i = int(np.clip(np.searchsorted(self.times, t, side="right") - 1, 0, len(self.times) - 2))
         span = self.times[i + 1] - self.times[i]
-        velocity = (self.positions[i + 1] - self.positions[i]) / span
+        step = self.positions[i + 1] - self.positions[i]
+        # repeated samples (a zero-length segment) hold still: 0/0 would send NaN to the motors
+        velocity = step / span if span > 0.0 else np.zeros_like(step)
         position = self.positions[i] + velocity * (t - self.times[i])
         at_end = t >= self.times[-1]
         return position, np.zeros_like(velocity) if at_end else velocity
@@ -179,6 +185,8 @@ class SimRobot:
 
     def command_arm(self, trajectory: ArmTrajectory) -> None:
         """Start tracking a joint trajectory now."""
+        if not (np.all(np.isfinite(trajectory.positions)) and np.isfinite(trajectory.duration)):
+            raise SimDiverged("a non-finite arm trajectory: the simulation has diverged")
         self._arm_servo_velocity = np.zeros(len(self._arm))
         self._arm_trajectory = trajectory
         self._arm_trajectory_start = self.sim.time

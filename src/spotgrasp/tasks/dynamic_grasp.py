@@ -39,7 +39,13 @@ from spotgrasp.record import Recorder
 from spotgrasp.sim.base_controller import BaseStatus
 from spotgrasp.sim.cameras import CAMERA_NAMES, CameraName
 from spotgrasp.sim.kinematics import load_arm_chain
-from spotgrasp.sim.robot import DEFAULT_BASE_LIMITS, LOOK_FAR_POSE, LOOK_POSE, ArmTrajectory
+from spotgrasp.sim.robot import (
+    DEFAULT_BASE_LIMITS,
+    LOOK_FAR_POSE,
+    LOOK_POSE,
+    ArmTrajectory,
+    SimDiverged,
+)
 from spotgrasp.sim.world import World
 from spotgrasp.tasks.execution import Executor
 from spotgrasp.tasks.perceive import DetectingPerceiver
@@ -362,5 +368,7 @@ def run_dynamic_grasp(
         task.executor.run_log.log_setup(cameras=CAMERA_NAMES)
         try:
             return runners[strategy](task)
+        except SimDiverged:
+            return task.finish("sim_diverged")
         finally:
             task.close()

@@ -48,7 +48,7 @@ class Executor:
         robot = self.world.robot
         robot.command_arm(trajectory)
         started = self.world.time
-        while not robot.arm_done():
+        while self.world.time - started < trajectory.duration:
             self.step(watch)
             wanted, _ = trajectory.sample(self.world.time - started)
             if check_collision and np.max(np.abs(robot.arm_positions() - wanted)) > COLLISION_ERROR:
@@ -58,7 +58,5 @@ class Executor:
 
     def move_arm_to(self, q: np.ndarray | tuple[float, ...]) -> None:
         """A smooth joint move (no planning: between known free poses), then settle."""
-        self.world.robot.move_arm_to(q)
-        while not self.world.robot.arm_done():
-            self.step()
-        self.wait(SETTLE)
+        trajectory = self.world.robot.move_arm_to(q)
+        self.wait(trajectory.duration + SETTLE)
