@@ -125,7 +125,7 @@ class ContinuousGrasp:
                 if self.attempts >= MAX_ATTEMPTS:
                     return task.finish("grasp_missed", attempts=self.attempts)
                 continue
-            if robot.base_status() not in (BaseStatus.AT, BaseStatus.IDLE) or not self._still():
+            if self._walking() or not self._still():
                 stuck_since = None
                 continue
             stuck_since = stuck_since or self.world.time
@@ -136,6 +136,10 @@ class ContinuousGrasp:
                 stuck_since = None
         return task.finish("timeout", attempts=max(self.attempts, 1))
 
+    def _walking(self) -> bool:
+        """Spot is on its way to a goal (not at it, not under a velocity command)."""
+        return self.robot.base_status() not in (BaseStatus.AT, BaseStatus.IDLE)
+
     def _still(self) -> bool:
         return bool(np.linalg.norm(self.robot.base_velocity_odom()[:2]) < STILL_SPEED)
 
@@ -143,7 +147,7 @@ class ContinuousGrasp:
         """Spot has reached its goal still walking, with the object about to come nearer than
         the grasp's best stand-off: it is overshooting (its tracking error), so stop it here,
         braking at its limit. A corrective walk, turning near the object, is left alone."""
-        if self.robot.base_status() in (BaseStatus.AT, BaseStatus.IDLE):
+        if not self._walking():
             return False
         speed = float(np.linalg.norm(self.robot.base_velocity_odom()[:2]))
         braking = speed**2 / (2.0 * DEFAULT_BASE_LIMITS.linear_accel)
@@ -170,7 +174,7 @@ class ContinuousGrasp:
             np.linalg.norm(estimate.position - self.grasp.chosen_at) < REPLAN_MOVE
         ):
             return
-        walking = self.robot.base_status() not in (BaseStatus.AT, BaseStatus.IDLE)
+        walking = self._walking()
         if walking:
             goal = reachable_goal(
                 self.task.planner, estimate, self.robot.base_pose(), self.robot.arm_positions()
