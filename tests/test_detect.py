@@ -12,6 +12,11 @@ import pytest
 
 from spotgrasp.config import ConfigError, load_scene
 from spotgrasp.perception.detect import detect_in_image, detect_in_scene
+from spotgrasp.perception.detector import Detector
+from spotgrasp.perception.metrics import iou_matrix
+from spotgrasp.perception.oracle import box_from_mask
+from spotgrasp.sim.robot import LOOK_FAR_POSE
+from spotgrasp.sim.world import World
 
 REPO = Path(__file__).resolve().parents[1]
 MIN_IOU = 0.5
@@ -40,6 +45,18 @@ def test_spot_front_camera_finds_the_bear_at_1_5_m(make_scene, tmp_path: Path) -
     result = detect_in_scene(scene, "spot_left", out=tmp_path / "boxes.png")
     assert bear_iou(result) >= MIN_IOU, result
     assert cv2.imread(str(tmp_path / "boxes.png")).shape == (480, 640, 3)
+
+
+def test_search_finds_the_bear_at_4_5_m() -> None:
+    # configs/far_teddy.yaml: the bear 4.5 m ahead is ~60 x 90 px in the wrist image, ~25 x 35 px
+    # at the model's input; the search's tiles see it at twice that.
+    with World(load_scene(REPO / "configs" / "far_teddy.yaml")) as world:
+        world.robot.reset_pose(world.robot.base_pose(), LOOK_FAR_POSE)
+        frame = world.capture("wrist", segmentation=True)
+        truth = box_from_mask(frame.image_segmentation, world.objects["bear"])
+    found = Detector.load("wrist").detect(frame, search=True)
+    bears = np.array([d.box_xyxy for d in found if d.label == "teddy_bear"]).reshape(-1, 4)
+    assert len(bears) and iou_matrix(truth[None], bears).max() >= MIN_IOU, found
 
 
 def test_image_file_gives_json_detections(tmp_path: Path) -> None:

@@ -52,6 +52,13 @@ def detect(
     score: Annotated[
         float, typer.Option("--score", min=0.0, max=1.0, help="Minimum detection score.")
     ] = 0.5,
+    search: Annotated[
+        bool,
+        typer.Option(
+            "--search",
+            help="Also detect in 3 x 3 tiles at twice the scale (far objects; 10x slower).",
+        ),
+    ] = False,
     out: Annotated[
         Path | None, typer.Option("--out", dir_okay=False, help="Write the image with boxes.")
     ] = None,
@@ -74,7 +81,12 @@ def detect(
         with recorder_option(record, spawn) as recorder:
             if image is not None:
                 return detect_in_image(
-                    image, model=model or "wrist", out=out, recorder=recorder, score_threshold=score
+                    image,
+                    model=model or "wrist",
+                    out=out,
+                    recorder=recorder,
+                    score_threshold=score,
+                    search=search,
                 )
             if camera not in CAMERA_NAMES:
                 raise UsageError(
@@ -82,7 +94,13 @@ def detect(
                 )
             config = load_scene_option(scene, seed)
             return detect_in_scene(
-                config, camera, model=model, out=out, recorder=recorder, score_threshold=score
+                config,
+                camera,
+                model=model,
+                out=out,
+                recorder=recorder,
+                score_threshold=score,
+                search=search,
             )
 
     def render(result: dict) -> str:

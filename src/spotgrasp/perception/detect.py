@@ -31,14 +31,16 @@ def detect_in_scene(
     out: Path | None = None,
     recorder: Recorder | None = None,
     score_threshold: float = DEFAULT_SCORE,
+    search: bool = False,
 ) -> dict:
-    """Render `camera` in the settled scene and detect; truth boxes come from the segmentation."""
+    """Render `camera` in the settled scene and detect; truth boxes come from the segmentation.
+    `search`: the whole image and its tiles, as a first look does (`Detector.search_image`)."""
     detector = Detector.load(model or profile_of(camera), score_threshold=score_threshold)
     with World(scene) as world:
         frame = world.capture(camera, segmentation=True)
         bodies, steps = dict(world.objects), world.sim.steps
     start = time.perf_counter()
-    detections = detector.detect(frame)
+    detections = detector.detect(frame, search=search)
     latency = time.perf_counter() - start
     truth = []
     classes = {o.name: o.object_class for o in scene.objects}
@@ -77,12 +79,13 @@ def detect_in_image(
     out: Path | None = None,
     recorder: Recorder | None = None,
     score_threshold: float = DEFAULT_SCORE,
+    search: bool = False,
 ) -> dict:
     """Detect in an upright image file of any size (colour or grayscale)."""
     detector = Detector.load(model, score_threshold=score_threshold)
     image = read_image(path, grayscale=detector.spec.grayscale)
     start = time.perf_counter()
-    detections = detector.detect_image(image)
+    detections = detector.search_image(image) if search else detector.detect_image(image)
     latency = time.perf_counter() - start
     if recorder is not None:
         recorder.log_camera(

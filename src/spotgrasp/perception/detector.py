@@ -25,6 +25,7 @@ from torchvision.models.detection.anchor_utils import DefaultBoxGenerator
 from torchvision.models.detection.image_list import ImageList
 from torchvision.models.detection.ssd import SSD
 from torchvision.models.detection.ssdlite import SSDLiteHead, _extra_block, _normal_init
+from torchvision.ops import batched_nms
 
 from spotgrasp.config import ConfigError
 from spotgrasp.perception.data import CLASSES, PROFILES, DatasetCamera, profile_of
@@ -42,6 +43,10 @@ INFERENCE_THREADS = 1
 DEFAULT_SCORE = 0.5  # detections below this score are not reported by `Detector`
 EVAL_SCORE = 0.01  # the model keeps low scores too, for precision-recall curves
 NMS_IOU = 0.5
+# A search also runs the model on 3 x 3 half-size tiles at quarter strides: each tile reaches the
+# model at twice the full frame's pixel scale, so a far bear is seen as at half its distance.
+SEARCH_GRID = 3
+TILE_EDGE_PX = 2.0  # a tile's box this close to a cut (not the image's edge) is a cut-off view
 
 
 @dataclass(frozen=True)
@@ -231,20 +236,39 @@ class Detector:
     def for_camera(cls, camera: str, **kwargs) -> Detector:
         return cls.load(profile_of(camera), **kwargs)
 
-    def detect(self, frame: CameraFrame) -> list[Detection]:
+    def detect(self, frame: CameraFrame, *, search: bool = False) -> list[Detection]:
         """Detect in a camera frame; boxes in the frame's raw image pixels."""
-        return self.detect_raw(frame.image, frame.camera)
+        return self.detect_raw(frame.image, frame.camera, search=search)
 
-    def detect_raw(self, image: np.ndarray, camera: str) -> list[Detection]:
+    def detect_raw(
+        self, image: np.ndarray, camera: str, *, search: bool = False
+    ) -> list[Detection]:
         """Detect in a camera's raw image: Spot's rolled images are turned upright first."""
         rotation = PROFILES[profile_of(camera)].upright
         upright = image if rotation is None else cv2.rotate(image, rotation)
-        found = self.detect_image(upright)
+        found = self.search_image(upright) if search else self.detect_image(upright)
         raw_size = (image.shape[1], image.shape[0])
         boxes = boxes_to_raw(
             np.array([d.box_xyxy for d in found]).reshape(-1, 4), rotation, raw_size
         )
         return [Detection(d.label, d.score, b) for d, b in zip(found, boxes, strict=True)]
+
+    def search_image(self, image: np.ndarray) -> list[Detection]:
+        """Look harder, at ten times the cost: the whole image and its overlapping tiles, merged
+        by class. A box cut by a tile's edge is dropped: the overlap puts an object under a
+        quarter of the image whole in another tile, and a larger one is found in the whole view."""
+        height, width = image.shape[:2]
+        tile_h, tile_w = height // 2, width // 2
+        found = self.detect_image(image)
+        for y0 in np.linspace(0, height - tile_h, SEARCH_GRID).astype(int):
+            for x0 in np.linspace(0, width - tile_w, SEARCH_GRID).astype(int):
+                cuts = np.array([x0 > 0, y0 > 0, x0 + tile_w < width, y0 + tile_h < height])
+                edges = np.array([0.0, 0.0, tile_w, tile_h])
+                for d in self.detect_image(image[y0 : y0 + tile_h, x0 : x0 + tile_w]):
+                    if np.any(cuts & (np.abs(d.box_xyxy - edges) < TILE_EDGE_PX)):
+                        continue
+                    found.append(Detection(d.label, d.score, d.box_xyxy + [x0, y0, x0, y0]))
+        return _merge(found, self.spec.classes)
 
     def detect_image(self, image: np.ndarray) -> list[Detection]:
         """Detect in an upright image (H x W x 3 RGB or H x W gray, uint8), any size: it is
@@ -265,3 +289,13 @@ class Detector:
             for box, score, label in zip(out["boxes"], out["scores"], out["labels"], strict=True)
             if score >= self.score_threshold
         ]
+
+
+def _merge(found: list[Detection], classes: tuple[str, ...]) -> list[Detection]:
+    """Class-wise non-maximum suppression over detections from overlapping views."""
+    if not found:
+        return []
+    boxes = torch.tensor(np.array([d.box_xyxy for d in found]), dtype=torch.float32)
+    scores = torch.tensor([d.score for d in found])
+    labels = torch.tensor([classes.index(d.label) for d in found])
+    return [found[i] for i in batched_nms(boxes, scores, labels, NMS_IOU).tolist()]

@@ -24,10 +24,11 @@ def box_from_mask(mask: np.ndarray, body: int) -> np.ndarray | None:
 
 
 def oracle_detector(world: World) -> DetectFn:
-    """Perfect boxes from the frame's image segmentation (capture with segmentation=True)."""
+    """Perfect boxes from the frame's image segmentation (capture with segmentation=True); a
+    search can find nothing more."""
     classes = {world.objects[obj.name]: obj.object_class for obj in world.scene.objects}
 
-    def detect(frame: CameraFrame) -> list[Detection]:
+    def detect(frame: CameraFrame, *, search: bool = False) -> list[Detection]:
         if frame.image_segmentation is None:
             raise ValueError("oracle boxes need frames captured with segmentation=True")
         found = []

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
@@ -34,7 +34,11 @@ class Detection:
         }
 
 
-DetectFn = Callable[["CameraFrame"], list[Detection]]
+class DetectFn(Protocol):
+    """Boxes in a camera frame. `search`: look harder, at several times the cost, for a first
+    look at a scene whose object may be far and small."""
+
+    def __call__(self, frame: CameraFrame, *, search: bool = False) -> list[Detection]: ...
 
 
 @dataclass(frozen=True)

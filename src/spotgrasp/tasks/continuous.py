@@ -43,7 +43,8 @@ AT_TARGET = 0.01  # m: the tool reached the end of a straight move
 SETTLE_MAX = 0.3  # s after a straight move's end, at most, for the tool to reach it
 REPLAN_MOVE = 0.03  # m the estimate moves before the grasp is chosen again
 REGOAL_MOVE = 0.06  # m it moves before Spot's goal is corrected while walking
-STUCK_TIME = 1.0  # s standing without being able to grasp before a corrective walk
+STUCK_TIME = 1.0  # s standing, the arm no nearer its pre-grasp, before a corrective walk
+PROGRESS = 0.01  # m (or 0.1 rad): the arm got this much nearer its pre-grasp
 STILL_SPEED = 0.03  # m/s: Spot is standing
 MAX_CORRECTIONS = 2
 MAX_ATTEMPTS = 3  # grasps (closings) before giving up
@@ -79,6 +80,7 @@ class ContinuousGrasp:
         self.q_goal = self.robot.arm_positions()
         self.corrections = 0
         self.attempts = 0
+        self.nearest = math.inf  # the tool's closest approach to the grasp's pre-grasp so far
 
     # --- the loop -----------------------------------------------------------------------
     def run(self) -> DynamicGraspResult:
@@ -125,7 +127,7 @@ class ContinuousGrasp:
                 if self.attempts >= MAX_ATTEMPTS:
                     return task.finish("grasp_missed", attempts=self.attempts)
                 continue
-            if self._walking() or not self._still():
+            if self._walking() or not self._still() or (reachable and self._approaching()):
                 stuck_since = None
                 continue
             stuck_since = stuck_since or self.world.time
@@ -142,6 +144,17 @@ class ContinuousGrasp:
 
     def _still(self) -> bool:
         return bool(np.linalg.norm(self.robot.base_velocity_odom()[:2]) < STILL_SPEED)
+
+    def _approaching(self) -> bool:
+        """The arm is still closing on the pre-grasp: Spot standing is not yet stuck (a grasp
+        chosen as Spot stops may need a large arm motion)."""
+        body = body_matrix(self.task.chain, self.robot.base_pose(), self.grasp.pre_grasp)
+        position, angle = servo.tool_error(self.task.chain, self.robot.arm_positions(), body)
+        error = position + 0.1 * angle
+        if error < self.nearest - PROGRESS:
+            self.nearest = error
+            return True
+        return False
 
     def _passing_the_sweet_spot(self) -> bool:
         """Spot has reached its goal still walking, with the object about to come nearer than
@@ -201,6 +214,7 @@ class ContinuousGrasp:
             candidate, approach[0], candidate.pre_grasp, candidate.pose, estimate.position
         )
         self.mode = "new grasp"  # the next tick starts from its joints
+        self.nearest = math.inf
         self.task.recorder.log_grasp(candidate.pose)
         return True
 

@@ -147,14 +147,19 @@ class DynamicGrasp:
     def close(self) -> None:
         self.planner.close()
 
-    def perceiver(self, cameras: Sequence[CameraName]) -> DetectingPerceiver:
-        return DetectingPerceiver(self.detect, recorder=self.recorder, cameras=cameras)
+    def perceiver(
+        self, cameras: Sequence[CameraName], *, search: bool = False
+    ) -> DetectingPerceiver:
+        return DetectingPerceiver(
+            self.detect, recorder=self.recorder, cameras=cameras, search=search
+        )
 
     def first_look(self) -> ObjectEstimate | str:
         """Find the target with the wrist camera from where Spot stands (the far view), fusing
         into the run's track. "no_depth" with an initialised track means it was seen beyond the
-        depth sensor's range: its floor-ray position is known."""
-        look = self.perceiver(("wrist",))
+        depth sensor's range: its floor-ray position is known. It searches each view (tiles at
+        twice the pixel scale): at 4-5 m a bear is a few dozen pixels."""
+        look = self.perceiver(("wrist",), search=True)
         track = self.track
         self.clock.enter("detect")
         estimate: ObjectEstimate | str = "not_detected"

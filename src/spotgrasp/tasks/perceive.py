@@ -40,13 +40,13 @@ class TrainedDetectors:
         self.weights = dict(weights or {})  # profile -> weights file; default: the shipped ones
         self._loaded: dict[str, Detector] = {}
 
-    def __call__(self, frame: CameraFrame) -> list[Detection]:
+    def __call__(self, frame: CameraFrame, *, search: bool = False) -> list[Detection]:
         profile = profile_of(frame.camera)
         if profile not in self._loaded:
             self._loaded[profile] = Detector.load(
                 self.weights.get(profile, profile), score_threshold=self.score_threshold
             )
-        return self._loaded[profile].detect(frame)
+        return self._loaded[profile].detect(frame, search=search)
 
 
 def trained_boxes(*, score_threshold: float = DEFAULT_SCORE) -> BoxSource:
@@ -57,7 +57,8 @@ def trained_boxes(*, score_threshold: float = DEFAULT_SCORE) -> BoxSource:
 
 class DetectingPerceiver:
     """Detect the target's class in every camera, localise each box and fuse the views into one
-    estimate with the object's depth points; or say why not ("not_detected", "no_depth")."""
+    estimate with the object's depth points; or say why not ("not_detected", "no_depth").
+    A searching perceiver asks its detector to look harder (the first look at a scene)."""
 
     def __init__(
         self,
@@ -66,8 +67,10 @@ class DetectingPerceiver:
         recorder: Recorder,
         cameras: Sequence[CameraName] = CAMERA_NAMES,
         localiser: LocaliserConfig | None = None,
+        search: bool = False,
     ):
         self.detect = detect
+        self.search = search
         self.recorder = recorder
         self.cameras = tuple(cameras)
         self.localiser = localiser or LocaliserConfig()
@@ -82,7 +85,7 @@ class DetectingPerceiver:
         seen = False
         for camera in self.cameras:
             frame = world.capture(camera)
-            detections = self.detect(frame)
+            detections = self.detect(frame, search=self.search)
             log_frame(self.recorder, frame, detections)
             seen |= any(d.label == track.label for d in detections)
             measurement = best_measurement(frame, detections, track, self.localiser)
