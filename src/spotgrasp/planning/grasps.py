@@ -105,7 +105,7 @@ def pose_aware_candidates(estimate: ObjectEstimate, robot_xy: np.ndarray) -> lis
     band = estimate.points[estimate.points[:, 2] > whole.top - TOP_BAND]
     part = footprint(band) if len(band) >= MIN_POINTS else whole
     closing = np.array([-np.sin(part.yaw), np.cos(part.yaw), 0.0])  # the short side
-    grasp = np.array([*part.centre[:2], whole.top - GRASP_DEPTH])
+    grasp = np.array([*estimate.position[:2], whole.top - GRASP_DEPTH])
     away = grasp[:2] - robot_xy
     away = away / max(np.linalg.norm(away), 1e-9)
     out = []

@@ -58,7 +58,8 @@ def trained_boxes(*, score_threshold: float = DEFAULT_SCORE) -> BoxSource:
 class DetectingPerceiver:
     """Detect the target's class in every camera, localise each box and fuse the views into one
     estimate with the object's depth points; or say why not ("not_detected", "no_depth").
-    A searching perceiver asks its detector to look harder (the first look at a scene)."""
+    A searching perceiver asks its detector to look harder (the first look at a scene); one
+    with `masks` captures segmentation masks too, for oracle boxes (perception/oracle.py)."""
 
     def __init__(
         self,
@@ -68,9 +69,11 @@ class DetectingPerceiver:
         cameras: Sequence[CameraName] = CAMERA_NAMES,
         localiser: LocaliserConfig | None = None,
         search: bool = False,
+        masks: bool = False,
     ):
         self.detect = detect
         self.search = search
+        self.masks = masks
         self.recorder = recorder
         self.cameras = tuple(cameras)
         self.localiser = localiser or LocaliserConfig()
@@ -84,7 +87,7 @@ class DetectingPerceiver:
         detected the target's class at all."""
         seen = False
         for camera in self.cameras:
-            frame = world.capture(camera)
+            frame = world.capture(camera, segmentation=self.masks)
             detections = self.detect(frame, search=self.search)
             log_frame(self.recorder, frame, detections)
             seen |= any(d.label == track.label for d in detections)
