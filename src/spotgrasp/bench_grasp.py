@@ -289,7 +289,7 @@ def planning_table(report: dict) -> str:
     )
 
 
-MAP_XS = np.round(np.arange(0.45, 1.21, 0.15), 2)  # m ahead of Spot's centre (its nose: 0.445)
+MAP_XS = np.round(np.arange(0.6, 1.21, 0.15), 2)  # m ahead of Spot's centre
 MAP_YS = np.round(np.arange(-0.6, 0.61, 0.15), 2)  # m to its left
 MAP_YAWS_PER_CELL = 2
 

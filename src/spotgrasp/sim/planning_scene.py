@@ -112,17 +112,27 @@ class PlanningScene:
 
         With `touch_object` the gripper may touch the object (grasp approach and lift).
         """
+        depth = self.penetration_fn(touch_object=touch_object)
+        return lambda q: depth(q) is None
+
+    def penetration_fn(self, *, touch_object: bool = False) -> Callable[[np.ndarray], float | None]:
+        """`depth(q)`: how deep (m) the worst forbidden contact goes, None when there is none. A
+        controlled arm can end a hair inside a contact that its commanded states cleared; a step
+        that goes no deeper is a step out of it."""
         client, robot = self.sim.client, self.robot
         allowed = {(self.object, link) for link in self._gripper} if touch_object else set()
 
-        def is_valid(q: np.ndarray) -> bool:
+        def depth(q: np.ndarray) -> float | None:
             self.set_arm(q)
             client.performCollisionDetection()
-            return all(
-                (contact[2], contact[3]) in allowed for contact in client.getContactPoints(robot)
-            )
+            distances = [
+                contact[8]
+                for contact in client.getContactPoints(robot)
+                if (contact[2], contact[3]) not in allowed
+            ]
+            return max(0.0, -min(distances)) if distances else None
 
-        return is_valid
+        return depth
 
     def _always_touching(self, infos: list[tuple]) -> set[tuple[int, int]]:
         """Pairs to skip: parent-child links, and links that touch in the zero and home poses."""

@@ -172,7 +172,9 @@ class ContinuousGrasp:
 
     # --- perception and choices -----------------------------------------------------------
     def _look(self) -> None:
-        """One look with the wrist camera (and the front ones once near); corrections follow."""
+        """One look with the wrist camera (and the front ones once near); corrections follow.
+        Spot's goal moves only when the grasp no longer works from it: re-choosing the goal from
+        every new estimate made Spot hunt between near-equal goals and never settle."""
         base = self.robot.base_pose()
         distance = np.hypot(*(self.track.position[:2] - [base.x, base.y]))
         cameras = ("wrist", "spot_left", "spot_right") if distance < FRONT_RANGE else ("wrist",)
@@ -188,22 +190,25 @@ class ContinuousGrasp:
         ):
             return
         walking = self._walking()
-        if walking:
+        if self._choose_grasp(estimate, self.task.goal if walking else self.robot.base_pose()):
+            return
+        if walking:  # the grasp no longer works from Spot's goal: move the goal
             goal = reachable_goal(
                 self.task.planner, estimate, self.robot.base_pose(), self.robot.arm_positions()
             )
             old = self.task.goal
             if goal is not None and np.hypot(goal.x - old.x, goal.y - old.y) > REGOAL_MOVE:
                 self._send(goal)
-        self._choose_grasp(estimate, self.task.goal if walking else self.robot.base_pose())
+                self._choose_grasp(estimate, goal)
 
     def _choose_grasp(self, estimate: ObjectEstimate, base: SE2) -> bool:
-        """The grasp as seen from `base` (where Spot will stand), least arm motion first."""
+        """The grasp as seen from `base` (where Spot will stand), least arm motion first;
+        whether there is one (if not, the last one is kept)."""
         _, feasible = self.task.planner.feasible(
             estimate, base=base, q_now=self.robot.arm_positions(), generator=self.task.generator
         )
         if not feasible:
-            return self.grasp is not None  # keep the last good grasp
+            return False
         untried = [
             f
             for f in feasible
@@ -251,7 +256,8 @@ class ContinuousGrasp:
     # --- the arm --------------------------------------------------------------------------
     def _servo(self, target: Pose | None, *, touching: bool = False) -> None:
         """One servo tick every SERVO_EVERY steps: towards `target` (odom), or gazing at the
-        object when None. A state the planning scene finds in collision is not commanded."""
+        object when None. A state the planning scene finds in collision is not commanded,
+        unless the arm is already in that collision and the step goes no deeper (out of it)."""
         if self.world.sim.steps % SERVO_EVERY:
             return
         base = self.robot.base_pose()
@@ -272,7 +278,9 @@ class ContinuousGrasp:
         q_next, qd = servo.joint_step(q, q_goal, goal_velocity, self.task.limits, dt)
         scene = self.task.planner.scene
         scene.set_base(base)
-        if not scene.collision_fn(touch_object=touching)(q_next):
+        depth = scene.penetration_fn(touch_object=touching)
+        blocked = depth(q_next)
+        if blocked is not None and ((now := depth(q)) is None or blocked > now):
             q_next, qd = q, np.zeros_like(q)
         self.robot.servo_arm(q_next, qd)
 
