@@ -34,7 +34,7 @@ def detect_in_scene(
     search: bool = False,
 ) -> dict:
     """Render `camera` in the settled scene and detect; truth boxes come from the segmentation.
-    `search`: the whole image and its tiles, as a first look does (`Detector.search_image`)."""
+    `search`: the whole image and its tiles, as a first look does (`Detector.detect_image`)."""
     detector = Detector.load(model or profile_of(camera), score_threshold=score_threshold)
     with World(scene) as world:
         frame = world.capture(camera, segmentation=True)
@@ -85,7 +85,7 @@ def detect_in_image(
     detector = Detector.load(model, score_threshold=score_threshold)
     image = read_image(path, grayscale=detector.spec.grayscale)
     start = time.perf_counter()
-    detections = detector.search_image(image) if search else detector.detect_image(image)
+    detections = detector.detect_image(image, search=search)
     latency = time.perf_counter() - start
     if recorder is not None:
         recorder.log_camera(

@@ -246,33 +246,37 @@ class Detector:
         """Detect in a camera's raw image: Spot's rolled images are turned upright first."""
         rotation = PROFILES[profile_of(camera)].upright
         upright = image if rotation is None else cv2.rotate(image, rotation)
-        found = self.search_image(upright) if search else self.detect_image(upright)
+        found = self.detect_image(upright, search=search)
         raw_size = (image.shape[1], image.shape[0])
         boxes = boxes_to_raw(
             np.array([d.box_xyxy for d in found]).reshape(-1, 4), rotation, raw_size
         )
         return [Detection(d.label, d.score, b) for d, b in zip(found, boxes, strict=True)]
 
-    def search_image(self, image: np.ndarray) -> list[Detection]:
+    def detect_image(self, image: np.ndarray, *, search: bool = False) -> list[Detection]:
+        """Detect in an upright image (H x W x 3 RGB or H x W gray, uint8), any size; with
+        `search`, also in its tiles (`_search`)."""
+        return self._search(image) if search else self._infer(image)
+
+    def _search(self, image: np.ndarray) -> list[Detection]:
         """Look harder, at ten times the cost: the whole image and its overlapping tiles, merged
         by class. A box cut by a tile's edge is dropped: the overlap puts an object under a
         quarter of the image whole in another tile, and a larger one is found in the whole view."""
         height, width = image.shape[:2]
         tile_h, tile_w = height // 2, width // 2
-        found = self.detect_image(image)
+        edges = np.array([0.0, 0.0, tile_w, tile_h])
+        found = self._infer(image)
         for y0 in np.linspace(0, height - tile_h, SEARCH_GRID).astype(int):
             for x0 in np.linspace(0, width - tile_w, SEARCH_GRID).astype(int):
                 cuts = np.array([x0 > 0, y0 > 0, x0 + tile_w < width, y0 + tile_h < height])
-                edges = np.array([0.0, 0.0, tile_w, tile_h])
-                for d in self.detect_image(image[y0 : y0 + tile_h, x0 : x0 + tile_w]):
+                for d in self._infer(image[y0 : y0 + tile_h, x0 : x0 + tile_w]):
                     if np.any(cuts & (np.abs(d.box_xyxy - edges) < TILE_EDGE_PX)):
                         continue
                     found.append(Detection(d.label, d.score, d.box_xyxy + [x0, y0, x0, y0]))
         return _merge(found, self.spec.classes)
 
-    def detect_image(self, image: np.ndarray) -> list[Detection]:
-        """Detect in an upright image (H x W x 3 RGB or H x W gray, uint8), any size: it is
-        resized to the model's input and the boxes scaled back."""
+    def _infer(self, image: np.ndarray) -> list[Detection]:
+        """One pass of the model: the image resized to its input, the boxes scaled back."""
         width, height = self.spec.input_size
         if self.spec.grayscale and image.ndim == 3:
             image = cv2.cvtColor(image, cv2.COLOR_RGB2GRAY)
