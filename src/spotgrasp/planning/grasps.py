@@ -4,7 +4,9 @@ Both return tool-frame poses in odom (approach along tool +z, fingers closing al
 a pre-grasp backed off along the approach. The pose-aware generator estimates the object's
 footprint and yaw from its depth points and closes across the narrow side at the top (for the
 bear: the head, front to back, where the plush is ~0.09 m deep, FACTS §3), top-down or tilted
-about the closing axis to reach further.
+about the closing axis to reach further. The closing axis comes from the one view that shows the
+top part most elongated: each camera's view is registered to the others only to a cm or two,
+and stacking them blurs a 0.136 x 0.094 m head into a round blob whose axis is noise.
 """
 
 from __future__ import annotations
@@ -25,23 +27,31 @@ GRASP_DEPTH = 0.07
 TOP_BAND = 0.10  # m: points this close to the top describe the part grasped (the head)
 TILTS = np.radians([0.0, 25.0, 45.0])  # tilt of the approach from vertical, about the closing axis
 MIN_POINTS = 10
+# Elongation (lambda1 - lambda2) / (lambda1 + lambda2) of a view's top band below which that view
+# says nothing about the axis; the head seen whole from above is 0.35, a blurred blob < 0.15.
+ELONGATED = 0.3
 
 
 @dataclass(frozen=True)
 class ObjectEstimate:
-    """What perception believes about the target, in odom: centre, its covariance, depth points."""
+    """What perception believes about the target, in odom: centre, its covariance, and the
+    foreground depth points of each view (camera) that sees it."""
 
     position: np.ndarray  # 3
     covariance: np.ndarray  # 3x3
-    points: np.ndarray  # N x 3 foreground depth points
+    views: tuple[np.ndarray, ...]  # each N x 3
+
+    @property
+    def points(self) -> np.ndarray:
+        return np.vstack(self.views) if self.views else np.zeros((0, 3))
 
     def merged(self, other: ObjectEstimate) -> ObjectEstimate:
-        """Both views of one object: the information-weighted centre and all the points, so a
+        """Both estimates of one object: the information-weighted centre and every view, so a
         view that sees only part of it (too close, or from one side) cannot shrink its shape."""
         info_a, info_b = np.linalg.inv(self.covariance), np.linalg.inv(other.covariance)
         covariance = np.linalg.inv(info_a + info_b)
         position = covariance @ (info_a @ self.position + info_b @ other.position)
-        return ObjectEstimate(position, covariance, np.vstack([self.points, other.points]))
+        return ObjectEstimate(position, covariance, self.views + other.views)
 
 
 @dataclass(frozen=True)
@@ -70,9 +80,7 @@ def footprint(points: np.ndarray) -> Footprint:
     """Principal axes of the points' floor projection; a 2.5-97.5% span ignores depth outliers."""
     xy = points[:, :2]
     centre_xy = np.median(xy, axis=0)
-    _, vectors = np.linalg.eigh(np.cov((xy - centre_xy).T))
-    long_axis = vectors[:, 1]
-    yaw = float(np.arctan2(long_axis[1], long_axis[0]))
+    yaw, _ = _axis(points)
     rotation = np.array([[np.cos(yaw), np.sin(yaw)], [-np.sin(yaw), np.cos(yaw)]])
     local = (xy - centre_xy) @ rotation.T
     low, high = np.percentile(local, [2.5, 97.5], axis=0)
@@ -81,6 +89,27 @@ def footprint(points: np.ndarray) -> Footprint:
     top = float(np.percentile(points[:, 2], 99.0))
     half = np.array([(high[0] - low[0]) / 2, (high[1] - low[1]) / 2, top / 2])
     return Footprint(np.array([*centre_xy, top / 2]), half, yaw, top)
+
+
+def _axis(points: np.ndarray) -> tuple[float, float]:
+    """The yaw of the points' long floor axis and how elongated they are (0 round, 1 a line)."""
+    xy = points[:, :2] - np.median(points[:, :2], axis=0)
+    values, vectors = np.linalg.eigh(np.cov(xy.T))
+    elongation = float((values[1] - values[0]) / max(values[1] + values[0], 1e-12))
+    return float(np.arctan2(vectors[1, 1], vectors[0, 1])), elongation
+
+
+def top_part_yaw(estimate: ObjectEstimate) -> float:
+    """The long axis of the object's top part (within TOP_BAND of its top): from the view that
+    shows it most elongated, or from all views' points together when none shows it elongated
+    enough."""
+    top = footprint(estimate.points).top
+    bands = [v[v[:, 2] > top - TOP_BAND] for v in estimate.views]
+    bands = [b for b in bands if len(b) >= MIN_POINTS]
+    if not bands:
+        return footprint(estimate.points).yaw
+    yaw, elongation = max((_axis(b) for b in bands), key=lambda axis: axis[1])
+    return yaw if elongation >= ELONGATED else _axis(np.vstack(bands))[0]
 
 
 def _tool_pose(position: np.ndarray, approach: np.ndarray, closing: np.ndarray) -> Pose:
@@ -102,9 +131,8 @@ def pose_aware_candidates(estimate: ObjectEstimate, robot_xy: np.ndarray) -> lis
     if len(estimate.points) < MIN_POINTS:
         return []
     whole = footprint(estimate.points)
-    band = estimate.points[estimate.points[:, 2] > whole.top - TOP_BAND]
-    part = footprint(band) if len(band) >= MIN_POINTS else whole
-    closing = np.array([-np.sin(part.yaw), np.cos(part.yaw), 0.0])  # the short side
+    yaw = top_part_yaw(estimate)
+    closing = np.array([-np.sin(yaw), np.cos(yaw), 0.0])  # the short side
     grasp = np.array([*estimate.position[:2], whole.top - GRASP_DEPTH])
     away = grasp[:2] - robot_xy
     away = away / max(np.linalg.norm(away), 1e-9)

@@ -10,8 +10,6 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
-import numpy as np
-
 from spotgrasp.perception.data import profile_of
 from spotgrasp.perception.detector import DEFAULT_SCORE, Detector
 from spotgrasp.perception.fusion import ObjectTrack, best_measurement
@@ -103,8 +101,7 @@ class DetectingPerceiver:
         range squared) and would blur it."""
         if not track.initialised:
             return "no_depth" if seen else "not_detected"
-        views = [p for p in track.latest_points.values() if len(p)]
-        points = np.vstack(views) if views else np.zeros((0, 3))
-        if len(points) < MIN_POINTS:
+        views = tuple(p for p in track.latest_points.values() if len(p))
+        if sum(len(v) for v in views) < MIN_POINTS:
             return "no_depth"  # placed by the floor ray alone: no shape to grasp by
-        return ObjectEstimate(track.position, track.covariance, points)
+        return ObjectEstimate(track.position, track.covariance, views)
