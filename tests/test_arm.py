@@ -1,5 +1,5 @@
 """Arm and gripper control: trajectories are tracked within the Kinova's limits; the gripper
-opens and closes over its whole stroke."""
+opens and closes over its whole stroke, and says when its fingers have stopped."""
 
 from __future__ import annotations
 
@@ -8,6 +8,7 @@ import pytest
 
 from spotgrasp.sim.robot import FINGER_OPEN, HOME_POSE, LOOK_POSE
 from spotgrasp.sim.world import World
+from spotgrasp.tasks.execution import FingerWatch
 
 
 @pytest.fixture(scope="module")
@@ -47,6 +48,24 @@ def test_gripper_opens_and_closes_to_its_stroke(world):
     robot.open_gripper()
     world.run(1.0)
     assert robot.gripper_opening() == pytest.approx(2 * FINGER_OPEN, abs=0.002)
+
+
+@pytest.mark.parametrize("close", [True, False])
+def test_finger_watch_says_stopped_once_the_fingers_end_their_stroke(world, close):
+    """Closing on nothing, the fingers travel the whole stroke (0.085 m at 0.15 m/s: 0.57 s)
+    before the watch says they stopped; opening again, the same."""
+    robot = world.robot
+    moves = [robot.open_gripper, lambda: robot.close_gripper(force=40.0)]
+    first, second = moves if close else moves[::-1]
+    first()
+    world.run(1.0)
+    second()
+    watch, began = FingerWatch(world), world.time
+    while not watch.stopped():
+        world.step()
+        assert world.time - began < 1.0, "the watch never says the fingers stopped"
+    assert world.time - began > 0.5
+    assert robot.gripper_opening() == pytest.approx(0.0 if close else 2 * FINGER_OPEN, abs=0.003)
 
 
 def test_a_repeated_sample_holds_still_instead_of_sending_nan():

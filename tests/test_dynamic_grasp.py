@@ -9,6 +9,8 @@ import pytest
 
 from spotgrasp.config import load_scene
 from spotgrasp.record import Recorder
+from spotgrasp.sim.base_controller import POSITION_GAIN
+from spotgrasp.tasks.continuous import SLOW_BASE
 from spotgrasp.tasks.dynamic_grasp import STRATEGIES, run_dynamic_grasp
 from spotgrasp.tasks.outcome import LIFT_SUCCESS
 from spotgrasp.tasks.perceive import TrainedDetectors
@@ -34,7 +36,10 @@ def test_each_strategy_grasps_the_bear_without_noise(strategy):
     assert result["lift_height_m"] >= LIFT_SUCCESS
     assert result["grasp_time_s"] > 0
     assert any("walk" in phase for phase in result["phases"])
-    assert result["base_error_m"] < 0.02  # noise none: Spot stops where it was sent
+    # noise none: Spot stops where it was sent, or, grasping on the move, where it was slow
+    # enough to go down (its approach slows in proportion to the distance left)
+    stop = SLOW_BASE / POSITION_GAIN if strategy == "continuous" else 0.0
+    assert result["base_error_m"] < 0.02 + stop
 
 
 @pytest.mark.slow

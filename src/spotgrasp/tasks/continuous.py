@@ -2,10 +2,13 @@
 
 While Spot walks, the arm keeps the wrist camera on the object; every camera period the fused
 estimate takes in the new views (the front cameras too, once near), and the base goal and the
-grasp are corrected when it moves. As soon as the pre-grasp is within reach the arm tracks it
-in the odom frame (planning/servo.py), so Spot's tracking error and sway are absorbed by the arm
-instead of being planned around; once Spot has slowed and the tool is at the pre-grasp, Spot is
-told to stop, and the tool goes straight down, closes, and lifts: one motion, no re-plan.
+grasp are corrected when it moves or its top part turns. When Spot is as far from its goal as
+the arm is from the pre-grasp (in time), the arm starts reaching for it as seen from the goal;
+once the pre-grasp is within reach the arm tracks it in the odom frame (planning/servo.py), so
+Spot's tracking error and sway are absorbed by the arm instead of being planned around. Once
+Spot has slowed and the tool is at the pre-grasp (and the way down is within reach from where
+Spot is), Spot is told to stop, and the tool goes straight down, closes until the fingers stop,
+and lifts: one motion, no re-plan.
 If Spot stands still with the grasp out of reach (a large tracking error), it is sent a short
 corrective walk; a missed grasp opens, rises back to the pre-grasp and tries again.
 """
@@ -14,18 +17,20 @@ from __future__ import annotations
 
 import logging
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
 from spotgrasp.geometry import SE2, Pose
 from spotgrasp.planning import ik, servo
-from spotgrasp.planning.base import STANDOFF, base_goal, reachable_goal
+from spotgrasp.planning.base import STANDOFF, base_goal, reachable_goal, walk_time
 from spotgrasp.planning.grasp_plan import LIFT, REACH, body_matrix
-from spotgrasp.planning.grasps import GraspCandidate, ObjectEstimate
-from spotgrasp.sim.base_controller import BaseStatus
+from spotgrasp.planning.grasps import GraspCandidate, ObjectEstimate, top_part_yaw
+from spotgrasp.sim.base_controller import NEAR_DISTANCE, BaseStatus
 from spotgrasp.sim.robot import DEFAULT_BASE_LIMITS, LOOK_POSE
 from spotgrasp.tasks.dynamic_grasp import DynamicGrasp, DynamicGraspResult
+from spotgrasp.tasks.execution import FingerWatch
 from spotgrasp.tasks.outcome import HOLD_SUCCESS, LiftWatch
 from spotgrasp.tasks.perceive import DetectingPerceiver
 from spotgrasp.tasks.static_grasp import CLOSE_TIME, GRIP_FORCE, HOLD_MAX, MISSED_OPENING
@@ -35,13 +40,19 @@ log = logging.getLogger(__name__)
 SERVO_EVERY = 4  # physics steps per servo tick: 60 Hz at 240 Hz physics
 FRONT_RANGE = 2.0  # m from Spot's centre: nearer, the front cameras join the wrist camera
 REACH_MARGIN = 0.06  # m inside the arm's reach before the pre-grasp is tracked
+ARM_SETTLE = 0.5  # s the servo's pull takes to close the last few cm, beyond the travel itself
 AT_PRE_GRASP = (0.015, 0.06)  # m, rad: the tool is at the pre-grasp
 SLOW_BASE = 0.25  # m/s: slow enough to go down (the servo absorbs the rest of the stop)
 DESCEND_SPEED = 0.15  # m/s along the approach: a gentle contact
 LIFT_SPEED = 0.25  # m/s up, holding the object
 AT_TARGET = 0.01  # m: the tool reached the end of a straight move
+DESCENT_CHECKS = 6  # points along the way down checked to be within reach from where Spot is
+DESCENT_SOLVES = 2  # servo IK solves per point
+DESCENT_TOLERANCE = 0.02  # m: the grasp lifts the bear within +-2 cm (grasp_physics.md)
 SETTLE_MAX = 0.3  # s after a straight move's end, at most, for the tool to reach it
 REPLAN_MOVE = 0.03  # m the estimate moves before the grasp is chosen again
+REPLAN_TURN = math.radians(30.0)  # or its top part's axis turns
+REGRASP_MOVE = 0.02  # m Spot moves before an out-of-reach descent chooses the grasp again
 REGOAL_MOVE = 0.06  # m it moves before Spot's goal is corrected while walking
 STUCK_TIME = 1.0  # s standing, the arm no nearer its pre-grasp, before a corrective walk
 PROGRESS = 0.01  # m (or 0.1 rad): the arm got this much nearer its pre-grasp
@@ -61,6 +72,7 @@ class Grasp:
     pre_grasp: Pose
     pose: Pose
     chosen_at: np.ndarray  # the estimate it was chosen for
+    chosen_yaw: float  # the axis of the object's top part it was chosen for
 
 
 class ContinuousGrasp:
@@ -81,6 +93,7 @@ class ContinuousGrasp:
         self.corrections = 0
         self.attempts = 0
         self.nearest = math.inf  # the tool's closest approach to the grasp's pre-grasp so far
+        self.regrasped_at: SE2 | None = None  # where the grasp was last chosen for a descent
 
     # --- the loop -----------------------------------------------------------------------
     def run(self) -> DynamicGraspResult:
@@ -110,17 +123,32 @@ class ContinuousGrasp:
         deadline = task.first_seen + TIMEOUT
         next_look = self.world.time + self.look_period
         stuck_since: float | None = None
+        blocked_since: float | None = None  # at the pre-grasp, the way down out of reach
         while self.world.time < deadline:
-            if self.world.time >= next_look:
-                next_look += self.look_period
+            if self.world.time >= next_look:  # looks missed during a grasp are not caught up
+                next_look = self.world.time + self.look_period
                 self._look()
             reachable = self._pre_grasp_reachable()
-            self._servo(self.grasp.pre_grasp if reachable else None)
+            if reachable:
+                self._servo(self.grasp.pre_grasp)
+            elif self._time_to_reach():
+                self._servo(self.grasp.pre_grasp, seen_from=task.goal)
+            else:
+                self._servo(None)
             task.executor.step()
             if self._passing_the_sweet_spot():
                 robot.command_base_velocity((0.0, 0.0, 0.0), math.inf)
             if reachable and self._ready_to_descend():
                 stuck_since = None
+                if not self._descent_reachable():  # give Spot time to settle, then act
+                    blocked_since = blocked_since or self.world.time
+                    if self.world.time - blocked_since > STUCK_TIME:
+                        blocked_since = None
+                        failure = self._regrasp_from_here()
+                        if failure is not None:
+                            return task.finish(failure, attempts=max(self.attempts, 1))
+                    continue
+                blocked_since = None
                 outcome = self._grasp()
                 if outcome is not None:
                     return outcome
@@ -159,25 +187,30 @@ class ContinuousGrasp:
     def _passing_the_sweet_spot(self) -> bool:
         """Spot has reached its goal still walking, with the object about to come nearer than
         the grasp's best stand-off: it is overshooting (its tracking error), so stop it here,
-        braking at its limit. A corrective walk, turning near the object, is left alone."""
+        braking at its limit. A walk that is not forwards (a corrective walk back, a turn) is
+        left alone, and so is a goal still beside Spot: walking past it is not overshooting."""
         if not self._walking():
             return False
-        speed = float(np.linalg.norm(self.robot.base_velocity_odom()[:2]))
-        braking = speed**2 / (2.0 * DEFAULT_BASE_LIMITS.linear_accel)
-        to_body = self.robot.base_pose().to_pose(0.0).inverse()
+        base = self.robot.base_pose()
+        velocity = self.robot.base_velocity_odom()[:2]
+        if velocity @ [math.cos(base.yaw), math.sin(base.yaw)] < STILL_SPEED:
+            return False  # not walking forwards: a corrective walk back, or turning
+        braking = float(velocity @ velocity) / (2.0 * DEFAULT_BASE_LIMITS.linear_accel)
+        to_body = base.to_pose(0.0).inverse()
         ahead = to_body.apply(self.track.position)[0]
         goal = self.task.goal
-        goal_ahead = to_body.apply(np.array([goal.x, goal.y, 0.0]))[0]
-        return goal_ahead <= braking and ahead - braking <= STANDOFF
+        goal_ahead, goal_aside, _ = to_body.apply(np.array([goal.x, goal.y, 0.0]))
+        reached = goal_ahead <= braking and abs(goal_aside) <= NEAR_DISTANCE
+        return reached and ahead - braking <= STANDOFF
 
     # --- perception and choices -----------------------------------------------------------
     def _look(self) -> None:
         """One look with the wrist camera (and the front ones once near); corrections follow.
-        Spot's goal moves only when the grasp no longer works from it: re-choosing the goal from
-        every new estimate made Spot hunt between near-equal goals and never settle."""
-        base = self.robot.base_pose()
-        distance = np.hypot(*(self.track.position[:2] - [base.x, base.y]))
-        cameras = ("wrist", "spot_left", "spot_right") if distance < FRONT_RANGE else ("wrist",)
+        Spot's goal moves only when the estimate moved and the grasp no longer works from it:
+        re-choosing the goal from every new estimate made Spot hunt between near-equal goals
+        and never settle. The top part seen turned re-chooses the grasp only: the front
+        cameras, near, see the part to grasp better than the wrist did from afar."""
+        cameras = ("wrist", "spot_left", "spot_right") if self._near() else ("wrist",)
         look = self.task.perceiver(cameras)
         estimate = look.estimate(self.track, seen=look.observe(self.world, self.track))
         if isinstance(estimate, str):
@@ -185,14 +218,15 @@ class ContinuousGrasp:
         self.task.recorder.log_estimate(
             self.world.scene.target, position=estimate.position, covariance=estimate.covariance
         )
-        if self.grasp is not None and (
-            np.linalg.norm(estimate.position - self.grasp.chosen_at) < REPLAN_MOVE
-        ):
+        moved = self.grasp is None or (
+            np.linalg.norm(estimate.position - self.grasp.chosen_at) >= REPLAN_MOVE
+        )
+        if not moved and not self._turned(estimate):
             return
         walking = self._walking()
         if self._choose_grasp(estimate, self.task.goal if walking else self.robot.base_pose()):
             return
-        if walking:  # the grasp no longer works from Spot's goal: move the goal
+        if walking and moved:  # the grasp no longer works from Spot's goal: move the goal
             goal = reachable_goal(
                 self.task.planner, estimate, self.robot.base_pose(), self.robot.arm_positions()
             )
@@ -200,6 +234,11 @@ class ContinuousGrasp:
             if goal is not None and np.hypot(goal.x - old.x, goal.y - old.y) > REGOAL_MOVE:
                 self._send(goal)
                 self._choose_grasp(estimate, goal)
+
+    def _turned(self, estimate: ObjectEstimate) -> bool:
+        """The object's top part is seen turned from the grasp's (the gripper is symmetric)."""
+        turn = abs(np.angle(np.exp(2j * (top_part_yaw(estimate) - self.grasp.chosen_yaw)))) / 2
+        return bool(turn >= REPLAN_TURN)
 
     def _choose_grasp(self, estimate: ObjectEstimate, base: SE2) -> bool:
         """The grasp as seen from `base` (where Spot will stand), least arm motion first;
@@ -216,12 +255,36 @@ class ContinuousGrasp:
         ]
         candidate, approach, _ = (untried or feasible)[0]
         self.grasp = Grasp(
-            candidate, approach[0], candidate.pre_grasp, candidate.pose, estimate.position
+            candidate,
+            approach[0],
+            candidate.pre_grasp,
+            candidate.pose,
+            estimate.position,
+            top_part_yaw(estimate),
         )
         self.mode = "new grasp"  # the next tick starts from its joints
         self.nearest = math.inf
         self.task.recorder.log_grasp(candidate.pose)
         return True
+
+    def _near(self) -> bool:
+        """Near enough for the front cameras to see the object."""
+        base = self.robot.base_pose()
+        return bool(np.hypot(*(self.track.position[:2] - [base.x, base.y])) < FRONT_RANGE)
+
+    def _time_to_reach(self) -> bool:
+        """Spot will be at its goal before the arm, gazing, could get from here to the
+        pre-grasp: start reaching for it as it will be seen from the goal (the wrist camera
+        then looks down; the front cameras take over once near)."""
+        if self.grasp is None or not self._walking():
+            return False
+        if self.mode == "grasp":  # already reaching: the shrinking travel must not stop it
+            return True
+        limits = self.task.limits
+        travel = np.abs(self.grasp.q_pre - self.robot.arm_positions())
+        arm_time = float(np.max(travel / (servo.SPEED_SHARE * limits.velocity))) + ARM_SETTLE
+        walk = walk_time(self.robot.base_pose(), self.task.goal, DEFAULT_BASE_LIMITS)
+        return walk <= arm_time
 
     def _pre_grasp_reachable(self) -> bool:
         if self.grasp is None:
@@ -234,6 +297,37 @@ class ContinuousGrasp:
         body = body_matrix(self.task.chain, self.robot.base_pose(), self.grasp.pre_grasp)
         position, angle = servo.tool_error(self.task.chain, self.robot.arm_positions(), body)
         return speed < SLOW_BASE and position < AT_PRE_GRASP[0] and angle < AT_PRE_GRASP[1]
+
+    def _descent_reachable(self) -> bool:
+        """The arm can follow the straight line down to the grasp from where Spot is: it was
+        checked from where Spot was to stop, and a pre-grasp within reach may still leave the
+        grasp, lower and farther, a few cm beyond it (the fingers then close on air)."""
+        chain, base, grasp = self.task.chain, self.robot.base_pose(), self.grasp
+        q = self.robot.arm_positions()
+        for share in np.linspace(0.0, 1.0, DESCENT_CHECKS + 1)[1:]:
+            position = grasp.pre_grasp.position + share * (
+                grasp.pose.position - grasp.pre_grasp.position
+            )
+            body = body_matrix(chain, base, Pose(position, grasp.pose.quaternion))
+            for _ in range(DESCENT_SOLVES):
+                q = servo.solve_near(chain, q, body, self.task.limits)
+        return servo.tool_error(chain, q, body)[0] < DESCENT_TOLERANCE
+
+    def _regrasp_from_here(self) -> str | None:
+        """The way down is out of reach from where Spot is: choose the grasp again as seen
+        from here (a tilted one reaches farther); if that was done here already, or none
+        works from here, a corrective walk. Why not, if neither."""
+        base = self.robot.base_pose()
+        done_here = self.regrasped_at is not None and (
+            np.hypot(base.x - self.regrasped_at.x, base.y - self.regrasped_at.y) < REGRASP_MOVE
+        )
+        estimate = DetectingPerceiver.estimate(self.track, seen=True)
+        if isinstance(estimate, str):
+            return estimate
+        self.regrasped_at = base
+        if not done_here and self._choose_grasp(estimate, base):
+            return None
+        return self._correct_base()
 
     def _correct_base(self) -> str | None:
         """Spot stopped where it cannot grasp: a short walk from here; or why not."""
@@ -254,10 +348,13 @@ class ContinuousGrasp:
         return None
 
     # --- the arm --------------------------------------------------------------------------
-    def _servo(self, target: Pose | None, *, touching: bool = False) -> None:
-        """One servo tick every SERVO_EVERY steps: towards `target` (odom), or gazing at the
-        object when None. A state the planning scene finds in collision is not commanded,
-        unless the arm is already in that collision and the step goes no deeper (out of it)."""
+    def _servo(
+        self, target: Pose | None, *, seen_from: SE2 | None = None, touching: bool = False
+    ) -> None:
+        """One servo tick every SERVO_EVERY steps: towards `target` (odom) as seen from where
+        Spot is (or from `seen_from`), or gazing at the object when None. A state the planning
+        scene finds in collision is not commanded, unless the arm is already in that collision
+        and the step goes no deeper (out of it)."""
         if self.world.sim.steps % SERVO_EVERY:
             return
         base = self.robot.base_pose()
@@ -270,7 +367,7 @@ class ContinuousGrasp:
             point = base.to_pose(chain.body_height).inverse().apply(self.track.position)
             body = servo.gaze_target(self.look_tool, point)
         else:
-            body = body_matrix(chain, base, target)
+            body = body_matrix(chain, seen_from or base, target)
         dt = SERVO_EVERY * self.world.sim.timestep
         q_goal = servo.solve_near(chain, self.q_goal, body, self.task.limits)
         goal_velocity, self.q_goal = (q_goal - self.q_goal) / dt, q_goal
@@ -313,7 +410,7 @@ class ContinuousGrasp:
         robot.open_gripper()
         self._move_tool(grasp.pre_grasp, grasp.pose, DESCEND_SPEED)
         robot.close_gripper(GRIP_FORCE)
-        self._hold_at(grasp.pose, CLOSE_TIME)
+        self._hold_at(grasp.pose, CLOSE_TIME, until=FingerWatch(self.world).stopped)
         task.clock.enter("lift")
         watch = LiftWatch.start(self.world, self.world.scene.target)
         lifted = Pose(grasp.pose.position + np.array([0.0, 0.0, LIFT]), grasp.pose.quaternion)
@@ -333,7 +430,7 @@ class ContinuousGrasp:
         if robot.gripper_opening() >= MISSED_OPENING:  # holding something, but not high enough
             return task.finish(watch.failure(), lift_height=watch.height(), attempts=self.attempts)
         robot.open_gripper()
-        self._hold_at(lifted, CLOSE_TIME)
+        self._hold_at(lifted, CLOSE_TIME, until=FingerWatch(self.world).stopped)
         self.missed.append(grasp.pose.position)
         estimate = DetectingPerceiver.estimate(self.track, seen=True)
         if not isinstance(estimate, str):
@@ -341,9 +438,9 @@ class ContinuousGrasp:
         task.clock.enter("walk_and_reach")
         return None
 
-    def _hold_at(self, target: Pose, seconds: float) -> None:
+    def _hold_at(self, target: Pose, seconds: float, until: Callable[[], bool]) -> None:
         end = self.world.time + seconds
-        while self.world.time < end:
+        while self.world.time < end and not until():
             self._servo(target, touching=True)
             self.task.executor.step()
 

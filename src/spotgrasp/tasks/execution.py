@@ -3,6 +3,8 @@ poses are logged at one rate and tasks share one way to follow arm trajectories.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from spotgrasp.record import Recorder
@@ -14,6 +16,27 @@ from spotgrasp.tasks.run_log import RunLogger
 SETTLE = 0.3  # s after each arm move for the tracking to settle
 COLLISION_ERROR = 0.2  # rad of tracking error: something blocks the arm
 LOG_EVERY = 12  # physics steps between logged poses (20 Hz at 240 Hz physics)
+FINGER_WINDOW = 0.05  # s between readings of the finger opening
+FINGERS_STILL = 0.0005  # m the opening changes over a window once the fingers stop (10 mm/s)
+
+
+class FingerWatch:
+    """Whether the fingers have stopped moving, by the gripper's own position sensing: closing,
+    they have met the object (or each other); opening, they are open. A real gripper reports
+    the same ("object detected"); a fixed wait left every grasp idle for ~0.6 s."""
+
+    def __init__(self, world: World):
+        self.world = world
+        self.opening = world.robot.gripper_opening()
+        self.read_at = world.time
+
+    def stopped(self) -> bool:
+        if self.world.time - self.read_at < FINGER_WINDOW:
+            return False
+        opening = self.world.robot.gripper_opening()
+        still = abs(opening - self.opening) < FINGERS_STILL
+        self.opening, self.read_at = opening, self.world.time
+        return still
 
 
 class Executor:
@@ -31,9 +54,16 @@ class Executor:
         if watch is not None:
             watch.update()
 
-    def wait(self, seconds: float, watch: LiftWatch | None = None) -> None:
+    def wait(
+        self,
+        seconds: float,
+        watch: LiftWatch | None = None,
+        *,
+        until: Callable[[], bool] | None = None,
+    ) -> None:
+        """Step for `seconds`, or until `until()` says so."""
         end = self.world.time + seconds
-        while self.world.time < end:
+        while self.world.time < end and not (until is not None and until()):
             self.step(watch)
 
     def track(

@@ -28,7 +28,7 @@ from spotgrasp.sim.cameras import CAMERA_NAMES
 from spotgrasp.sim.kinematics import load_arm_chain
 from spotgrasp.sim.robot import LOOK_NEAR_POSE, LOOK_POSE, ArmTrajectory
 from spotgrasp.sim.world import World
-from spotgrasp.tasks.execution import Executor
+from spotgrasp.tasks.execution import Executor, FingerWatch
 from spotgrasp.tasks.outcome import HOLD_SUCCESS, LiftWatch
 
 log = logging.getLogger(__name__)
@@ -36,7 +36,7 @@ log = logging.getLogger(__name__)
 Perceiver = Callable[[World], ObjectEstimate | str]
 
 GRIP_FORCE = 40.0  # N: sinks the pads ~1 cm into the plush; 100 N pops rigid hulls out (FACTS §3)
-CLOSE_TIME = 1.0  # s for the fingers to close (0.085 m at 0.15 m/s takes 0.57 s, FACTS §1)
+CLOSE_TIME = 1.0  # s at most for the fingers to close or open (0.085 m at 0.15 m/s: 0.57 s)
 HOLD_MAX = 2.5  # s of holding at most while waiting for the 1 s hold
 MISSED_OPENING = 0.01  # m: fingers closer than this hold nothing (the robot's own sensing)
 MAX_ATTEMPTS = 3
@@ -173,7 +173,7 @@ class StaticGrasp:
             self._back_off(plan)
             return "collision", 0.0, True
         robot.close_gripper(self.grip_force)
-        self.executor.wait(CLOSE_TIME)
+        self.executor.wait(CLOSE_TIME, until=FingerWatch(self.world).stopped)
         watch = LiftWatch.start(self.world, self.target)
         self.executor.track(plan.lift, watch=watch, check_collision=False)
         self._lifted_at = self.world.time
@@ -222,7 +222,7 @@ class StaticGrasp:
     def _back_off(self, plan: GraspPlan) -> None:
         """Open and return to the start of the transit, so a retry starts from a known pose."""
         self.world.robot.open_gripper()
-        self.executor.wait(CLOSE_TIME)
+        self.executor.wait(CLOSE_TIME, until=FingerWatch(self.world).stopped)
         self.executor.move_arm_to(plan.transit.positions[0])
 
 
