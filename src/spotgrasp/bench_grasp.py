@@ -166,7 +166,10 @@ def bench_stationary_map(
     rows = []
     for x in xs:
         for y in ys:
-            for yaw in rng.uniform(-np.pi, np.pi, yaws_per_cell):
+            yaws = rng.uniform(-np.pi, np.pi, yaws_per_cell)
+            if inside_spot(float(x), float(y)):
+                continue
+            for yaw in yaws:
                 started = time.perf_counter()
                 result = run_static_grasp(
                     base_scene(float(x), float(y), float(yaw)),
@@ -289,9 +292,18 @@ def planning_table(report: dict) -> str:
     )
 
 
-MAP_XS = np.round(np.arange(0.6, 1.21, 0.15), 2)  # m ahead of Spot's centre
-MAP_YS = np.round(np.arange(-0.6, 0.61, 0.15), 2)  # m to its left
+# The grid reaches past where the arm and the cameras do, on every side, beside Spot's front
+# legs too: the region is what the trials say, not what the grid allows.
+MAP_XS = np.round(np.arange(0.3, 1.06, 0.15), 2)  # m ahead of Spot's centre
+MAP_YS = np.round(np.arange(-0.9, 0.91, 0.15), 2)  # m to its left
 MAP_YAWS_PER_CELL = 2
+# Placements whose bear (half its 0.23 x 0.19 m diagonal: 0.15 m) would stand inside Spot (1.1 x
+# 0.5 m, FACTS §2; the nose at 0.445 m) are left out.
+SPOT_HALF_LENGTH, SPOT_HALF_WIDTH, BEAR_RADIUS = 0.445, 0.25, 0.15
+
+
+def inside_spot(x: float, y: float) -> bool:
+    return abs(x) < SPOT_HALF_LENGTH + BEAR_RADIUS and abs(y) < SPOT_HALF_WIDTH + BEAR_RADIUS
 
 
 def map_scene(x: float, y: float, yaw: float) -> SceneConfig:
