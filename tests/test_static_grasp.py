@@ -36,7 +36,8 @@ def test_grasp_static_lifts_the_bear_in_near_teddy():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("x, y, yaw", [(0.85, -0.25, 1.6), (0.8, 0.3, 2.6)])
+# the last: beside Spot's front left leg, out of the front cameras' view: the wrist looks aside
+@pytest.mark.parametrize("x, y, yaw", [(0.85, -0.25, 1.6), (0.8, 0.3, 2.6), (0.6, 0.6, 0.4)])
 def test_grasp_static_lifts_the_bear_at_other_placements(make_scene, x, y, yaw):
     scene = make_scene([{"name": "bear", "class": "teddy_bear", "x": x, "y": y, "yaw": yaw}])
     result = run_static_grasp(scene, perceiver=mask_perceiver, recorder=Recorder.disabled())
@@ -50,13 +51,11 @@ def test_unreachable_bear_fails_cleanly(make_scene):
     assert result.failure == "unreachable"
 
 
-def test_unseen_bear_fails_as_not_detected(make_scene):
+def test_unseen_bear_fails_as_not_detected_after_looking_around(make_scene):
     scene = make_scene([{"name": "bear", "class": "teddy_bear", "x": -2.0, "y": 0.0}])
-    result = run_static_grasp(
-        scene, perceiver=mask_perceiver, recorder=Recorder.disabled(), max_attempts=2
-    )
+    result = run_static_grasp(scene, perceiver=mask_perceiver, recorder=Recorder.disabled())
     assert not result.success and result.failure == "not_detected"
-    assert result.attempts == 2
+    assert result.attempts == 1  # every look-around pose tried, no grasp
 
 
 def test_plan_gives_a_base_goal_when_out_of_reach(make_scene):

@@ -40,9 +40,16 @@ CLOSE_TIME = 1.0  # s at most for the fingers to close or open (0.085 m at 0.15 
 HOLD_MAX = 2.5  # s of holding at most while waiting for the 1 s hold
 MISSED_OPENING = 0.01  # m: fingers closer than this hold nothing (the robot's own sensing)
 MAX_ATTEMPTS = 3
-# Where the wrist camera looks when perception fails: the near view first (the grasp region,
-# 0.6-1.2 m ahead), then the far one.
-LOOK_AROUND = (LOOK_NEAR_POSE, LOOK_POSE)
+# Where the wrist camera looks when perception fails: the near view (the grasp region, 0.6-1.2 m
+# ahead), the same turned 40 deg to each side (beside Spot's front legs, where the front cameras
+# see nothing; checked against the segmentation mask), then the far view.
+SIDE_TURN = 0.7  # rad of joint_1
+LOOK_AROUND = (
+    LOOK_NEAR_POSE,
+    (-SIDE_TURN, *LOOK_NEAR_POSE[1:]),
+    (SIDE_TURN, *LOOK_NEAR_POSE[1:]),
+    LOOK_POSE,
+)
 RETRIED = (
     "not_detected",
     "no_depth",
@@ -116,11 +123,10 @@ class StaticGrasp:
         attempts = 0
         while attempts < self.max_attempts:
             attempts += 1
-            estimate = self.perceiver(self.world)
+            estimate = self._look_around()
             if isinstance(estimate, str):
                 failure = estimate
-                self.executor.move_arm_to(LOOK_AROUND[(attempts - 1) % len(LOOK_AROUND)])
-                continue
+                break
             first_seen = self.world.time if first_seen is None else first_seen
             self.recorder.log_estimate(
                 self.target, position=estimate.position, covariance=estimate.covariance
@@ -145,6 +151,17 @@ class StaticGrasp:
             if not retry or failure not in RETRIED:
                 break
         return self._result(False, failure, first_seen, height, attempts, planning_time)
+
+    def _look_around(self) -> ObjectEstimate | str:
+        """Perceive from where the arm is, then from each LOOK_AROUND pose until the target
+        is found; or why not, from the last look."""
+        estimate = self.perceiver(self.world)
+        for pose in LOOK_AROUND:
+            if not isinstance(estimate, str):
+                break
+            self.executor.move_arm_to(pose)
+            estimate = self.perceiver(self.world)
+        return estimate
 
     def _result(self, success, failure, first_seen, height, attempts, planning_time):
         elapsed = None if first_seen is None or not success else self._lifted_at - first_seen
