@@ -103,11 +103,11 @@ def top_part_yaw(estimate: ObjectEstimate) -> float:
     """The long axis of the object's top part (within TOP_BAND of its top): from the view that
     shows it most elongated, or from all views' points together when none shows it elongated
     enough."""
-    top = footprint(estimate.points).top
-    bands = [v[v[:, 2] > top - TOP_BAND] for v in estimate.views]
+    whole = footprint(estimate.points)
+    bands = [v[v[:, 2] > whole.top - TOP_BAND] for v in estimate.views]
     bands = [b for b in bands if len(b) >= MIN_POINTS]
     if not bands:
-        return footprint(estimate.points).yaw
+        return whole.yaw
     yaw, elongation = max((_axis(b) for b in bands), key=lambda axis: axis[1])
     return yaw if elongation >= ELONGATED else _axis(np.vstack(bands))[0]
 
