@@ -54,6 +54,17 @@ def test_with_the_real_robots_error_two_stage_misses_and_continuous_succeeds():
 
 
 @pytest.mark.slow
+@pytest.mark.parametrize(
+    "scene_file", ["regression_blocked_arm.yaml", "regression_drift_into_bear.yaml"]
+)
+def test_continuous_lifts_where_its_servo_is_blocked_or_spot_drifts_onto_the_bear(scene_file):
+    """Bench scenes it failed: the servo's joint-space pull stuck short of the pre-grasp (now a
+    planned way round), and Spot walking over the bear (now stopped before it)."""
+    result = grasp(scene_file, "continuous")
+    assert result["success"], result
+
+
+@pytest.mark.slow
 def test_the_same_seed_gives_the_same_result():
     first = grasp("scene.yaml", "continuous")
     again = grasp("scene.yaml", "continuous")

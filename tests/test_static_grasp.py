@@ -36,8 +36,13 @@ def test_grasp_static_lifts_the_bear_in_near_teddy():
 
 
 @pytest.mark.slow
-# the last: beside Spot's front left leg, out of the front cameras' view: the wrist looks aside
-@pytest.mark.parametrize("x, y, yaw", [(0.85, -0.25, 1.6), (0.8, 0.3, 2.6), (0.6, 0.6, 0.4)])
+# then: beside Spot's front left leg, out of the front cameras' view (the wrist looks aside); in
+# front of its nose, too near for the front cameras' depth (the wrist looks down, close); beside
+# its front right leg, level with the hips (the wrist looks far aside)
+@pytest.mark.parametrize(
+    "x, y, yaw",
+    [(0.85, -0.25, 1.6), (0.8, 0.3, 2.6), (0.6, 0.6, 0.4), (0.6, 0.0, -1.26), (0.3, -0.6, 1.97)],
+)
 def test_grasp_static_lifts_the_bear_at_other_placements(make_scene, x, y, yaw):
     scene = make_scene([{"name": "bear", "class": "teddy_bear", "x": x, "y": y, "yaw": yaw}])
     result = run_static_grasp(scene, perceiver=mask_perceiver, recorder=Recorder.disabled())

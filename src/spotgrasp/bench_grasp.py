@@ -19,7 +19,7 @@ from spotgrasp.record import Recorder
 from spotgrasp.sim.cameras import CAMERAS
 from spotgrasp.sim.kinematics import load_arm_chain
 from spotgrasp.sim.planning_scene import PlanningScene
-from spotgrasp.sim.robot import LOOK_POSE
+from spotgrasp.sim.robot import BODY_HALF_LENGTH, BODY_HALF_WIDTH, LOOK_POSE
 from spotgrasp.sim.world import World
 from spotgrasp.tasks.static_grasp import Perceiver, run_static_grasp
 
@@ -299,11 +299,11 @@ MAP_YS = np.round(np.arange(-0.9, 0.91, 0.15), 2)  # m to its left
 MAP_YAWS_PER_CELL = 2
 # Placements whose bear (half its 0.23 x 0.19 m diagonal: 0.15 m) would stand inside Spot (1.1 x
 # 0.5 m, FACTS §2; the nose at 0.445 m) are left out.
-SPOT_HALF_LENGTH, SPOT_HALF_WIDTH, BEAR_RADIUS = 0.445, 0.25, 0.15
+BEAR_RADIUS = 0.15
 
 
 def inside_spot(x: float, y: float) -> bool:
-    return abs(x) < SPOT_HALF_LENGTH + BEAR_RADIUS and abs(y) < SPOT_HALF_WIDTH + BEAR_RADIUS
+    return abs(x) < BODY_HALF_LENGTH + BEAR_RADIUS and abs(y) < BODY_HALF_WIDTH + BEAR_RADIUS
 
 
 def map_scene(x: float, y: float, yaw: float) -> SceneConfig:

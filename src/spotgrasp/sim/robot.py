@@ -34,10 +34,17 @@ LOOK_POSE = (0.0, -0.9, math.pi, -2.55, 0.0, -0.4, math.pi / 2)
 # The same, pitched 33 deg further down: it sees a bear from 0.6 m to 1.2 m ahead of Spot's
 # centre, where the grasp happens (checked against the bear's segmentation mask).
 LOOK_NEAR_POSE = (0.0, -0.9, math.pi, -2.55, 0.0, -1.0, math.pi / 2)
+# The elbow opened 14 deg and the wrist pitched 17 deg further down: a bear in front of the nose
+# (0.6 m ahead of Spot's centre), which LOOK_NEAR_POSE cuts at the image's bottom edge and the
+# front cameras see too close for depth (checked against the segmentation mask; the wrist
+# pitched alone would fold the gripper into the upper arm).
+LOOK_CLOSE_POSE = (0.0, -0.9, math.pi, -2.3, 0.0, -1.3, math.pi / 2)
 # Pitched 14 deg up from LOOK_POSE: a whole bear from 2.5 m to beyond 5 m is in view (at 4.7 m
 # LOOK_POSE cuts its top off; checked against the segmentation mask).
 LOOK_FAR_POSE = (0.0, -0.9, math.pi, -2.55, 0.0, -0.15, math.pi / 2)
 ARM_POSES = {"home": HOME_POSE, "look": LOOK_POSE}
+# Spot's footprint from its centre (FACTS §2): the hull's nose at 0.445 m, the legs 0.5 m wide
+BODY_HALF_LENGTH, BODY_HALF_WIDTH = 0.445, 0.25
 
 BASE_MOTOR_FORCE = 1e5  # N: the base follows its commanded velocity exactly (black box)
 ARM_MOVING_SPEED = 0.05  # rad/s: faster than this, the arm's motion disturbs Spot's walk

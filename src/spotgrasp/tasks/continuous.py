@@ -9,7 +9,8 @@ Spot's tracking error and sway are absorbed by the arm instead of being planned 
 Spot has slowed and the tool is at the pre-grasp (and the way down is within reach from where
 Spot is), Spot is told to stop, and the tool goes straight down, closes until the fingers stop,
 and lifts: one motion, no re-plan.
-If Spot stands still with the grasp out of reach (a large tracking error), it is sent a short
+If Spot stands still and the arm gets no nearer the pre-grasp, the way there is planned with
+OMPL; if Spot stands with the grasp out of reach (a large tracking error), it is sent a short
 corrective walk; a missed grasp opens, rises back to the pre-grasp and tries again.
 """
 
@@ -23,12 +24,17 @@ from dataclasses import dataclass
 import numpy as np
 
 from spotgrasp.geometry import SE2, Pose
-from spotgrasp.planning import ik, servo
+from spotgrasp.planning import ik, motion, servo
 from spotgrasp.planning.base import STANDOFF, base_goal, reachable_goal, walk_time
-from spotgrasp.planning.grasp_plan import LIFT, REACH, body_matrix
+from spotgrasp.planning.grasp_plan import LIFT, PLAN_TIME, REACH, body_matrix
 from spotgrasp.planning.grasps import GraspCandidate, ObjectEstimate, top_part_yaw
 from spotgrasp.sim.base_controller import NEAR_DISTANCE, BaseStatus
-from spotgrasp.sim.robot import DEFAULT_BASE_LIMITS, LOOK_POSE
+from spotgrasp.sim.robot import (
+    BODY_HALF_LENGTH,
+    BODY_HALF_WIDTH,
+    DEFAULT_BASE_LIMITS,
+    LOOK_POSE,
+)
 from spotgrasp.tasks.dynamic_grasp import DynamicGrasp, DynamicGraspResult
 from spotgrasp.tasks.execution import FingerWatch
 from spotgrasp.tasks.outcome import HOLD_SUCCESS, LiftWatch
@@ -57,7 +63,11 @@ REGOAL_MOVE = 0.06  # m it moves before Spot's goal is corrected while walking
 STUCK_TIME = 1.0  # s standing, the arm no nearer its pre-grasp, before a corrective walk
 PROGRESS = 0.01  # m (or 0.1 rad): the arm got this much nearer its pre-grasp
 STILL_SPEED = 0.03  # m/s: Spot is standing
+BODY_CLEARANCE = 0.2  # m from Spot's footprint that the object's centre keeps (its radius 0.15)
 MAX_CORRECTIONS = 2
+ESCAPE_DEPTH = 0.01  # m into a padding (2 cm) a blocked arm may start a planned way from
+ESCAPE_RANGE = 0.1  # rad around it within which the way may stay that deep, going out
+PLANNED_GOALS = 3  # joints at the pre-grasp tried: the servo's, then IK's nearest
 MAX_ATTEMPTS = 3  # grasps (closings) before giving up
 MISSED_AGAIN = 0.02  # m: a candidate this near a grasp that closed on nothing is not retried
 TIMEOUT = 45.0  # s of simulated time after the first detection
@@ -94,6 +104,7 @@ class ContinuousGrasp:
         self.attempts = 0
         self.nearest = math.inf  # the tool's closest approach to the grasp's pre-grasp so far
         self.regrasped_at: SE2 | None = None  # where the grasp was last chosen for a descent
+        self.planned_for: Grasp | None = None  # the grasp whose way the planner was asked for
 
     # --- the loop -----------------------------------------------------------------------
     def run(self) -> DynamicGraspResult:
@@ -136,7 +147,7 @@ class ContinuousGrasp:
             else:
                 self._servo(None)
             task.executor.step()
-            if self._passing_the_sweet_spot():
+            if self._must_stop():
                 robot.command_base_velocity((0.0, 0.0, 0.0), math.inf)
             if reachable and self._ready_to_descend():
                 stuck_since = None
@@ -160,10 +171,12 @@ class ContinuousGrasp:
                 continue
             stuck_since = stuck_since or self.world.time
             if self.world.time - stuck_since > STUCK_TIME:
+                stuck_since = None
+                if reachable and self._plan_the_way():
+                    continue
                 failure = self._correct_base()
                 if failure is not None:
                     return task.finish(failure, attempts=max(self.attempts, 1))
-                stuck_since = None
         return task.finish("timeout", attempts=max(self.attempts, 1))
 
     def _walking(self) -> bool:
@@ -184,11 +197,14 @@ class ContinuousGrasp:
             return True
         return False
 
-    def _passing_the_sweet_spot(self) -> bool:
-        """Spot has reached its goal still walking, with the object about to come nearer than
-        the grasp's best stand-off: it is overshooting (its tracking error), so stop it here,
-        braking at its limit. A walk that is not forwards (a corrective walk back, a turn) is
-        left alone, and so is a goal still beside Spot: walking past it is not overshooting."""
+    def _must_stop(self) -> bool:
+        """Spot, walking forwards, must stop here, braking at its limit: it has reached its
+        goal with the object about to come nearer than the grasp's best stand-off (it is
+        overshooting: its tracking error), or, wherever its goal is, the object is about to
+        come under its body (its legs would push it away: bench scene 175 drifted 0.3 m aside
+        and 0.5 m past its goal and pushed the bear 17 cm). A walk that is not forwards (a
+        corrective walk back, a turn) is left alone, and so is a goal still beside Spot:
+        walking past it is not overshooting."""
         if not self._walking():
             return False
         base = self.robot.base_pose()
@@ -197,7 +213,10 @@ class ContinuousGrasp:
             return False  # not walking forwards: a corrective walk back, or turning
         braking = float(velocity @ velocity) / (2.0 * DEFAULT_BASE_LIMITS.linear_accel)
         to_body = base.to_pose(0.0).inverse()
-        ahead = to_body.apply(self.track.position)[0]
+        ahead, aside, _ = to_body.apply(self.track.position)
+        under = ahead - braking <= BODY_HALF_LENGTH + BODY_CLEARANCE
+        if under and abs(aside) <= BODY_HALF_WIDTH + BODY_CLEARANCE:
+            return True
         goal = self.task.goal
         goal_ahead, goal_aside, _ = to_body.apply(np.array([goal.x, goal.y, 0.0]))
         reached = goal_ahead <= braking and abs(goal_aside) <= NEAR_DISTANCE
@@ -328,6 +347,49 @@ class ContinuousGrasp:
         if not done_here and self._choose_grasp(estimate, base):
             return None
         return self._correct_base()
+
+    def _plan_the_way(self) -> bool:
+        """The servo's straight pull in joint space towards the pre-grasp is blocked (the way
+        passes through Spot's body, the arm itself or the object): plan the way round with
+        OMPL, as the stationary grasp does, to collision-free joints at the pre-grasp (the
+        servo's own, else the nearest few), and follow it. The blocked arm rests on a padding's
+        edge, so states no deeper in it near where the arm is count as free: the way out. Once
+        per grasp; whether the arm got there."""
+        if self.planned_for is self.grasp:
+            return False
+        self.planned_for = self.grasp
+        chain, limits, planner = self.task.chain, self.task.limits, self.task.planner
+        q, base = self.robot.arm_positions(), self.robot.base_pose()
+        planner.scene.set_base(base)
+        free = planner.scene.collision_fn()
+        depth = planner.scene.penetration_fn()
+        start_depth = depth(q)
+        if start_depth is not None and start_depth > ESCAPE_DEPTH:
+            return False
+
+        def free_or_out(x: np.ndarray) -> bool:
+            d = depth(x)
+            near = float(np.max(np.abs(x - q))) < ESCAPE_RANGE
+            return d is None or (near and start_depth is not None and d <= start_depth)
+
+        body = body_matrix(chain, base, self.grasp.pre_grasp)
+        solved = ik.solve(
+            chain,
+            body,
+            limits=limits,
+            is_valid=free,
+            seeds=[self.grasp.q_pre],
+            rng=planner.rng,
+            reference=q,
+        )
+        goals = [self.q_goal] if free(self.q_goal) else []  # where the servo was pulling
+        for goal in [*goals, *solved][:PLANNED_GOALS]:
+            path = motion.plan(q, goal, free_or_out, limits, PLAN_TIME)
+            if path is not None:
+                log.info("continuous: the servo is blocked; following a planned way")
+                self.q_goal = goal
+                return self.task.executor.track(motion.time_parametrise(path.waypoints, limits))
+        return False
 
     def _correct_base(self) -> str | None:
         """Spot stopped where it cannot grasp: a short walk from here; or why not."""

@@ -26,7 +26,7 @@ from spotgrasp.planning.grasps import ObjectEstimate
 from spotgrasp.record import Recorder
 from spotgrasp.sim.cameras import CAMERA_NAMES
 from spotgrasp.sim.kinematics import load_arm_chain
-from spotgrasp.sim.robot import LOOK_NEAR_POSE, LOOK_POSE, ArmTrajectory
+from spotgrasp.sim.robot import LOOK_CLOSE_POSE, LOOK_NEAR_POSE, LOOK_POSE, ArmTrajectory
 from spotgrasp.sim.world import World
 from spotgrasp.tasks.execution import Executor, FingerWatch
 from spotgrasp.tasks.outcome import HOLD_SUCCESS, LiftWatch
@@ -41,11 +41,13 @@ HOLD_MAX = 2.5  # s of holding at most while waiting for the 1 s hold
 MISSED_OPENING = 0.01  # m: fingers closer than this hold nothing (the robot's own sensing)
 MAX_ATTEMPTS = 3
 # Where the wrist camera looks when perception fails: the near view (the grasp region, 0.6-1.2 m
-# ahead), the same turned 40 deg to each side (beside Spot's front legs, where the front cameras
-# see nothing; checked against the segmentation mask), then the far view.
-SIDE_TURN = 0.7  # rad of joint_1
+# ahead), the close view (in front of the nose), the near view turned 57 deg to each side (beside
+# Spot's front legs, back to its hips, where the front cameras see nothing; checked against the
+# segmentation mask), then the far view.
+SIDE_TURN = 1.0  # rad of joint_1
 LOOK_AROUND = (
     LOOK_NEAR_POSE,
+    LOOK_CLOSE_POSE,
     (-SIDE_TURN, *LOOK_NEAR_POSE[1:]),
     (SIDE_TURN, *LOOK_NEAR_POSE[1:]),
     LOOK_POSE,
