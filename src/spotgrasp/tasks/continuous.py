@@ -65,8 +65,8 @@ PROGRESS = 0.01  # m (or 0.1 rad): the arm got this much nearer its pre-grasp
 STILL_SPEED = 0.03  # m/s: Spot is standing
 BODY_CLEARANCE = 0.2  # m from Spot's footprint that the object's centre keeps (its radius 0.15)
 MAX_CORRECTIONS = 2
-ESCAPE_DEPTH = 0.01  # m into a padding (2 cm) a blocked arm may start a planned way from
-ESCAPE_RANGE = 0.1  # rad around it within which the way may stay that deep, going out
+ESCAPE_DEPTH = 0.01  # m into a padding (2 cm) a planned way may go near its start, going out
+ESCAPE_RANGE = 0.1  # rad from the start: near it
 PLANNED_GOALS = 3  # joints at the pre-grasp tried: the servo's, then IK's nearest
 MAX_ATTEMPTS = 3  # grasps (closings) before giving up
 MISSED_AGAIN = 0.02  # m: a candidate this near a grasp that closed on nothing is not retried
@@ -353,8 +353,9 @@ class ContinuousGrasp:
         passes through Spot's body, the arm itself or the object): plan the way round with
         OMPL, as the stationary grasp does, to collision-free joints at the pre-grasp (the
         servo's own, else the nearest few), and follow it. The blocked arm rests on a padding's
-        edge, so states no deeper in it near where the arm is count as free: the way out. Once
-        per grasp; whether the arm got there."""
+        edge, where a contact test comes out either way (pybullet keeps contacts from the last
+        test), so near where it is, states up to ESCAPE_DEPTH into a padding count as free: the
+        way out. Once per grasp; whether the arm got there."""
         if self.planned_for is self.grasp:
             return False
         self.planned_for = self.grasp
@@ -370,7 +371,7 @@ class ContinuousGrasp:
         def free_or_out(x: np.ndarray) -> bool:
             d = depth(x)
             near = float(np.max(np.abs(x - q))) < ESCAPE_RANGE
-            return d is None or (near and start_depth is not None and d <= start_depth)
+            return d is None or (near and d <= ESCAPE_DEPTH)
 
         body = body_matrix(chain, base, self.grasp.pre_grasp)
         solved = ik.solve(
