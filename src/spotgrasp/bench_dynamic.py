@@ -231,15 +231,19 @@ def _speedup(trials: list[dict], strategy: str) -> dict:
 
 def dynamic_table(report: dict) -> str:
     """The Markdown report."""
+    from spotgrasp.tasks.dynamic_grasp import STRATEGIES
+
     done = len(report["trials"]) // max(len(report["strategies"]), 1)
+    chosen = report["strategies"]
+    some = "" if tuple(chosen) == STRATEGIES else f" --strategies {','.join(chosen)}"
     lines = [
         "# Dynamic grasp benchmark\n",
         *([] if report["complete"] else [f"**Partial: {done} of {report['scenes']} scenes.**\n"]),
         f"{report['processor']}, {report['cpus']} CPUs (load {report['load_average_1min']}), "
         f"commit {report['commit']}, {report['date']}.",
         f"`spotgrasp bench --scenes {report['scenes']} --seed {report['seed']} "
-        f"--workers {report['workers']}`: {report['scenes']} random scenes (bear 2.5-5 m away "
-        "in the wrist camera's view, random yaw, distractors), Spot's seed tracking error, "
+        f"--workers {report['workers']}{some}`: {report['scenes']} random scenes (bear 2.5-5 m "
+        "away in the wrist camera's view, random yaw, distractors), Spot's seed tracking error, "
         "realistic depth, the shipped detectors. Grasp time: simulated, first detection to lift.\n",
         "| strategy | success | 95% interval | grasp time median (p25-p75) | vs sequential "
         "(scenes both solved) | median base error | failures |",
