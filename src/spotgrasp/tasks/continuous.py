@@ -9,6 +9,7 @@ Spot's tracking error and sway are absorbed by the arm instead of being planned 
 Spot has slowed and the tool is at the pre-grasp (and the way down is within reach from where
 Spot is), Spot is told to stop, and the tool goes straight down, closes until the fingers stop,
 and lifts: one motion, no re-plan.
+Spot is also stopped, wherever its goal is, before the object would come under its body.
 If Spot stands still and the arm gets no nearer the pre-grasp, the way there is planned with
 OMPL; if Spot stands with the grasp out of reach (a large tracking error), it is sent a short
 corrective walk; a missed grasp opens, rises back to the pre-grasp and tries again.
@@ -60,7 +61,7 @@ REPLAN_MOVE = 0.03  # m the estimate moves before the grasp is chosen again
 REPLAN_TURN = math.radians(30.0)  # or its top part's axis turns
 REGRASP_MOVE = 0.02  # m Spot moves before an out-of-reach descent chooses the grasp again
 REGOAL_MOVE = 0.06  # m it moves before Spot's goal is corrected while walking
-STUCK_TIME = 1.0  # s standing, the arm no nearer its pre-grasp, before a corrective walk
+STUCK_TIME = 1.0  # s standing, the arm no nearer its pre-grasp, before a planned way or a walk
 PROGRESS = 0.01  # m (or 0.1 rad): the arm got this much nearer its pre-grasp
 STILL_SPEED = 0.03  # m/s: Spot is standing
 BODY_CLEARANCE = 0.2  # m from Spot's footprint that the object's centre keeps (its radius 0.15)
