@@ -146,6 +146,11 @@ def test_detection_bench_reports_recall_by_distance_and_speed(tmp_path: Path) ->
     table = result["recall_by_distance"]
     assert sum(row["bears"] for row in table) == result["teddy_bear_instances"] > 0
     assert all(0.0 <= row["recall"] <= 1.0 for row in table)
+    on_bears, away = (
+        result[f"false_bears_{k}_per_100_images"] for k in ("on_bears", "away_from_bears")
+    )
+    assert on_bears + away == pytest.approx(result["false_bears_per_100_images"], abs=0.02)
+    assert 0.0 <= result["false_bears_on_distractors_per_100_images"] <= away
     files = write_detection_report([result], tmp_path)
     assert [f.name for f in files] == ["detection.json", "detection.md", "detection.png"]
     assert "| wrist | 12 |" in files[1].read_text()

@@ -38,6 +38,7 @@ BIN_M = 0.5  # m: distance bins of the recall table
 MIN_BIN_COUNT = 10  # bins with fewer bears do not count for the "recall >= 90 % out to" range
 RECALL_GOAL = 0.9
 DISTRACTOR_IOU = 0.3  # a false bear overlapping a distractor this much is "on a distractor"
+BEAR_IOU = 0.1  # a false bear overlapping a true one this much is a loose box or a duplicate
 FPS_FRAMES = 120  # timed frames (>= 100, issue 3), after a few warm-up ones
 WARMUP_FRAMES = 5
 TIMING_CAMERA: dict[DatasetCamera, str] = {"wrist": "wrist", "spot": "spot_left"}
@@ -64,7 +65,7 @@ def benchmark_detector(
     detector.model.score_thresh = score_threshold
     label = CLASSES.index(TARGET_CLASS) + 1
     hits, distances, per_image = [], [], []
-    false_bears = on_distractors = 0
+    false_bears = on_bears = on_distractors = 0
     for boxes, scores, labels, target in zip(
         predictions.boxes, predictions.scores, predictions.labels, predictions.targets, strict=True
     ):
@@ -78,12 +79,11 @@ def benchmark_detector(
         distances += list(target["distance"][bears][keep])
         wrong = ~result.true_positive & ~result.ignored
         false_bears += int(wrong.sum())
-        others = target["boxes"][~bears]
         wrong_boxes = boxes[mine][np.argsort(-scores[mine], kind="stable")][wrong]
-        if len(others) and len(wrong_boxes):
-            on_distractors += int(
-                (iou_matrix(wrong_boxes, others).max(axis=1) >= DISTRACTOR_IOU).sum()
-            )
+        near_bear = _overlaps(wrong_boxes, target["boxes"][bears], BEAR_IOU)
+        on_bears += int(near_bear.sum())
+        near_other = _overlaps(wrong_boxes[~near_bear], target["boxes"][~bears], DISTRACTOR_IOU)
+        on_distractors += int(near_other.sum())
         nearest = float(np.min(target["distance"][bears])) if bears.any() else None
         per_image.append((nearest, int(result.true_positive.sum()), int(wrong.sum())))
     table = _distance_table(np.array(hits, bool), np.array(distances, float), per_image)
@@ -102,11 +102,22 @@ def benchmark_detector(
         "recall_by_distance": table,
         "recall_90_out_to_m": _range_at_recall(table),
         "false_bears_per_100_images": round(100.0 * false_bears / max(images, 1), 2),
+        "false_bears_on_bears_per_100_images": round(100.0 * on_bears / max(images, 1), 2),
         "false_bears_on_distractors_per_100_images": round(
             100.0 * on_distractors / max(images, 1), 2
         ),
+        "false_bears_away_from_bears_per_100_images": round(
+            100.0 * (false_bears - on_bears) / max(images, 1), 2
+        ),
         "latency": _latency(detector, data, TIMING_CAMERA[camera]),
     }
+
+
+def _overlaps(boxes: np.ndarray, others: np.ndarray, threshold: float) -> np.ndarray:
+    """Which of `boxes` overlap any of `others` by at least `threshold` IoU."""
+    if len(boxes) == 0 or len(others) == 0:
+        return np.zeros(len(boxes), bool)
+    return iou_matrix(boxes, others).max(axis=1) >= threshold
 
 
 def _distance_table(hits: np.ndarray, distances: np.ndarray, per_image: list) -> list[dict]:
@@ -180,15 +191,17 @@ def detection_table(results: list[dict]) -> str:
     """A short Markdown report: headline numbers, then recall/precision by distance."""
     lines = [
         "| camera | test images | mAP@0.5 | teddy AP@0.5 | recall >= 90 % out to | "
-        "false bears / 100 img (on distractors) | FPS (median ms) |",
-        "|---|---|---|---|---|---|---|",
+        "false bears / 100 img | of which away from every bear (on distractors) | "
+        "FPS (median ms) |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for r in results:
         lat = r["latency"]
         reach = "not reached" if r["recall_90_out_to_m"] is None else f"{r['recall_90_out_to_m']} m"
         lines.append(
             f"| {r['camera']} | {r['images']} | {r['map50']} | {r['ap50'][TARGET_CLASS]} | "
-            f"{reach} | {r['false_bears_per_100_images']} "
+            f"{reach} | {r['false_bears_per_100_images']} | "
+            f"{r['false_bears_away_from_bears_per_100_images']} "
             f"({r['false_bears_on_distractors_per_100_images']}) | "
             f"{lat['fps']} ({lat['median_ms']} ms) |"
         )
@@ -220,7 +233,10 @@ def write_detection_report(results: list[dict], out: Path) -> list[Path]:
         f"# Detection benchmark\n\nMachine: {info['cpus']} CPUs ({info['processor']}), load "
         f"{info['load_average_1min']} (1 min) at the end, torch {info['torch']}, commit "
         f"{info['commit']}, {info['date']}.\nHeld-out test sets rendered with seeds not used for "
-        "training; latency includes resizing and the upright turn.\n\n"
+        "training; latency includes resizing and the upright turn. False bears: teddy_bear boxes "
+        "that match no bear; away from every bear: not a loose box or a duplicate on a real "
+        f"bear (IoU < {BEAR_IOU}); on distractors: of those, on a labelled catalogue object "
+        f"(IoU >= {DISTRACTOR_IOU}).\n\n"
     )
     paths[1].write_text(header + detection_table(results) + "\n")
     figure, axis = plt.subplots(figsize=(6, 3.5))
