@@ -5,8 +5,9 @@ visible points, whichever way the object faces; for a bear that is up to 1.5 cm 
 (its legs stick out in front). Where the depth is good enough to show the shape, the points are
 matched instead to the class's surface model, the catalogue's own mesh (what a real system would
 have as the object's scan): for every yaw, the part of the surface that faces the camera is pulled
-onto the points by a few nearest-neighbour steps in the floor plane (ICP with the yaw held), and
-the yaw whose surface fits best gives the centre. Only the class's shape is known in advance, never
+onto the points by a few point-to-plane ICP steps that solve for its place on the floor and its
+size (the object rests on the floor, so its height fixes its centre's), and the yaw whose surface
+fits best gives the centre and the heading. Only the class's shape is known in advance, never
 where an object is or how it is turned.
 """
 
@@ -52,7 +53,6 @@ class ShapeFit:
     centre: np.ndarray  # odom, m: the object's bounding-box centre
     height: float  # m: the fitted surface's height (the object rests on the floor)
     yaw: float  # rad, odom: the body frame's heading
-    residual_m: float  # RMS distance of the inlier points to the fitted surface
 
 
 @cache
@@ -105,10 +105,11 @@ def fit_centre(
     start: np.ndarray,
     height: float,
 ) -> ShapeFit | None:
-    """Fit the class's surface, scaled to `height`, to an object's depth points (odom).
+    """Fit the class's surface to an object's depth points (odom).
 
-    `sigmas`: each point's depth noise (m); `origin`: the depth sensor; `start`: the prior's
-    centre, where every yaw's alignment begins. None when no yaw keeps enough points on the surface.
+    `sigmas`: each point's depth noise (m); `origin`: the depth sensor; `start` and `height`: the
+    prior's centre and the points' height, where every yaw's alignment begins. None when no yaw
+    keeps enough points on the surface.
     """
     scale = height / model.height
     offsets = start - origin
@@ -142,10 +143,8 @@ def fit_centre(
             fits.append((fit[1], fit[0], _yaw(azimuth, index)))
     if not fits:
         return None
-    cost, (centre, scale), yaw = min(fits, key=lambda f: f[0])
-    return ShapeFit(
-        centre=centre, height=scale * model.height, yaw=yaw, residual_m=float(np.sqrt(cost))
-    )
+    _, (centre, scale), yaw = min(fits, key=lambda f: f[0])
+    return ShapeFit(centre=centre, height=scale * model.height, yaw=yaw)
 
 
 def _yaw(azimuth: float, view: int) -> float:
