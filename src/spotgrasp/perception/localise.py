@@ -83,10 +83,11 @@ class LocaliserConfig:
     shape_fit_max_noise: float = 0.02
     # A fitted centre lies bias x sigma^2 too near (along the view) and too low, sigma the points'
     # median depth noise: noise and the sensor's holes take more of the far and low surface.
-    # Below, the 1-sigma error of the fitted centre, m per m of object height. Both calibrated on
-    # scenes apart from the benchmark's: `spotgrasp bench shape-fit` (bench/results/shape_fit.md).
+    # What error stays grows with sigma too: its 1-sigma (along the view, across it, up) per m of
+    # sigma. Both calibrated on scenes apart from the benchmark's: `spotgrasp bench shape-fit`
+    # (bench/results/shape_fit.md).
     shape_fit_noise_bias: tuple[float, float] = (40.6, 17.4)  # 1/m
-    shape_fit_sigma: tuple[float, float, float] = (0.015, 0.012, 0.010)
+    shape_fit_sigma: tuple[float, float, float] = (0.44, 0.34, 0.29)
     priors: dict[str, ShapePrior] = field(default_factory=lambda: dict(SHAPE_PRIORS))
 
 
@@ -269,7 +270,7 @@ def surface_estimate(
         along, up = config.shape_fit_noise_bias
         height = fit.height
         position = fit.centre + noise**2 * np.array([*(view * along), up])
-        systematic = _prior_covariance(view, np.asarray(config.shape_fit_sigma) * height)
+        systematic = _prior_covariance(view, np.asarray(config.shape_fit_sigma) * noise)
     # Noise: half of it is correlated over cells of noise_cell_px^2 depth pixels.
     share = config.noise_correlated_share
     cells = max(1.0, len(points) / config.noise_cell_px**2)

@@ -329,7 +329,7 @@ def calibrate_shape_fit(
     their own seed: the benchmark's scenes (seed 0) never tune what it scores."""
     config = dataclasses.replace(LocaliserConfig(), shape_fit_noise_bias=(0.0, 0.0))
     rng = np.random.default_rng(seed)
-    noise, errors, heights = [], [], []
+    noise, errors = [], []
     for camera, distances in SHAPE_FIT_DISTANCES.items():
         for distance in distances:
             progress(f"{camera} at {distance} m")
@@ -339,15 +339,15 @@ def calibrate_shape_fit(
                     if m.yaw is not None:
                         noise.append(m.point_sigma_m)
                         errors.append(_view_components(m, row["truth"]))
-                        heights.append(m.height_m)
     if not noise:
         raise RuntimeError("no measurement was fitted: the calibration has nothing to measure")
-    noise, errors, heights = np.array(noise), np.array(errors), np.array(heights)
+    noise, errors = np.array(noise), np.array(errors)
     # error = -bias * noise^2 (+ what stays): least squares through the origin, per component
     power = noise**2
     bias = -(power @ errors) / (power @ power)
     residual = errors + np.outer(power, bias)
-    sigma = np.sqrt(np.mean((residual / heights[:, None]) ** 2, axis=0))
+    # residual^2 = (k * noise)^2: least squares through the origin, per component
+    sigma = np.sqrt((power @ residual**2) / (power @ power))
     shipped = LocaliserConfig()
     return {
         "benchmark": "shape_fit_calibration",
@@ -358,9 +358,9 @@ def calibrate_shape_fit(
         "fits": len(noise),
         "point_sigma_m": [float(np.min(noise)), float(np.max(noise))],
         "noise_bias": [round(float(bias[0]), 2), round(float(bias[2]), 2)],
-        "sigma_per_height": [round(float(v), 4) for v in sigma],
+        "sigma_per_noise": [round(float(v), 2) for v in sigma],
         "shipped_noise_bias": list(shipped.shape_fit_noise_bias),
-        "shipped_sigma_per_height": list(shipped.shape_fit_sigma),
+        "shipped_sigma_per_noise": list(shipped.shape_fit_sigma),
         "across_bias": round(float(bias[1]), 2),
     }
 
@@ -373,13 +373,13 @@ def shape_fit_table(report: dict) -> str:
         f" {report['fits']} fitted measurements, point noise"
         f" {100 * report['point_sigma_m'][0]:.2f}-{100 * report['point_sigma_m'][1]:.2f} cm.\n"
         "Bias (1/m): the fitted centre lies bias x sigma^2 too near the camera (along the view)"
-        " and too low, sigma the points' median depth noise; sigma per height: what error stays,"
-        " per m of object height (along, across, up).\n\n"
-        "| | noise bias (along, up) | across bias | sigma per height (along, across, up) |\n"
+        " and too low, sigma the points' median depth noise; error per noise: the 1-sigma error"
+        " that stays, per m of sigma (along, across, up).\n\n"
+        "| | noise bias (along, up) | across bias | error per noise (along, across, up) |\n"
         "| --- | --- | --- | --- |\n"
         f"| measured | {report['noise_bias']} | {report['across_bias']}"
-        f" | {report['sigma_per_height']} |\n"
-        f"| shipped | {report['shipped_noise_bias']} | - | {report['shipped_sigma_per_height']} |\n"
+        f" | {report['sigma_per_noise']} |\n"
+        f"| shipped | {report['shipped_noise_bias']} | - | {report['shipped_sigma_per_noise']} |\n"
     )
 
 
