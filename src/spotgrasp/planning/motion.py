@@ -22,9 +22,10 @@ from spotgrasp.sim.robot import ArmTrajectory
 
 # Edge checking step (rad of the largest joint motion): at the arm's 0.9 m reach (FACTS §1) it
 # moves the tool <= 1.8 cm between checks, under the planning scene's 2 cm clearances. (OMPL's
-# default, 1% of the space's extent, is ~0.27 rad here: FACTS §4.) tests/test_motion.py re-checks
-# planned paths at 0.002 rad.
+# default, 1% of the space's extent, is ~0.27 rad here: FACTS §4.) A planned path is checked
+# again at FINE_RESOLUTION before it is returned, as tests/test_motion.py checks it.
 RESOLUTION = 0.02
+FINE_RESOLUTION = RESOLUTION / 10  # the planned path's final check
 SIMPLIFY_FRACTION = 0.5  # share of the time left after solving that shortcutting may use
 SAMPLE_DT = 0.02  # s between trajectory samples (50 Hz, the sim's arm controller interpolates)
 
@@ -86,17 +87,22 @@ def plan(
     si.setStateValidityCheckingResolution(RESOLUTION / space.getMaximumExtent())
     setup.setPlanner(PLANNERS[planner](si))
     setup.setStartAndGoalStates(_state(si, start), _state(si, goal))
-    solved = setup.solve(time_limit)
-    if not (solved and setup.haveExactSolutionPath()):
-        return None
-    left = time_limit - (time.perf_counter() - started)
-    setup.simplifySolution(max(left * SIMPLIFY_FRACTION, 0.0))
-    path = setup.getSolutionPath()
-    waypoints = np.array(
-        [[path.getState(k)[i] for i in range(dof)] for k in range(path.getStateCount())]
-    )
-    waypoints[0], waypoints[-1] = start, goal
-    return JointPath(waypoints, time.perf_counter() - started, planner)
+    while (left := time_limit - (time.perf_counter() - started)) > 0:
+        if not (setup.solve(left) and setup.haveExactSolutionPath()):
+            return None
+        left = time_limit - (time.perf_counter() - started)
+        setup.simplifySolution(max(left * SIMPLIFY_FRACTION, 0.0))
+        path = setup.getSolutionPath()
+        waypoints = np.array(
+            [[path.getState(k)[i] for i in range(dof)] for k in range(path.getStateCount())]
+        )
+        waypoints[0], waypoints[-1] = start, goal
+        # Edges checked every RESOLUTION can clip a padding between two checks (1 path in ~12
+        # around tests/test_motion.py's box): re-check finely, and search again if one did.
+        if path_valid(waypoints, is_valid, FINE_RESOLUTION):
+            return JointPath(waypoints, time.perf_counter() - started, planner)
+        setup.clear()
+    return None
 
 
 def segment_valid(a: np.ndarray, b: np.ndarray, is_valid: StateValidity, step: float) -> bool:
