@@ -37,7 +37,7 @@ clean:
 # `make weights` reproduces weights/{wrist,spot}.{pt,json,png} and the held-out test sets of the
 # detection benchmark (issue 3), reusing any dataset already generated. The commands, their wall
 # times and how the shipped files relate to them are in datasets/README.md. Each detector trains a
-# cosine schedule, then resumes with a longer one (a warm restart): the shipped weights' history.
+# cosine schedule, then resumes with longer ones (warm restarts): the shipped weights' history.
 .PHONY: weights
 weights: install
 	test -f datasets/wrist/dataset.json || nice -n 19 $(BIN)/spotgrasp dataset generate --camera wrist --images 1500 --seed 1 --out datasets/wrist
@@ -48,4 +48,5 @@ weights: install
 	nice -n 19 $(BIN)/spotgrasp train-detector --dataset datasets/wrist --camera wrist --out weights/wrist.pt --epochs 30 --threads 1 --resume --force
 	nice -n 19 $(BIN)/spotgrasp train-detector --dataset datasets/spot --camera spot --out weights/spot.pt --epochs 18 --threads 1 --force
 	nice -n 19 $(BIN)/spotgrasp train-detector --dataset datasets/spot --camera spot --out weights/spot.pt --epochs 30 --threads 1 --resume --force
+	nice -n 19 $(BIN)/spotgrasp train-detector --dataset datasets/spot --camera spot --out weights/spot.pt --epochs 60 --threads 1 --resume --force
 	nice -n 19 $(BIN)/spotgrasp bench detection --wrist datasets/wrist_test --spot datasets/spot_test --out bench/results

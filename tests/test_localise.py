@@ -10,11 +10,12 @@ import numpy as np
 import pytest
 
 from spotgrasp.config import load_scene
-from spotgrasp.geometry import Intrinsics, Pose
-from spotgrasp.perception.localise import measure, registered_depth
+from spotgrasp.geometry import Intrinsics, Pose, wrap_angle
+from spotgrasp.perception.localise import LocaliserConfig, measure, registered_depth
 from spotgrasp.perception.oracle import ORACLE_BOXES, box_from_mask
 from spotgrasp.record import Recorder, measurement_path, recorded_entity_paths
 from spotgrasp.sim.cameras import CAMERAS
+from spotgrasp.sim.robot import LOOK_CLOSE_POSE
 from spotgrasp.sim.world import World
 from spotgrasp.tasks.localise import run_localise
 
@@ -89,6 +90,38 @@ def test_estimate_within_3_cm_in_shipped_scenes(scene, camera):
     assert result["error_m"] < 0.03
     distance = np.linalg.norm(np.subtract(result["truth_odom"][:2], [0.0, 0.0]))
     assert distance == pytest.approx(3.0 if camera == "wrist" else 1.2, abs=0.1)
+
+
+@pytest.mark.parametrize(
+    ("camera", "arm", "x", "y", "yaw"),
+    [("spot_left", "look", 1.2, -0.25, yaw) for yaw in (0.0, 1.6, 3.1, 4.7)]
+    + [("wrist", list(LOOK_CLOSE_POSE), 0.6, 0.0, 3.0)],
+)
+def test_the_bears_shape_gives_its_centre_and_heading_up_close(make_scene, camera, arm, x, y, yaw):
+    """With realistic depth noise, 0.9 m from Spot's front-left camera or 0.5 m below the wrist
+    camera, the bear's surface fitted to its points puts the centre within 5 mm (1-3 mm
+    measured) and finds which way it faces; the shape prior alone is 0.6-2.3 cm off here (the
+    bear's legs stick out in front)."""
+    bear = {"name": "bear", "class": "teddy_bear", "x": x, "y": y, "yaw": yaw}
+    with World(make_scene([bear], depth="realistic", seed=3, robot={"arm": arm})) as world:
+        frame = world.capture(camera, segmentation=True)
+        box = box_from_mask(frame.image_segmentation, world.objects["bear"])
+        truth = world.object_pose("bear").position
+    fitted = measure(frame, box, "teddy_bear")
+    assert fitted.yaw is not None
+    assert abs(wrap_angle(fitted.yaw - yaw)) < np.radians(20)
+    assert np.linalg.norm(fitted.position - truth) < 0.005
+    assert fitted.to_json()["yaw"] == pytest.approx(fitted.yaw, abs=1e-3)
+
+
+def test_far_noisy_depth_falls_back_to_the_shape_prior(make_scene):
+    """3 m from the wrist camera the points' noise (~6 cm) hides the shape: no fit, no heading."""
+    with World(make_scene(depth="realistic")) as world:
+        frame = world.capture("wrist", segmentation=True)
+        box = box_from_mask(frame.image_segmentation, world.objects["bear"])
+    measurement = measure(frame, box, "teddy_bear")
+    assert measurement.method == "depth" and measurement.yaw is None
+    assert measurement.point_sigma_m > LocaliserConfig().shape_fit_max_noise
 
 
 def test_depth_points_belong_to_the_object(spot_shot):

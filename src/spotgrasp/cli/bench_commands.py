@@ -190,6 +190,40 @@ def bench_localise(
     run_command(command, json_output, render)
 
 
+@app.command("shape-fit")
+def bench_shape_fit(
+    scenes: Annotated[int, typer.Option("--scenes", min=1, help="Scenes per distance.")] = 16,
+    draws: Annotated[int, typer.Option("--draws", min=1, help="Noise draws per scene.")] = 8,
+    seed: Annotated[int, typer.Option("--seed", min=0)] = 100,
+    out: OutOption = Path("bench/results"),
+    json_output: JsonOption = False,
+) -> None:
+    """Calibrate the localiser's shape fit: its bias against depth noise and its error, on
+    scenes apart from `bench localise`'s."""
+
+    def command() -> dict:
+        from spotgrasp.bench import write_report
+        from spotgrasp.perception.localise_bench import calibrate_shape_fit, shape_fit_table
+        from spotgrasp.provenance import machine_info
+
+        report = calibrate_shape_fit(
+            scenes=scenes,
+            draws=draws,
+            seed=seed,
+            progress=lambda m: logging.info("bench: %s", m),
+        )
+        report = {**report, **machine_info()}
+        files = write_report(report, shape_fit_table(report), out, "shape_fit")
+        return {**report, "files": [str(f) for f in files]}
+
+    def render(report: dict) -> str:
+        from spotgrasp.perception.localise_bench import shape_fit_table
+
+        return shape_fit_table(report) + "\nwritten: " + ", ".join(report["files"])
+
+    run_command(command, json_output, render)
+
+
 @app.command("grasp-map")
 def bench_grasp_map(
     yaws: Annotated[int, typer.Option("--yaws", min=1, help="Random yaws per grid cell.")] = 2,

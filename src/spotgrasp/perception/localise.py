@@ -4,13 +4,16 @@ Depth is registered to the image sensor properly: every depth pixel is back-proj
 depth sensor's own lens and pose, moved into the image sensor's optical frame and projected with
 the image lens (pinhole or fisheye), so a box drawn on the image selects the depth points that
 really fall in it, whatever the two sensors' resolutions and offset. Floor and background are then
-removed (the floor by height, the background by keeping the densest range mode), and the object's
-centre is placed behind the visible surface by a shape prior. Without usable depth the viewing rays
-through the box are intersected with the floor the object rests on, with a larger covariance.
+removed (the floor by height, the background by keeping the densest range mode). Where the depth
+is good enough to show the object's shape, the class's surface is fitted to the points
+(`shape_fit`); else the centre is placed behind the visible surface by a shape prior. Without
+usable depth the viewing rays through the box are intersected with the floor the object rests on,
+with a larger covariance.
 
 The estimated point is the object's bounding-box centre (its body frame in `World.object_pose`):
 the object rests on the floor, so its centre is half its height up, and its footprint centre lies
-behind the visible surface by a fraction of that height (`ShapePrior`). Ground truth never enters.
+where the fitted surface puts it, or behind the visible surface by a fraction of that height
+(`ShapePrior`). Ground truth never enters.
 """
 
 from __future__ import annotations
@@ -21,6 +24,7 @@ from typing import Literal
 import numpy as np
 
 from spotgrasp.geometry import Pose
+from spotgrasp.perception.shape_fit import fit_centre, surface_model
 from spotgrasp.sim.cameras import CameraFrame
 
 Method = Literal["depth", "floor_ray"]
@@ -43,10 +47,13 @@ class ShapePrior:
     surface_push_back: float
     contact_push_back: float
     visible_top: float = 0.95  # how high the points' top percentile reaches, x the true height
+    fit_shape: bool = False  # fit the class's surface where depth shows it (`shape_fit`)
 
 
 SHAPE_PRIORS: dict[str, ShapePrior] = {
-    "teddy_bear": ShapePrior(surface_push_back=0.136, contact_push_back=0.105, visible_top=0.95),
+    "teddy_bear": ShapePrior(
+        surface_push_back=0.136, contact_push_back=0.105, visible_top=0.95, fit_shape=True
+    ),
     "duck": ShapePrior(surface_push_back=0.194, contact_push_back=0.236, visible_top=0.953),
     "mug": ShapePrior(surface_push_back=0.198, contact_push_back=0.30, visible_top=0.976),
     "box": ShapePrior(surface_push_back=0.359, contact_push_back=0.57, visible_top=1.0),
@@ -71,6 +78,16 @@ class LocaliserConfig:
     # from the spread of the calibration renders.
     surface_prior_sigma: tuple[float, float, float] = (0.035, 0.03, 0.03)
     contact_prior_sigma: tuple[float, float, float] = (0.15, 0.07, 0.08)
+    # The shape fit runs while the points' median depth noise is below this (a bear 1.6 m from
+    # a front camera); beyond, noise hides the shape and the fit is worse than the prior.
+    shape_fit_max_noise: float = 0.02
+    # A fitted centre lies bias x sigma^2 too near (along the view) and too low, sigma the points'
+    # median depth noise: noise and the sensor's holes take more of the far and low surface.
+    # What error stays grows with sigma too: its 1-sigma (along the view, across it, up) per m of
+    # sigma. Both calibrated on scenes apart from the benchmark's: `spotgrasp bench shape-fit`
+    # (bench/results/shape_fit.md).
+    shape_fit_noise_bias: tuple[float, float] = (40.6, 17.4)  # 1/m
+    shape_fit_sigma: tuple[float, float, float] = (0.44, 0.34, 0.29)
     priors: dict[str, ShapePrior] = field(default_factory=lambda: dict(SHAPE_PRIORS))
 
 
@@ -91,6 +108,8 @@ class Measurement:
     range_m: float  # from the image sensor to the estimate
     height_m: float  # the object's estimated height above the floor
     points_odom: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))  # foreground
+    yaw: float | None = None  # rad, odom: the object's heading, where its shape was fitted
+    point_sigma_m: float = 0.0  # median depth noise of the foreground points
 
     def to_json(self) -> dict:
         return {
@@ -102,6 +121,7 @@ class Measurement:
             "std_m": [round(float(v), 4) for v in np.sqrt(np.diag(self.covariance))],
             "range_m": round(self.range_m, 3),
             "points": len(self.points_odom),
+            "yaw": None if self.yaw is None else round(self.yaw, 3),
         }
 
 
@@ -232,19 +252,30 @@ def surface_estimate(
     prior: ShapePrior,
     config: LocaliserConfig,
 ) -> Measurement:
-    """Centre behind the foreground points' centroid, half the object's height up."""
+    """Centre half the object's height up: where its fitted shape puts it, else behind the
+    foreground points' centroid by the shape prior."""
     centroid = points.mean(axis=0)
     top = float(np.percentile(points[:, 2], config.top_percentile)) - FLOOR_Z
     height = max(top / prior.visible_top, 0.02)
     origin = frame.depth_pose.position
     view = _horizontal_unit(centroid - origin)
     position = np.array([*(centroid[:2] + view * prior.surface_push_back * height), height / 2])
+    systematic = _prior_covariance(view, np.asarray(config.surface_prior_sigma) * height)
+    noise = float(np.median(sigmas))
+    model = surface_model(label) if prior.fit_shape else None
+    fit = None
+    if model is not None and noise < config.shape_fit_max_noise:
+        fit = fit_centre(model, points, sigmas, origin, position, height)
+    if fit is not None:
+        along, up = config.shape_fit_noise_bias
+        height = fit.height
+        position = fit.centre + noise**2 * np.array([*(view * along), up])
+        systematic = _prior_covariance(view, np.asarray(config.shape_fit_sigma) * noise)
     # Noise: half of it is correlated over cells of noise_cell_px^2 depth pixels.
     share = config.noise_correlated_share
     cells = max(1.0, len(points) / config.noise_cell_px**2)
     mean_sigma = float(np.sqrt(np.mean(sigmas**2) * (share / cells + (1 - share) / len(points))))
     ray = (centroid - origin) / np.linalg.norm(centroid - origin)
-    systematic = _prior_covariance(view, np.asarray(config.surface_prior_sigma) * height)
     covariance = mean_sigma**2 * np.outer(ray, ray) + systematic
     return Measurement(
         camera=frame.camera,
@@ -260,6 +291,8 @@ def surface_estimate(
         range_m=float(np.linalg.norm(position - frame.image_pose.position)),
         height_m=height,
         points_odom=points,
+        yaw=None if fit is None else fit.yaw,
+        point_sigma_m=noise,
     )
 
 

@@ -170,6 +170,7 @@ def _one_still_object(
     draws: int,
     rng: np.random.Generator,
     boxes: BoxSource,
+    config: LocaliserConfig | None = None,
 ) -> dict | None:
     origin, azimuth = _camera_axis(camera)
     bearing = azimuth + rng.uniform(-1, 1) * BEARING_SPREAD[camera]
@@ -190,7 +191,7 @@ def _one_still_object(
     measurements, baseline = [], []
     for _ in range(draws):
         frame = redraw_depth_noise(clean, camera, rng)
-        measurements.append(measure(frame, box, TARGET))
+        measurements.append(measure(frame, box, TARGET, config))
         baseline.append(report_method(frame, box))
     return {
         "truth": truth,
@@ -311,3 +312,80 @@ def _summarise_fused(rows: list[dict], scenes: int) -> dict:
         "rejected_per_scene": float(np.mean([r["rejected"] for r in rows])) if rows else None,
         "cameras_used": used,
     }
+
+
+# Where the shape fit runs (its points' depth noise under `shape_fit_max_noise`): Spot's cameras.
+SHAPE_FIT_DISTANCES: dict[CameraName, tuple[float, ...]] = {
+    "spot_left": (0.8, 1.0, 1.2, 1.5),
+    "spot_right": (0.8, 1.2, 1.5),
+}
+
+
+def calibrate_shape_fit(
+    *, scenes: int = 16, draws: int = 8, seed: int = 100, progress: Progress = lambda _: None
+) -> dict:
+    """The shape fit's bias against depth noise and its remaining error (`LocaliserConfig`'s
+    `shape_fit_noise_bias` and `shape_fit_sigma`), measured with the correction off on scenes of
+    their own seed: the benchmark's scenes (seed 0) never tune what it scores."""
+    config = dataclasses.replace(LocaliserConfig(), shape_fit_noise_bias=(0.0, 0.0))
+    rng = np.random.default_rng(seed)
+    noise, errors = [], []
+    for camera, distances in SHAPE_FIT_DISTANCES.items():
+        for distance in distances:
+            progress(f"{camera} at {distance} m")
+            for _ in range(scenes):
+                row = _one_still_object(camera, distance, draws, rng, ORACLE_BOXES, config)
+                for m in row["measurements"] if row is not None else []:
+                    if m.yaw is not None:
+                        noise.append(m.point_sigma_m)
+                        errors.append(_view_components(m, row["truth"]))
+    if not noise:
+        raise RuntimeError("no measurement was fitted: the calibration has nothing to measure")
+    noise, errors = np.array(noise), np.array(errors)
+    # error = -bias * noise^2 (+ what stays): least squares through the origin, per component
+    power = noise**2
+    bias = -(power @ errors) / (power @ power)
+    residual = errors + np.outer(power, bias)
+    # residual^2 = (k * noise)^2: least squares through the origin, per component
+    sigma = np.sqrt((power @ residual**2) / (power @ power))
+    shipped = LocaliserConfig()
+    return {
+        "benchmark": "shape_fit_calibration",
+        "seed": seed,
+        "scenes_per_distance": scenes,
+        "draws_per_scene": draws,
+        "distances_m": {k: list(v) for k, v in SHAPE_FIT_DISTANCES.items()},
+        "fits": len(noise),
+        "point_sigma_m": [float(np.min(noise)), float(np.max(noise))],
+        "noise_bias": [round(float(bias[0]), 2), round(float(bias[2]), 2)],
+        "sigma_per_noise": [round(float(v), 2) for v in sigma],
+        "shipped_noise_bias": list(shipped.shape_fit_noise_bias),
+        "shipped_sigma_per_noise": list(shipped.shape_fit_sigma),
+        "across_bias": round(float(bias[1]), 2),
+    }
+
+
+def shape_fit_table(report: dict) -> str:
+    return (
+        "# Shape-fit calibration (LocaliserConfig.shape_fit_noise_bias, shape_fit_sigma)\n\n"
+        f"Oracle boxes, seed {report['seed']}, {report['scenes_per_distance']} scenes x"
+        f" {report['draws_per_scene']} depth-noise draws per distance {report['distances_m']};"
+        f" {report['fits']} fitted measurements, point noise"
+        f" {100 * report['point_sigma_m'][0]:.2f}-{100 * report['point_sigma_m'][1]:.2f} cm.\n"
+        "Bias (1/m): the fitted centre lies bias x sigma^2 too near the camera (along the view)"
+        " and too low, sigma the points' median depth noise; error per noise: the 1-sigma error"
+        " that stays, per m of sigma (along, across, up).\n\n"
+        "| | noise bias (along, up) | across bias | error per noise (along, across, up) |\n"
+        "| --- | --- | --- | --- |\n"
+        f"| measured | {report['noise_bias']} | {report['across_bias']}"
+        f" | {report['sigma_per_noise']} |\n"
+        f"| shipped | {report['shipped_noise_bias']} | - | {report['shipped_sigma_per_noise']} |\n"
+    )
+
+
+def _view_components(m: Measurement, truth: np.ndarray) -> np.ndarray:
+    """The error of `m` along the horizontal view, across it and up (m)."""
+    view = m.points_odom.mean(axis=0)[:2] - m.origin[:2]
+    view /= np.linalg.norm(view)
+    error = m.position - truth
+    return np.array([error[:2] @ view, view[0] * error[1] - view[1] * error[0], error[2]])

@@ -164,13 +164,54 @@ def _shapes(client: BulletClient, model: ObjectModel, scale: float) -> tuple[int
     return collision, visual
 
 
+def surface_samples(
+    object_class: str, count: int, rng: np.random.Generator
+) -> tuple[np.ndarray, np.ndarray]:
+    """Points spread evenly over the upright object's surface at scale 1, and their unit normals,
+    in its body frame (the bounding-box centre): the class's shape as a depth camera can see it."""
+    model = CATALOGUE[object_class]
+    if model.box_size is not None:
+        half = np.asarray(model.box_size) / 2.0
+        corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)]) * half
+        quads = [[0, 1, 3, 2], [4, 6, 7, 5], [0, 4, 5, 1], [2, 3, 7, 6], [0, 2, 6, 4], [1, 5, 7, 3]]
+        vertices = corners
+        faces = np.array([[q[0], q[i], q[i + 1]] for q in quads for i in (1, 2)])
+    else:
+        vertices, faces = _read_obj(model.visual_mesh)
+        scale = [model.mesh_scale] * 3
+        centre = _mesh_centre(model.collision_mesh, scale)  # the body frame, as `_shapes` sets it
+        upright = Rotation.from_euler("xyz", model.upright_rpy)
+        vertices = upright.apply(vertices * model.mesh_scale - centre)
+    triangles = vertices[faces]
+    cross = np.cross(triangles[:, 1] - triangles[:, 0], triangles[:, 2] - triangles[:, 0])
+    area = np.linalg.norm(cross, axis=1)
+    chosen = rng.choice(len(faces), count, p=area / area.sum())
+    root, share = np.sqrt(rng.random(count)), rng.random(count)
+    weights = np.stack([1 - root, root * (1 - share), root * share], axis=1)
+    points = np.einsum("nk,nkd->nd", weights, triangles[chosen])
+    return points, cross[chosen] / area[chosen, None]
+
+
+def _read_obj(mesh: str) -> tuple[np.ndarray, np.ndarray]:
+    """Vertices and triangles (0-based vertex indices) of a pybullet_data .obj mesh."""
+    vertices, faces = [], []
+    with (Path(pybullet_data.getDataPath()) / mesh).open() as lines:
+        for line in lines:
+            if line.startswith("v "):
+                vertices.append(line.split()[1:4])
+            elif line.startswith("f "):
+                corners = [int(token.split("/")[0]) - 1 for token in line.split()[1:]]
+                faces += [
+                    [corners[0], corners[i], corners[i + 1]] for i in range(1, len(corners) - 1)
+                ]
+    return np.array(vertices, float), np.array(faces, int)
+
+
 def _mesh_centre(mesh: str, mesh_scale: list[float]) -> np.ndarray:
     """Bounding-box centre of an .obj mesh in its own coordinates (the meshes are off-centre).
 
     Read from the file rather than from a probe body: pybullet's renderer keeps the visuals of a
     removed body and hands them to the next body that reuses its id.
     """
-    path = Path(pybullet_data.getDataPath()) / mesh
-    with path.open() as lines:
-        vertices = np.array([line.split()[1:4] for line in lines if line.startswith("v ")], float)
+    vertices = _read_obj(mesh)[0]
     return (vertices.min(axis=0) + vertices.max(axis=0)) / 2.0 * np.asarray(mesh_scale)
