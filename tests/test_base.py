@@ -8,7 +8,13 @@ import numpy as np
 import pytest
 
 from spotgrasp.geometry import SE2
-from spotgrasp.sim.base_controller import MOVING_ARM, STILL_ARM, BaseLimits, BaseStatus
+from spotgrasp.sim.base_controller import (
+    MOVING_ARM,
+    STILL_ARM,
+    BaseController,
+    BaseLimits,
+    BaseStatus,
+)
 from spotgrasp.sim.robot import LOOK_POSE
 from spotgrasp.sim.world import World
 
@@ -124,3 +130,25 @@ def test_seed_noise_reproduces_table_5_4(make_scene, arm_moving, row):
     assert longitudinal.mean() == pytest.approx(row.longitudinal_mean, abs=0.05)
     assert lateral.std(ddof=1) == pytest.approx(row.lateral_std, rel=0.3)
     assert longitudinal.std(ddof=1) == pytest.approx(row.longitudinal_std, rel=0.3)
+
+
+def test_drift_follows_the_reach_without_jumping():
+    """An arm whose reach wanders across Spot's centre line moves the displaced goal smoothly
+    (a sign-of-the-reach model threw it 0.3 m from side to side, and Spot never arrived); one
+    reaching well to the right drifts Spot by the report's full bias to the right."""
+    controller = BaseController(LIMITS, "seed", np.random.default_rng(3))
+    start, goal = SE2(0.0, 0.0, 0.0), SE2(3.0, 0.0, 0.0)
+    controller.command_goal(goal, start)
+    targets = []
+    for step in range(2000):
+        reach = 0.02 * math.sin(step / 50.0)  # to the left, then the right, and back
+        controller.update(start, 1 / 240, arm_moving=True, arm_reach_y=reach)
+        targets.append([controller.target.x, controller.target.y])
+    assert np.abs(np.diff(targets, axis=0)).max() < 0.005
+
+    right = BaseController(LIMITS, "seed", np.random.default_rng(3))
+    right.command_goal(goal, start)
+    for _ in range(2000):
+        right.update(start, 1 / 240, arm_moving=True, arm_reach_y=-0.3)
+    lateral_bias = right.target.y - controller.target.y
+    assert lateral_bias == pytest.approx(MOVING_ARM.lateral_mean, abs=0.08)

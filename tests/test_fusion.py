@@ -67,6 +67,26 @@ def test_consistent_rejections_restart_the_track():
     assert track.restarts == 1
 
 
+def test_a_disturbed_track_follows_the_object_where_it_was_pushed():
+    """A confident track (mm) rejects a bear pushed 3 cm; told that a grasp may have moved it,
+    it takes the next view and forgets the old points."""
+    track = ObjectTrack("teddy_bear")
+    points = np.array([[2.0, 0.5, 0.2]])
+    for i in range(20):
+        track.update(
+            dataclasses.replace(
+                fake([2.0, 0.5, 0.14], sigma=0.002, systematic=0.002, time=0.2 * i),
+                points_odom=points,
+            )
+        )
+    pushed = fake([2.03, 0.51, 0.14], sigma=0.002, systematic=0.002, time=4.0)
+    assert not track.update(pushed)
+    track.disturb(0.05)
+    assert len(track.points) == 0 and not track.latest_points
+    assert track.update(dataclasses.replace(pushed, time=4.2))
+    assert np.linalg.norm(track.position - pushed.position) < 0.003
+
+
 @pytest.fixture(scope="module")
 def spot_frames():
     with World(load_scene(CONFIGS / "spot_camera_teddy.yaml")) as world:

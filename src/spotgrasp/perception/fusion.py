@@ -94,6 +94,19 @@ class ObjectTrack:
             return self._maybe_restart()
         return True
 
+    def disturb(self, std_m: float) -> None:
+        """The object may have been moved (a grasp closed on or beside it): widen the estimate
+        by `std_m` so that the next views pass the gate and pull it to wherever the object
+        went, and forget its old points, which no longer describe it. Without this a confident
+        track (a few mm) rejects every view of a bear pushed 3 cm, and the next grasp goes
+        where it was."""
+        if self._mean is None:
+            return
+        self._cov = self._cov + std_m**2 * np.eye(3)
+        self._points = np.zeros((0, 3))
+        self.latest_points = {}
+        self._pending.clear()
+
     def to_json(self) -> dict:
         cov = self.covariance
         return {

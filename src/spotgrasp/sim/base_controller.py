@@ -6,7 +6,8 @@ still to standing still) draws one standard-normal triple, and Spot walks to the
 displaced by mean + spread * draw, in the frame of the walk (longitudinal along start -> goal,
 lateral to its left). The displacement blends from the "without arm motion" row to the "with arm
 motion" row by the fraction of the walk during which the arm moved, and its lateral bias points to
-the side the arm reaches to. Odometry stays true: Spot knows where it ended up.
+the side the arm reaches to, in proportion to how far aside it reaches (up to SIDE_REACH).
+Odometry stays true: Spot knows where it ended up.
 """
 
 from __future__ import annotations
@@ -62,6 +63,7 @@ FULL_ERROR_DISTANCE = 1.5
 NEAR_DISTANCE, NEAR_HEADING = 0.15, 0.15
 AT_DISTANCE, AT_HEADING, AT_SPEED = 0.01, 0.01, 0.02
 POSITION_GAIN, HEADING_GAIN = 2.0, 2.0  # 1/s: proportional approach, capped by the limits
+SIDE_REACH = 0.1  # m: the tool this far to one side on average drifts Spot by the full bias
 
 
 @dataclass
@@ -76,8 +78,13 @@ class Walk:
 
     @property
     def reach_side(self) -> float:
-        """+1 when the arm reached to the left on the whole, else -1 (as in the report)."""
-        return 1.0 if self.reach_sum > 0.0 else -1.0
+        """From -1 (the arm reached right on the whole, as in the report) to +1 (left): the
+        tool's mean lateral offset while it moved, as a share of SIDE_REACH. The drift grows
+        with it: an arm reaching straight ahead pulls Spot to neither side, and one whose
+        reach crosses the centre line does not throw Spot's goal 0.4 m from side to side."""
+        if self.arm_steps == 0:
+            return 0.0
+        return float(np.clip(self.reach_sum / self.arm_steps / SIDE_REACH, -1.0, 1.0))
 
 
 class BaseController:

@@ -71,6 +71,7 @@ ESCAPE_RANGE = 0.1  # rad from the start: near it
 PLANNED_GOALS = 3  # joints at the pre-grasp tried: the servo's, then IK's nearest
 MAX_ATTEMPTS = 3  # grasps (closings) before giving up
 MISSED_AGAIN = 0.02  # m: a candidate this near a grasp that closed on nothing is not retried
+PUSHED = 0.05  # m (1 sigma): how far a missed grasp may have pushed the object
 TIMEOUT = 45.0  # s of simulated time after the first detection
 
 
@@ -496,9 +497,8 @@ class ContinuousGrasp:
         robot.open_gripper()
         self._hold_at(lifted, CLOSE_TIME, until=FingerWatch(self.world).stopped)
         self.missed.append(grasp.pose.position)
-        estimate = DetectingPerceiver.estimate(self.track, seen=True)
-        if not isinstance(estimate, str):
-            self._choose_grasp(estimate, self.robot.base_pose())
+        self.track.disturb(PUSHED)
+        self.grasp = None  # the next look chooses again, from where the object is now
         task.clock.enter("walk_and_reach")
         return None
 
