@@ -152,3 +152,17 @@ def test_drift_follows_the_reach_without_jumping():
         right.update(start, 1 / 240, arm_moving=True, arm_reach_y=-0.3)
     lateral_bias = right.target.y - controller.target.y
     assert lateral_bias == pytest.approx(MOVING_ARM.lateral_mean, abs=0.08)
+
+
+def test_the_arm_moving_once_spot_is_there_does_not_make_it_creep():
+    """Spot's error builds up on the way; once near where it is headed it stays headed there,
+    however the arm moves (a sequential grasp's arm motion used to slide its goal 20 cm)."""
+    controller = BaseController(LIMITS, "seed", np.random.default_rng(5))
+    start = SE2(0.0, 0.0, 0.0)
+    controller.command_goal(SE2(3.0, 0.0, 0.0), start)
+    controller.update(start, 1 / 240, arm_moving=False, arm_reach_y=0.0)
+    controller.update(controller.target, 1 / 240, arm_moving=False, arm_reach_y=0.0)  # there
+    there = controller.target
+    for _ in range(2000):
+        controller.update(there, 1 / 240, arm_moving=True, arm_reach_y=-0.4)
+    assert controller.target == there

@@ -6,8 +6,9 @@ still to standing still) draws one standard-normal triple, and Spot walks to the
 displaced by mean + spread * draw, in the frame of the walk (longitudinal along start -> goal,
 lateral to its left). The displacement blends from the "without arm motion" row to the "with arm
 motion" row by the fraction of the walk during which the arm moved, and its lateral bias points to
-the side the arm reaches to, in proportion to how far aside it reaches (up to SIDE_REACH).
-Odometry stays true: Spot knows where it ended up.
+the side the arm reaches to, in proportion to how far aside it reaches (up to SIDE_REACH). The
+error builds up on the way: once Spot is near where it is headed, the arm moving does not make it
+creep on. Odometry stays true: Spot knows where it ended up.
 """
 
 from __future__ import annotations
@@ -75,6 +76,7 @@ class Walk:
     steps: int = 0
     arm_steps: int = 0
     reach_sum: float = 0.0  # tool's body-frame y summed over the steps the arm moved
+    arrived: bool = False  # came near its displaced goal: the error is settled
 
     @property
     def reach_side(self) -> float:
@@ -104,6 +106,7 @@ class BaseController:
         """A trajectory goal in the odom frame; a new walk starts if Spot is standing still."""
         if self.walk is None or self._standing_still():
             self.walk = Walk(start=pose, draw=self._rng.standard_normal(3))
+        self.walk.arrived = False
         self.goal = goal
         self._velocity_command = None
 
@@ -139,8 +142,10 @@ class BaseController:
                 wanted = np.zeros(3)
             self._velocity_command = (wanted, remaining - dt)
         elif self.goal is not None and self.walk is not None:
-            self._track_arm(arm_moving, arm_reach_y)
-            self._target = self._displaced_goal(self.goal, self.walk)
+            if not self.walk.arrived:  # the error builds up on the way, not once there
+                self._track_arm(arm_moving, arm_reach_y)
+                self._target = self._displaced_goal(self.goal, self.walk)
+                self.walk.arrived = self.status(pose) is not BaseStatus.GOING
             wanted = self._approach(pose, self._target)
         else:
             wanted = np.zeros(3)
