@@ -258,7 +258,7 @@ def surface_estimate(
     top = float(np.percentile(points[:, 2], config.top_percentile)) - FLOOR_Z
     height = max(top / prior.visible_top, 0.02)
     origin = frame.depth_pose.position
-    view = _horizontal_unit(centroid - origin)
+    view = horizontal_unit(centroid - origin)
     position = np.array([*(centroid[:2] + view * prior.surface_push_back * height), height / 2])
     systematic = _prior_covariance(view, np.asarray(config.surface_prior_sigma) * height)
     noise = float(np.median(sigmas))
@@ -325,7 +325,7 @@ def floor_ray_estimate(
         if moved is None:
             return None
         jacobian[:, i] = moved[0] - position
-    view = _horizontal_unit(position - frame.image_pose.position)
+    view = horizontal_unit(position - frame.image_pose.position)
     covariance = config.box_sigma_px**2 * jacobian @ jacobian.T
     covariance += _prior_covariance(view, np.asarray(config.contact_prior_sigma) * height)
     distance = float(np.linalg.norm(position - frame.image_pose.position))
@@ -346,7 +346,7 @@ def _floor_centre(
         return None
     origin = pose.position
     contact = origin + rays[bottom] * (FLOOR_Z - origin[2]) / rays[bottom, 2]
-    view = _horizontal_unit(contact - origin)
+    view = horizontal_unit(contact - origin)
     normal = np.array([*view, 0.0])
     reach = np.dot(contact - origin, normal) / max(np.dot(rays[top], normal), 1e-6)
     height = max(float(origin[2] + reach * rays[top, 2]) - FLOOR_Z, 0.02)
@@ -374,7 +374,8 @@ def depth_coverage(frame: CameraFrame, box: np.ndarray, distance: float) -> floa
     return float(np.count_nonzero(seen)) / len(grid)
 
 
-def _horizontal_unit(vector: np.ndarray) -> np.ndarray:
+def horizontal_unit(vector: np.ndarray) -> np.ndarray:
+    """The unit vector along `vector`'s floor projection: the direction a camera looks along."""
     flat = np.asarray(vector[:2], dtype=float)
     return flat / max(float(np.linalg.norm(flat)), 1e-9)
 

@@ -21,7 +21,7 @@ import numpy as np
 
 from spotgrasp.config import DEFAULT_CAMERA_RATE, SceneConfig, parse_scene
 from spotgrasp.perception.fusion import ObjectTrack
-from spotgrasp.perception.localise import LocaliserConfig, Measurement, measure
+from spotgrasp.perception.localise import LocaliserConfig, Measurement, horizontal_unit, measure
 from spotgrasp.perception.oracle import ORACLE_BOXES
 from spotgrasp.perception.types import BoxSource, DetectFn
 from spotgrasp.sim.cameras import CAMERAS, CameraFrame, CameraName, DepthNoise, sensor_depth_mm
@@ -385,7 +385,6 @@ def shape_fit_table(report: dict) -> str:
 
 def _view_components(m: Measurement, truth: np.ndarray) -> np.ndarray:
     """The error of `m` along the horizontal view, across it and up (m)."""
-    view = m.points_odom.mean(axis=0)[:2] - m.origin[:2]
-    view /= np.linalg.norm(view)
+    view = horizontal_unit(m.points_odom.mean(axis=0) - m.origin)
     error = m.position - truth
     return np.array([error[:2] @ view, view[0] * error[1] - view[1] * error[0], error[2]])
