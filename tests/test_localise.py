@@ -11,7 +11,13 @@ import pytest
 
 from spotgrasp.config import load_scene
 from spotgrasp.geometry import Intrinsics, Pose, wrap_angle
-from spotgrasp.perception.localise import LocaliserConfig, measure, registered_depth
+from spotgrasp.perception.localise import (
+    LocaliserConfig,
+    horizontal_unit,
+    measure,
+    registered_depth,
+)
+from spotgrasp.perception.localise_bench import redraw_depth_noise
 from spotgrasp.perception.oracle import ORACLE_BOXES, box_from_mask
 from spotgrasp.record import Recorder, measurement_path, recorded_entity_paths
 from spotgrasp.sim.cameras import CAMERAS
@@ -122,6 +128,50 @@ def test_far_noisy_depth_falls_back_to_the_shape_prior(make_scene):
     measurement = measure(frame, box, "teddy_bear")
     assert measurement.method == "depth" and measurement.yaw is None
     assert measurement.point_sigma_m > LocaliserConfig().shape_fit_max_noise
+
+
+@pytest.fixture(scope="module")
+def far_wrist_draws(make_scene):
+    """The bear 3 m from the wrist camera: its clean frame and 30 draws of depth noise."""
+    with World(make_scene()) as world:
+        clean = world.capture("wrist", segmentation=True)
+        box = box_from_mask(clean.image_segmentation, world.objects["bear"])
+        truth = world.object_pose("bear").position
+    rng = np.random.default_rng(0)
+    frames = [redraw_depth_noise(clean, "wrist", rng) for _ in range(30)]
+    return frames, box, truth
+
+
+def test_far_away_the_boxs_floor_contact_narrows_the_range(far_wrist_draws):
+    """3 m away one frame's correlated depth noise leaves the range uncertain by ~3 cm; where
+    the box's bottom meets the floor is independent of it, and the two together scatter less
+    along the view, with a covariance that still covers the error."""
+    frames, box, truth = far_wrist_draws
+    depth_only = LocaliserConfig(contact_gate_chi2=0.0)  # every contact "disagrees"
+    view = np.array([*horizontal_unit(truth - frames[0].image_pose.position), 0.0])
+    both = [measure(f, box, "teddy_bear") for f in frames]
+    alone = [measure(f, box, "teddy_bear", depth_only) for f in frames]
+    spread = [np.std([m.position @ view for m in ms]) for ms in (both, alone)]
+    assert spread[0] < 0.9 * spread[1]
+    assert view @ both[0].covariance @ view < 0.9 * view @ alone[0].covariance @ view
+    errors = [np.linalg.norm(m.position - truth) for m in both]
+    assert np.median(errors) < 0.03
+    squared = [e @ np.linalg.solve(m.covariance, e) for m in both for e in [m.position - truth]]
+    assert np.mean(np.array(squared) < 7.815) > 0.85  # inside the 95% ellipsoid (chi-square 3 dof)
+
+
+def test_a_hidden_bottom_does_not_pull_the_depth_estimate(far_wrist_draws):
+    """A box whose lower part is hidden meets the floor ~0.4 m too far: the depth estimate
+    ignores it instead of being dragged along the view."""
+    frames, box, _ = far_wrist_draws
+    hidden = box.copy()
+    hidden[3] -= 0.4 * (box[3] - box[1])
+    depth_only = LocaliserConfig(contact_gate_chi2=0.0)
+    for frame in frames[:5]:
+        gated = measure(frame, hidden, "teddy_bear")
+        alone = measure(frame, hidden, "teddy_bear", depth_only)
+        assert gated.method == "depth"
+        np.testing.assert_allclose(gated.position, alone.position)
 
 
 def test_depth_points_belong_to_the_object(spot_shot):

@@ -6,9 +6,10 @@ the image lens (pinhole or fisheye), so a box drawn on the image selects the dep
 really fall in it, whatever the two sensors' resolutions and offset. Floor and background are then
 removed (the floor by height, the background by keeping the densest range mode). Where the depth
 is good enough to show the object's shape, the class's surface is fitted to the points
-(`shape_fit`); else the centre is placed behind the visible surface by a shape prior. Without
-usable depth the viewing rays through the box are intersected with the floor the object rests on,
-with a larger covariance.
+(`shape_fit`); else the centre is placed behind the visible surface by a shape prior. Where the
+box's lowest ray meets the floor refines that estimate along the view (it matters far away, where
+one frame's depth noise is centimetres). Without usable depth the viewing rays through the box
+are intersected with the floor the object rests on, with a larger covariance.
 
 The estimated point is the object's bounding-box centre (its body frame in `World.object_pose`):
 the object rests on the floor, so its centre is half its height up, and its footprint centre lies
@@ -18,7 +19,7 @@ where the fitted surface puts it, or behind the visible surface by a fraction of
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Literal
 
 import numpy as np
@@ -88,6 +89,9 @@ class LocaliserConfig:
     # (bench/results/shape_fit.md).
     shape_fit_noise_bias: tuple[float, float] = (40.6, 17.4)  # 1/m
     shape_fit_sigma: tuple[float, float, float] = (0.44, 0.34, 0.29)
+    # The box's floor contact refines a depth estimate unless they disagree by more than this
+    # (chi-square, 1 dof: 3 sigma), when the object's bottom is likely hidden (`with_contact`).
+    contact_gate_chi2: float = 9.0
     priors: dict[str, ShapePrior] = field(default_factory=lambda: dict(SHAPE_PRIORS))
 
 
@@ -157,7 +161,8 @@ def measure(
     else:
         points, sigmas = foreground_points(frame, box, config)
         if len(points) >= config.min_points:
-            return surface_estimate(frame, box, label, points, sigmas, prior, config)
+            estimate = surface_estimate(frame, box, label, points, sigmas, prior, config)
+            return estimate if fallback is None else with_contact(estimate, fallback, config)
         reason = "no usable depth in the box"
     if fallback is None:
         return None
@@ -293,6 +298,40 @@ def surface_estimate(
         points_odom=points,
         yaw=None if fit is None else fit.yaw,
         point_sigma_m=noise,
+    )
+
+
+def with_contact(
+    estimate: Measurement, contact: FloorRayEstimate, config: LocaliserConfig
+) -> Measurement:
+    """The depth estimate refined along the view by where the box meets the floor.
+
+    Far away, half of one frame's depth noise is shared by the few noise cells the object covers,
+    so its range stays uncertain by centimetres however many points it has; the box's lowest ray
+    still places the footprint along the view, independently of that noise. A scalar Kalman
+    update on the horizontal view component weighs the two by their variances, so near the camera,
+    where depth is precise, the box hardly counts. Skipped when the two disagree: the object's
+    bottom may be hidden behind something, and then the ray meets the floor elsewhere.
+    """
+    view = np.array([*horizontal_unit(estimate.position - estimate.origin), 0.0])
+    contact_var = float(view @ contact.covariance @ view)
+    total_var = float(view @ estimate.covariance @ view) + contact_var
+    innovation = float(view @ (contact.position - estimate.position))
+    if innovation**2 > config.contact_gate_chi2 * total_var:
+        return estimate
+    gain = estimate.covariance @ view / total_var
+    keep = np.eye(3) - np.outer(gain, view)
+
+    def updated(covariance: np.ndarray) -> np.ndarray:
+        return keep @ covariance @ keep.T + contact_var * np.outer(gain, gain)
+
+    position = estimate.position + gain * innovation
+    return replace(
+        estimate,
+        position=position,
+        covariance=updated(estimate.covariance),
+        systematic=updated(estimate.systematic),  # a still object's box, so its error, repeats
+        range_m=float(np.linalg.norm(position - estimate.origin)),
     )
 
 
