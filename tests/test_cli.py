@@ -110,6 +110,25 @@ def test_bad_options_exit_2(command, args, message):
     assert message in result.stderr and "Traceback" not in result.stderr
 
 
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--init", "spot", "--resume"], "pick one"),
+        (["--init", "no/such/weights.pt"], "no detector weights"),
+    ],
+    ids=["init-and-resume", "missing-init"],
+)
+def test_bad_training_options_exit_2(tmp_path, args, message):
+    dataset = REPO / "datasets" / "sample_spot"
+    out = tmp_path / "spot.pt"
+    result = spotgrasp(
+        "train-detector", "--dataset", str(dataset), "--camera", "spot", "--out", str(out), *args
+    )
+    assert result.returncode == 2, result.stderr
+    assert message in result.stderr and "Traceback" not in result.stderr
+    assert not out.exists()
+
+
 def test_grasp_static_json_lifts_the_bear_in_near_teddy(tmp_path):
     """The whole stationary grasp from the command line: trained detectors, physics judge."""
     rrd = tmp_path / "grasp.rrd"

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 
@@ -13,7 +14,13 @@ from torch.utils.data import DataLoader
 
 from spotgrasp.config import ConfigError
 from spotgrasp.perception.data import PROFILES, VocDetection, collate
-from spotgrasp.perception.detector import Detector, ModelSpec, boxes_to_raw, build_model
+from spotgrasp.perception.detector import (
+    Detector,
+    ModelSpec,
+    boxes_to_raw,
+    build_model,
+    resolve_weights,
+)
 from spotgrasp.perception.evaluate import benchmark_detector, write_detection_report
 from spotgrasp.perception.metrics import iou_matrix, match, voc_ap
 from spotgrasp.perception.presets import train_transforms
@@ -138,6 +145,28 @@ def test_train_writes_weights_that_load_and_resume(tmp_path: Path) -> None:
     assert [h["epoch"] for h in resumed["history"]] == [0, 1]
     with pytest.raises(ConfigError, match="already trained"):
         train_detector(TrainConfig(**{**config.__dict__, "epochs": 2, "resume": True}))
+
+
+def test_fine_tuning_starts_from_the_given_weights(tmp_path: Path) -> None:
+    """From the shipped wrist weights, one step at a tiny learning rate already finds the sample's
+    bears (from scratch one step finds none); weights of another camera's network are refused."""
+    config = TrainConfig(
+        SAMPLES / "sample_wrist",
+        "wrist",
+        tmp_path / "tuned.pt",
+        epochs=1,
+        batch_size=4,
+        max_steps=1,
+        lr=1e-7,
+        warmup_steps=1,
+        checkpoint_dir=tmp_path,
+        init=resolve_weights("wrist"),
+    )
+    tuned = train_detector(config)
+    assert tuned["best_val_teddy_ap50"] > 0.5
+    assert json.loads(config.out.with_suffix(".json").read_text())["extra"]["train"]["init"]
+    with pytest.raises(ConfigError, match="not a spot detector"):
+        train_detector(dataclasses.replace(config, camera="spot", out=tmp_path / "spot.pt"))
 
 
 def test_detection_bench_reports_recall_by_distance_and_speed(tmp_path: Path) -> None:

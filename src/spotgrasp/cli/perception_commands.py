@@ -145,6 +145,12 @@ def train_detector(
         int | None, typer.Option("--max-steps", min=1, help="Steps per epoch (smoke runs).")
     ] = None,
     resume: Annotated[bool, typer.Option("--resume", help="Continue from the checkpoint.")] = False,
+    init: Annotated[
+        str | None,
+        typer.Option(
+            "--init", help="Fine-tune these weights (wrist, spot or a .pt file) instead of scratch."
+        ),
+    ] = None,
     eval_only: Annotated[
         bool, typer.Option("--eval-only", help="Only evaluate the weights on val.")
     ] = False,
@@ -153,7 +159,8 @@ def train_detector(
     ] = False,
     json_output: JsonOption = False,
 ) -> None:
-    """Train an SSD-MobileNetV3 detector from scratch on a VOC dataset (best weights kept)."""
+    """Train an SSD-MobileNetV3 detector on a VOC dataset, from scratch or from --init (best
+    weights kept)."""
 
     def command() -> dict:
         from spotgrasp.perception.presets import PRESETS
@@ -163,9 +170,11 @@ def train_detector(
             raise UsageError(f"--preset: expected one of {', '.join(PRESETS)}, got '{preset}'")
         if not (dataset / "ImageSets" / "Main").is_dir():
             raise UsageError(f"--dataset: {dataset} is not a VOC dataset (no ImageSets/Main)")
-        from spotgrasp.perception.detector import WEIGHTS_DIR
+        from spotgrasp.perception.detector import WEIGHTS_DIR, resolve_weights
         from spotgrasp.perception.train import TrainConfig, train_detector
 
+        if init is not None and resume:
+            raise UsageError("--init starts a new schedule; --resume continues one: pick one")
         weights = out or WEIGHTS_DIR / f"{kind}.pt"
         if weights.exists() and not (force or resume or eval_only):
             raise UsageError(f"--out: {weights} exists; pass --force to replace it")
@@ -182,6 +191,7 @@ def train_detector(
             max_steps=max_steps,
             resume=resume,
             eval_only=eval_only,
+            init=None if init is None else resolve_weights(init),
         )
         with progress_bar(f"train {kind}") as advance:
             summary = train_detector(

@@ -1,9 +1,10 @@
-"""`train-detector`: train one detector from scratch on a VOC dataset, with warm-up and a cosine
-schedule, a full checkpoint every epoch (`resume`), per-epoch VOC mAP on the val split, and the
-best weights so far (by teddy_bear AP@0.5 on val: the bear is what the robot looks for) always on
-disk with their sidecar and training curve. What is evaluated and shipped is an exponential
-moving average of the weights: from scratch, the raw weights' val AP swings by +-0.2 from one
-epoch to the next (measured on the first shipped models), the average's much less."""
+"""`train-detector`: train one detector from scratch (or fine-tune trained weights, `init`) on a
+VOC dataset, with warm-up and a cosine schedule, a full checkpoint every epoch (`resume`),
+per-epoch VOC mAP on the val split, and the best weights so far (by teddy_bear AP@0.5 on val: the
+bear is what the robot looks for) always on disk with their sidecar and training curve. What is
+evaluated and shipped is an exponential moving average of the weights: from scratch, the raw
+weights' val AP swings by +-0.2 from one epoch to the next (measured on the first shipped
+models), the average's much less."""
 
 from __future__ import annotations
 
@@ -63,6 +64,7 @@ class TrainConfig:
     max_steps: int | None = None  # per epoch; for smoke tests
     resume: bool = False
     eval_only: bool = False
+    init: Path | None = None  # start from these weights (fine-tuning), with a schedule of its own
     checkpoint_dir: Path = Path("runs/detector")  # git-ignored; one full checkpoint per model
 
     @property
@@ -110,6 +112,8 @@ def train_detector(
     steps_per_epoch = min(len(loader), config.max_steps or len(loader))
     spec = ModelSpec.for_camera(config.camera)
     model = build_model(spec)
+    if config.init is not None:
+        model.load_state_dict(_initial_state(config.init, spec))
     optimizer = torch.optim.AdamW(model.parameters(), config.lr, weight_decay=config.weight_decay)
     total = steps_per_epoch * config.epochs
     scheduler = torch.optim.lr_scheduler.LambdaLR(
@@ -177,6 +181,18 @@ def train_detector(
         "best_val_teddy_ap50": best,
         "history": history,
     }
+
+
+def _initial_state(weights: Path, spec: ModelSpec) -> dict:
+    """The weights to fine-tune, which must come from a network built like `spec`."""
+    model, trained = load_model(weights)
+    built = ("camera", "input_size", "grayscale", "classes", "width_mult", "anchor_sizes")
+    differ = [key for key in built if getattr(trained, key) != getattr(spec, key)]
+    if differ:
+        raise ConfigError(
+            f"{weights}: not a {spec.camera} detector like this one ({', '.join(differ)} differ)"
+        )
+    return model.state_dict()
 
 
 def _score(record: dict) -> float:
