@@ -99,6 +99,14 @@ def _axis(points: np.ndarray) -> tuple[float, float]:
     return float(np.arctan2(vectors[1, 1], vectors[0, 1])), elongation
 
 
+def object_top(estimate: ObjectEstimate) -> float:
+    """The object's top: twice its centre's height, as it rests on the odom floor (z = 0, DESIGN
+    §3.2). The centre is fused over every frame; the points' top is not: it comes from each
+    camera's latest view only, where holes at grazing angles thin the top, and closing 1 cm too
+    low put the pads on the head's lower edge (bench scenes 54 and 64 closed on nothing)."""
+    return 2.0 * float(estimate.position[2])
+
+
 def top_part_yaw(estimate: ObjectEstimate) -> float:
     """The long axis of the object's top part (within TOP_BAND of its top): from the view that
     shows it most elongated, or from all views' points together when none shows it elongated
@@ -130,10 +138,9 @@ def pose_aware_candidates(estimate: ObjectEstimate, robot_xy: np.ndarray) -> lis
     side away from the robot (the tilt moves the wrist back towards Spot: more reach)."""
     if len(estimate.points) < MIN_POINTS:
         return []
-    whole = footprint(estimate.points)
     yaw = top_part_yaw(estimate)
     closing = np.array([-np.sin(yaw), np.cos(yaw), 0.0])  # the short side
-    grasp = np.array([*estimate.position[:2], whole.top - GRASP_DEPTH])
+    grasp = np.array([*estimate.position[:2], object_top(estimate) - GRASP_DEPTH])
     away = grasp[:2] - robot_xy
     away = away / max(np.linalg.norm(away), 1e-9)
     out = []

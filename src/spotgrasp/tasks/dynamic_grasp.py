@@ -34,7 +34,7 @@ from spotgrasp.planning.base import (
     walk_time,
 )
 from spotgrasp.planning.grasp_plan import GraspPlanner, body_matrix
-from spotgrasp.planning.grasps import ObjectEstimate, footprint
+from spotgrasp.planning.grasps import ObjectEstimate, object_top
 from spotgrasp.record import Recorder
 from spotgrasp.sim.base_controller import BaseStatus
 from spotgrasp.sim.cameras import CAMERA_NAMES, CameraName
@@ -313,8 +313,7 @@ def _hover_trajectory(
     """The first stage's arm motion: tool pointing down HOVER above the object (above its top:
     the report's point was on the object's surface), planned
     as if Spot will stand exactly at `goal`, stretched to last as long as the walk."""
-    top = footprint(estimate.points).top
-    point = np.array([*estimate.position[:2], top + HOVER])
+    point = np.array([*estimate.position[:2], object_top(estimate) + HOVER])
     down = Pose.from_matrix(np.diag([1.0, -1.0, -1.0, 1.0]))  # tool z pointing at the floor
     ray = math.atan2(point[1] - goal.y, point[0] - goal.x)
     free = task.planner.prepare(estimate, goal)
