@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from spotgrasp.planning.grasps import ObjectEstimate, pose_aware_candidates
+from spotgrasp.planning.grasps import GRASP_DEPTH, ObjectEstimate, pose_aware_candidates
 
 # The bear's depth points as the continuous grasp saw them at its first closing in two benchmark
 # scenes (`spotgrasp bench --seed 0`, scenes 58 and 117; 1500 points per camera): the wrist camera
@@ -28,3 +28,13 @@ def test_closing_axis_is_across_the_heads_narrow_side_from_two_views(scene):
     narrow = float(data[f"{scene}_yaw"]) + np.pi / 2  # the head is deep along the bear's y
     error = np.angle(np.exp(2j * (closing - narrow))) / 2
     assert abs(np.degrees(error)) < 15.0
+
+
+def test_the_grasp_height_follows_the_fused_centre_not_a_thinned_top():
+    """A bear 0.28 m tall (centre 0.14 m up) whose latest views lost the top 2 cm of the head to
+    grazing-angle holes: the pads still go GRASP_DEPTH below its real top."""
+    rng = np.random.default_rng(0)
+    points = rng.uniform([-0.05, -0.07, 0.0], [0.05, 0.07, 0.26], size=(400, 3))
+    estimate = ObjectEstimate(np.array([0.0, 0.0, 0.14]), np.eye(3) * 1e-4, (points,))
+    pose = pose_aware_candidates(estimate, robot_xy=np.array([-1.0, 0.0]))[0].pose
+    assert pose.position[2] == pytest.approx(0.28 - GRASP_DEPTH, abs=1e-6)
