@@ -1,4 +1,4 @@
-"""The dynamic benchmark's report gives the command that reproduces it."""
+"""The benchmarks' reports: the command that reproduces them, and their intervals."""
 
 from __future__ import annotations
 
@@ -6,6 +6,7 @@ import pytest
 
 from spotgrasp.bench_dynamic import _report, dynamic_table
 from spotgrasp.provenance import machine_info
+from spotgrasp.stats import wilson_interval
 
 
 def report(strategies: tuple[str, ...]) -> dict:
@@ -40,3 +41,10 @@ def report(strategies: tuple[str, ...]) -> dict:
 )
 def test_the_report_names_the_strategies_when_not_all_ran(strategies, command):
     assert command in dynamic_table(report(strategies))
+
+
+def test_wilson_interval_is_sound_at_the_edges_and_for_few_trials() -> None:
+    low, high = wilson_interval(199, 200)
+    assert low == pytest.approx(0.9722, abs=1e-4) and high == pytest.approx(0.9991, abs=1e-4)
+    assert wilson_interval(10, 10) == pytest.approx((0.7225, 1.0), abs=1e-4)
+    assert wilson_interval(0, 0) == (0.0, 1.0)

@@ -22,7 +22,7 @@ from spotgrasp.perception.detector import (
     resolve_weights,
 )
 from spotgrasp.perception.evaluate import benchmark_detector, write_detection_report
-from spotgrasp.perception.metrics import iou_matrix, match, voc_ap
+from spotgrasp.perception.metrics import ClassAccumulator, ImageMatch, iou_matrix, match, voc_ap
 from spotgrasp.perception.presets import train_transforms
 from spotgrasp.perception.train import CROP_SIZES, TrainConfig, train_detector
 from spotgrasp.sim.world import World
@@ -36,6 +36,18 @@ def test_iou_and_ap_by_hand() -> None:
     assert voc_ap(np.array([0.5, 0.5, 1.0]), np.array([1.0, 0.5, 2 / 3])) == pytest.approx(
         0.5 * 1.0 + 0.5 * 2 / 3
     )
+
+
+def test_operating_point_is_the_best_f1_threshold_by_hand() -> None:
+    # three positives; detections at 0.9 hit, 0.6 miss, 0.4 hit, 0.2 miss: keeping those >= 0.25
+    # to 0.4 gives F1 2*2/(3+3) = 0.667, the best (>= 0.2: 4/7; >= 0.45 to 0.6: 2/5; >= 0.65: 2/4)
+    acc = ClassAccumulator()
+    scores = np.array([0.9, 0.6, 0.4, 0.2])
+    hits = np.array([True, False, True, False])
+    acc.add(ImageMatch(scores, hits, np.zeros(4, bool), np.array([0.9, 0.4, -1.0]), 3))
+    best = acc.best_f1()
+    assert best == {"score": 0.4, "f1": 0.6667, "precision": 0.6667, "recall": 0.6667}
+    assert ClassAccumulator().best_f1() is None
 
 
 def test_match_ignores_difficult_and_duplicates() -> None:
@@ -164,7 +176,11 @@ def test_fine_tuning_starts_from_the_given_weights(tmp_path: Path) -> None:
     )
     tuned = train_detector(config)
     assert tuned["best_val_teddy_ap50"] > 0.5
-    assert json.loads(config.out.with_suffix(".json").read_text())["extra"]["train"]["init"]
+    sidecar = json.loads(config.out.with_suffix(".json").read_text())
+    assert sidecar["extra"]["train"]["init"]
+    # the detector reports boxes from the score that was best on the val split
+    threshold = sidecar["extra"]["val_metrics"]["operating_point"]["score"]
+    assert Detector.load(config.out).score_threshold == sidecar["score_threshold"] == threshold
     with pytest.raises(ConfigError, match="not a spot detector"):
         train_detector(dataclasses.replace(config, camera="spot", out=tmp_path / "spot.pt"))
 
@@ -174,7 +190,9 @@ def test_detection_bench_reports_recall_by_distance_and_speed(tmp_path: Path) ->
     assert result["images"] == 12 and result["latency"]["frames"] >= 100
     table = result["recall_by_distance"]
     assert sum(row["bears"] for row in table) == result["teddy_bear_instances"] > 0
-    assert all(0.0 <= row["recall"] <= 1.0 for row in table)
+    assert all(
+        0.0 <= row["recall_95"][0] <= row["recall"] <= row["recall_95"][1] <= 1.0 for row in table
+    )
     on_bears, away = (
         result[f"false_bears_{k}_per_100_images"] for k in ("on_bears", "away_from_bears")
     )

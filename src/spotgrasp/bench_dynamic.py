@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from spotgrasp.config import SceneConfig, parse_scene
+from spotgrasp.stats import wilson_interval
 
 TARGET_RANGE = (2.5, 5.0)  # m from Spot's centre (issue 6)
 TARGET_BEARING = math.radians(20.0)  # the wrist camera sees +-26 deg in the look pose (FACTS §1)
@@ -33,7 +34,6 @@ DISTRACTOR_BEARING = math.radians(45.0)
 DISTRACTOR_CLASSES = ("duck", "mug", "box")
 PATH_CLEARANCE = 0.6  # m between a distractor and the line Spot walks (its body is 1.1 m long)
 OBJECT_SPACING = 0.5  # m between objects (configs layout rule: >= 0.35)
-Z95 = 1.959964
 CHECKPOINT_EVERY = 30  # trials between partial reports
 
 
@@ -177,16 +177,6 @@ def _copy_weights(name: str, folder: Path) -> Path:
 
 def _sha256(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()[:16]
-
-
-def wilson_interval(successes: int, n: int) -> tuple[float, float]:
-    """95% Wilson score interval of a success rate (sound near 0% and 100%)."""
-    if n == 0:
-        return (0.0, 1.0)
-    p = successes / n
-    centre = (p + Z95**2 / (2 * n)) / (1 + Z95**2 / n)
-    half = Z95 * math.sqrt(p * (1 - p) / n + Z95**2 / (4 * n * n)) / (1 + Z95**2 / n)
-    return (max(centre - half, 0.0), min(centre + half, 1.0))
 
 
 def _summary(trials: list[dict]) -> dict:

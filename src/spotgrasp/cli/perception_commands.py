@@ -50,8 +50,14 @@ def detect(
         typer.Option("--model", help="wrist, spot or a .pt file (default: the camera's model)."),
     ] = None,
     score: Annotated[
-        float, typer.Option("--score", min=0.0, max=1.0, help="Minimum detection score.")
-    ] = 0.5,
+        float | None,
+        typer.Option(
+            "--score",
+            min=0.0,
+            max=1.0,
+            help="Minimum detection score (default: the model's own, chosen on its val split).",
+        ),
+    ] = None,
     search: Annotated[
         bool,
         typer.Option(

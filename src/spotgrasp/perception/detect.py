@@ -12,7 +12,7 @@ import numpy as np
 from spotgrasp.config import ConfigError, SceneConfig
 from spotgrasp.geometry import Intrinsics, Pose
 from spotgrasp.perception.data import profile_of
-from spotgrasp.perception.detector import DEFAULT_SCORE, Detector
+from spotgrasp.perception.detector import Detector
 from spotgrasp.perception.metrics import iou_matrix
 from spotgrasp.perception.types import Detection
 from spotgrasp.record import Recorder
@@ -30,7 +30,7 @@ def detect_in_scene(
     model: str | Path | None = None,
     out: Path | None = None,
     recorder: Recorder | None = None,
-    score_threshold: float = DEFAULT_SCORE,
+    score_threshold: float | None = None,
     search: bool = False,
 ) -> dict:
     """Render `camera` in the settled scene and detect; truth boxes come from the segmentation.
@@ -78,7 +78,7 @@ def detect_in_image(
     model: str | Path = "wrist",
     out: Path | None = None,
     recorder: Recorder | None = None,
-    score_threshold: float = DEFAULT_SCORE,
+    score_threshold: float | None = None,
     search: bool = False,
 ) -> dict:
     """Detect in an upright image file of any size (colour or grayscale)."""

@@ -40,7 +40,7 @@ ASPECT_RATIOS = (2.0,)  # plus their inverses: bears stand, ducks and boxes lie
 EXTRA_CHANNELS = (256, 128)  # two extra SSDLite blocks after the backbone: strides 64, 128
 BN = partial(nn.BatchNorm2d, eps=0.001, momentum=0.03)  # torchvision SSDLite's settings
 INFERENCE_THREADS = 1
-DEFAULT_SCORE = 0.5  # detections below this score are not reported by `Detector`
+DEFAULT_SCORE = 0.5  # `Detector`'s threshold for weights whose sidecar names none
 EVAL_SCORE = 0.01  # the model keeps low scores too, for precision-recall curves
 NMS_IOU = 0.5
 # A search also runs the model on 3 x 3 half-size tiles at quarter strides: each tile reaches the
@@ -59,6 +59,8 @@ class ModelSpec:
     classes: tuple[str, ...] = CLASSES
     width_mult: float = WIDTH_MULT
     anchor_sizes: tuple[float, ...] = ANCHOR_SIZES
+    # `Detector` reports boxes from this score: the best teddy_bear F1 on the training val split
+    score_threshold: float = DEFAULT_SCORE
     extra: dict = field(default_factory=dict)  # training record: dataset, seed, metrics, commit
 
     @classmethod
@@ -217,14 +219,15 @@ def boxes_to_raw(boxes: np.ndarray, rotation: int | None, raw_size: tuple[int, i
 class Detector:
     """A trained detector: images or camera frames in, `Detection`s in raw-image pixels out."""
 
-    def __init__(self, model: SSD, spec: ModelSpec, *, score_threshold: float = DEFAULT_SCORE):
+    def __init__(self, model: SSD, spec: ModelSpec, *, score_threshold: float | None = None):
+        """`score_threshold`: None for the weights' own operating point (`ModelSpec`)."""
+        self.score_threshold = spec.score_threshold if score_threshold is None else score_threshold
         self.model = model.eval()
-        self.model.score_thresh = score_threshold  # drop low scores before NMS: much faster
+        self.model.score_thresh = self.score_threshold  # drop low scores before NMS: much faster
         self.spec = spec
-        self.score_threshold = score_threshold
 
     @classmethod
-    def load(cls, model: str | Path, *, score_threshold: float = DEFAULT_SCORE) -> Detector:
+    def load(cls, model: str | Path, *, score_threshold: float | None = None) -> Detector:
         # One thread for inference: beside rendering and physics on a small CPU, torch's
         # threads spin against the other work (measured on 2 loaded cores: 33 ms per wrist
         # frame on one thread, 900 ms on two).

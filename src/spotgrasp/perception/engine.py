@@ -12,6 +12,7 @@ import torch
 from torch import nn
 from torch.optim.swa_utils import AveragedModel
 
+from spotgrasp.perception.data import TARGET_CLASS
 from spotgrasp.perception.metrics import ClassAccumulator, match
 
 Progress = Callable[[int, int, dict[str, float]], None]  # (step, steps, running losses)
@@ -89,8 +90,9 @@ def predict(model: nn.Module, loader: Iterable, progress: Progress | None = None
 
 
 def voc_metrics(predictions: Predictions, classes: tuple[str, ...]) -> dict:
-    """VOC AP@0.5 per class and their mean over the classes that occur."""
-    ap = {}
+    """VOC AP@0.5 per class, their mean over the classes that occur, and the target class's
+    best-F1 score threshold (`ClassAccumulator.best_f1`)."""
+    ap, operating_point = {}, None
     for index, name in enumerate(classes, start=1):
         acc = ClassAccumulator()
         for boxes, scores, labels, target in zip(
@@ -107,10 +109,13 @@ def voc_metrics(predictions: Predictions, classes: tuple[str, ...]) -> dict:
                 )
             )
         ap[name] = acc.average_precision()
+        if name == TARGET_CLASS:
+            operating_point = acc.best_f1()
     present = [v for v in ap.values() if not math.isnan(v)]
     return {
         "ap50": {k: (None if math.isnan(v) else round(v, 4)) for k, v in ap.items()},
         "map50": round(float(np.mean(present)), 4) if present else None,
+        "operating_point": operating_point,
     }
 
 

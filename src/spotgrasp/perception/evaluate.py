@@ -30,6 +30,7 @@ from spotgrasp.perception.metrics import iou_matrix, match
 from spotgrasp.perception.presets import eval_transforms
 from spotgrasp.provenance import machine_info
 from spotgrasp.sim.cameras import CAMERAS
+from spotgrasp.stats import wilson_interval
 
 matplotlib.use("Agg")
 from matplotlib import pyplot as plt  # noqa: E402 - after choosing the headless backend
@@ -49,11 +50,13 @@ def benchmark_detector(
     dataset: Path,
     *,
     split: str = "test",
-    score_threshold: float = 0.5,
+    score_threshold: float | None = None,
     progress: Callable[[int, int, dict], None] | None = None,
 ) -> dict:
-    """All detection measurements of one model on one dataset split (JSON-able)."""
+    """All detection measurements of one model on one dataset split (JSON-able); recall,
+    precision and false bears at `score_threshold` (None: the model's own operating point)."""
     detector = Detector.load(model, score_threshold=score_threshold)
+    score_threshold = detector.score_threshold
     camera = detector.spec.camera
     data = VocDetection(
         dataset, split, grayscale=detector.spec.grayscale, transforms=eval_transforms()
@@ -121,7 +124,8 @@ def _overlaps(boxes: np.ndarray, others: np.ndarray, threshold: float) -> np.nda
 
 
 def _distance_table(hits: np.ndarray, distances: np.ndarray, per_image: list) -> list[dict]:
-    """Recall per bin (over bears), precision per bin (over images whose nearest bear is in it)."""
+    """Recall per bin (over bears, with its 95% interval: bins hold tens of bears), precision per
+    bin (over images whose nearest bear is in it)."""
     if len(distances) == 0:
         return []
     rows = []
@@ -131,12 +135,14 @@ def _distance_table(hits: np.ndarray, distances: np.ndarray, per_image: list) ->
         tp, fp = sum(p[1] for p in images), sum(p[2] for p in images)
         if inside.sum() == 0:
             continue
+        low, high = wilson_interval(int(hits[inside].sum()), int(inside.sum()))
         rows.append(
             {
                 "from_m": round(float(start), 2),
                 "to_m": round(float(start + BIN_M), 2),
                 "bears": int(inside.sum()),
                 "recall": round(float(hits[inside].mean()), 4),
+                "recall_95": [round(low, 3), round(high, 3)],
                 "precision": round(tp / (tp + fp), 4) if tp + fp else None,
             }
         )
@@ -211,11 +217,12 @@ def detection_table(results: list[dict]) -> str:
             f"**{r['camera']}**: teddy_bear by distance from the camera "
             f"(score >= {r['score_threshold']}, IoU >= 0.5)",
             "",
-            "| distance (m) | bears | recall | precision |",
+            "| distance (m) | bears | recall (95% interval) | precision |",
             "|---|---|---|---|",
         ]
         lines += [
-            f"| {row['from_m']:.1f}-{row['to_m']:.1f} | {row['bears']} | {row['recall']:.3f} | "
+            f"| {row['from_m']:.1f}-{row['to_m']:.1f} | {row['bears']} | {row['recall']:.3f} "
+            f"({row['recall_95'][0]:.2f}-{row['recall_95'][1]:.2f}) | "
             f"{'-' if row['precision'] is None else format(row['precision'], '.3f')} |"
             for row in r["recall_by_distance"]
         ]
@@ -258,7 +265,7 @@ def bench_detection(
     out: Path,
     *,
     models: dict[DatasetCamera, str | Path] | None = None,
-    score_threshold: float = 0.5,
+    score_threshold: float | None = None,
     progress: Callable[[int, int, dict], None] | None = None,
 ) -> dict:
     """Benchmark each camera's model on its held-out dataset and write the report files."""

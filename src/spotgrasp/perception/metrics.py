@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 IOU_MATCH = 0.5  # VOC's criterion
+SCORE_GRID = tuple(round(0.05 * k, 2) for k in range(1, 20))  # candidate operating thresholds
 
 
 def iou_matrix(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -74,17 +75,42 @@ class ClassAccumulator:
         self.true_positive.append(m.true_positive[keep])
         self.positives += m.positives
 
+    def _pooled(self) -> tuple[np.ndarray, np.ndarray]:
+        scores = np.concatenate(self.scores) if self.scores else np.zeros(0)
+        tp = np.concatenate(self.true_positive) if self.true_positive else np.zeros(0, bool)
+        return scores, tp
+
     def average_precision(self) -> float:
         """All-point interpolated AP (VOC 2010+); NaN when the class never occurs."""
         if self.positives == 0:
             return float("nan")
-        scores = np.concatenate(self.scores) if self.scores else np.zeros(0)
-        tp = np.concatenate(self.true_positive) if self.true_positive else np.zeros(0, bool)
+        scores, tp = self._pooled()
         order = np.argsort(-scores, kind="stable")
         tp_cum = np.cumsum(tp[order])
         recall = tp_cum / self.positives
         precision = tp_cum / np.arange(1, len(tp) + 1)
         return voc_ap(recall, precision)
+
+    def best_f1(self, thresholds: tuple[float, ...] = SCORE_GRID) -> dict | None:
+        """The score threshold with the best F1 (ties: the higher one), with its precision and
+        recall: an operating point for a detector that reports boxes above one score."""
+        if self.positives == 0:
+            return None
+        scores, tp = self._pooled()
+        best = (-1.0, 0.0, 0, 0)  # f1, threshold, hits, reported
+        for threshold in thresholds:
+            kept = scores >= threshold
+            hits, reported = int(tp[kept].sum()), int(kept.sum())
+            f1 = 2 * hits / (self.positives + reported)
+            if f1 >= best[0]:
+                best = (f1, threshold, hits, reported)
+        f1, threshold, hits, reported = best
+        return {
+            "score": threshold,
+            "f1": round(f1, 4),
+            "precision": round(hits / reported, 4) if reported else None,
+            "recall": round(hits / self.positives, 4),
+        }
 
 
 def voc_ap(recall: np.ndarray, precision: np.ndarray) -> float:

@@ -216,17 +216,21 @@ def _lr_share(step: int, warmup: int, total: int) -> float:
 def _save(model, spec: ModelSpec, config: TrainConfig, history: list[dict]) -> None:
     """Weights, sidecar (classes, input size, data, seed, metrics, commit) and the curve PNG."""
     dataset_info = config.dataset / "dataset.json"
+    best = max(history, key=_score)
     extra = {
         "dataset": str(config.dataset),
         "dataset_info": json.loads(dataset_info.read_text()) if dataset_info.is_file() else None,
         "train": {k: str(v) if isinstance(v, Path) else v for k, v in asdict(config).items()},
-        "best_epoch": max(history, key=_score)["epoch"],
-        "val_metrics": max(history, key=_score)["val"],
+        "best_epoch": best["epoch"],
+        "val_metrics": best["val"],
         "train_wall_time_s": round(sum(h["wall_time_s"] for h in history), 1),
         "commit": git_commit(),
         "history": history,
     }
-    save_weights(model, ModelSpec(**{**asdict(spec), "extra": extra}), config.out)
+    operating = best["val"]["operating_point"]
+    threshold = operating["score"] if operating else spec.score_threshold
+    shipped = ModelSpec(**{**asdict(spec), "score_threshold": threshold, "extra": extra})
+    save_weights(model, shipped, config.out)
     figure, (ax_loss, ax_map) = plt.subplots(1, 2, figsize=(9, 3.5))
     epochs = [h["epoch"] for h in history]
     for key in ("loss", "classification", "bbox_regression"):

@@ -11,7 +11,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 from spotgrasp.perception.data import profile_of
-from spotgrasp.perception.detector import DEFAULT_SCORE, Detector
+from spotgrasp.perception.detector import Detector
 from spotgrasp.perception.fusion import ObjectTrack, best_measurement
 from spotgrasp.perception.localise import LocaliserConfig
 from spotgrasp.perception.types import BoxSource, DetectFn, Detection
@@ -26,30 +26,22 @@ TRAINED = "trained detectors (weights/wrist.pt, weights/spot.pt)"
 
 class TrainedDetectors:
     """The shipped detector of each camera (colour on the wrist, grayscale on Spot's front
-    cameras), each loaded once, when first needed."""
+    cameras), each loaded once, when first needed, at its own operating point."""
 
-    def __init__(
-        self,
-        *,
-        score_threshold: float = DEFAULT_SCORE,
-        weights: Mapping[str, Path] | None = None,
-    ):
-        self.score_threshold = score_threshold
+    def __init__(self, *, weights: Mapping[str, Path] | None = None):
         self.weights = dict(weights or {})  # profile -> weights file; default: the shipped ones
         self._loaded: dict[str, Detector] = {}
 
     def __call__(self, frame: CameraFrame, *, search: bool = False) -> list[Detection]:
         profile = profile_of(frame.camera)
         if profile not in self._loaded:
-            self._loaded[profile] = Detector.load(
-                self.weights.get(profile, profile), score_threshold=self.score_threshold
-            )
+            self._loaded[profile] = Detector.load(self.weights.get(profile, profile))
         return self._loaded[profile].detect(frame, search=search)
 
 
-def trained_boxes(*, score_threshold: float = DEFAULT_SCORE) -> BoxSource:
+def trained_boxes() -> BoxSource:
     """Boxes from the shipped detectors, shared by every world of a run."""
-    detectors = TrainedDetectors(score_threshold=score_threshold)
+    detectors = TrainedDetectors()
     return BoxSource(TRAINED, lambda _world: detectors)
 
 
