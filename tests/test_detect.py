@@ -62,8 +62,14 @@ def test_search_finds_the_bear_at_4_5_m() -> None:
 def test_image_file_gives_json_detections(tmp_path: Path) -> None:
     image = REPO / "datasets" / "sample_wrist" / "JPEGImages"
     result = detect_in_image(next(image.glob("*.jpg")), model="wrist")
+    # by default the weights' own operating point; a given threshold overrides it
+    assert result["score_threshold"] == Detector.load("wrist").spec.score_threshold
     for d in result["detections"]:
         assert set(d) == {"label", "score", "bbox_xyxy"} and len(d["bbox_xyxy"]) == 4
+        assert d["score"] >= result["score_threshold"]
+    strict = detect_in_image(next(image.glob("*.jpg")), model="wrist", score_threshold=0.9)
+    assert strict["score_threshold"] == 0.9
+    assert all(d["score"] >= 0.9 for d in strict["detections"])
 
 
 def test_bad_image_and_missing_weights_are_config_errors(tmp_path: Path) -> None:

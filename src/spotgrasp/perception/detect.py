@@ -64,6 +64,7 @@ def detect_in_scene(
         "model": str(detector.spec.camera if model is None else model),
         "detections": [d.to_json() for d in detections],
         "latency_ms": round(1000 * latency, 2),
+        "score_threshold": detector.score_threshold,
         "truth": truth,
     }
     if out is not None:
@@ -98,6 +99,7 @@ def detect_in_image(
         "model": str(model),
         "detections": [d.to_json() for d in detections],
         "latency_ms": round(1000 * latency, 2),
+        "score_threshold": detector.score_threshold,
     }
     if out is not None:
         _draw(image, detections, [], out)
