@@ -19,7 +19,9 @@ from spotgrasp.perception.detector import (
     ModelSpec,
     boxes_to_raw,
     build_model,
+    load_model,
     resolve_weights,
+    save_weights,
 )
 from spotgrasp.perception.evaluate import benchmark_detector, write_detection_report
 from spotgrasp.perception.metrics import ClassAccumulator, ImageMatch, iou_matrix, match, voc_ap
@@ -183,6 +185,12 @@ def test_fine_tuning_starts_from_the_given_weights(tmp_path: Path) -> None:
     assert Detector.load(config.out).score_threshold == sidecar["score_threshold"] == threshold
     with pytest.raises(ConfigError, match="not a spot detector"):
         train_detector(dataclasses.replace(config, camera="spot", out=tmp_path / "spot.pt"))
+    # weights run at another input size are the same tensors: they start a fine-tune too
+    wrist, spec = load_model("wrist")
+    bigger = tmp_path / "wrist_640.pt"
+    save_weights(wrist, dataclasses.replace(spec, input_size=(640, 360)), bigger)
+    resized = train_detector(dataclasses.replace(config, init=bigger, out=tmp_path / "re.pt"))
+    assert resized["best_val_teddy_ap50"] > 0.5
 
 
 def test_detection_bench_reports_recall_by_distance_and_speed(tmp_path: Path) -> None:

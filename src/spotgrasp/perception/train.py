@@ -184,9 +184,10 @@ def train_detector(
 
 
 def _initial_state(weights: Path, spec: ModelSpec) -> dict:
-    """The weights to fine-tune, which must come from a network built like `spec`."""
+    """The weights to fine-tune, which must come from a network built like `spec`; its input
+    size may differ (the anchors are in pixels, so the tensors are the same)."""
     model, trained = load_model(weights)
-    built = ("camera", "input_size", "grayscale", "classes", "width_mult", "anchor_sizes")
+    built = ("camera", "grayscale", "classes", "width_mult", "anchor_sizes")
     differ = [key for key in built if getattr(trained, key) != getattr(spec, key)]
     if differ:
         raise ConfigError(
