@@ -265,18 +265,13 @@ def bench_detection(
     out: Path,
     *,
     models: dict[DatasetCamera, str | Path] | None = None,
-    score_threshold: float | None = None,
     progress: Callable[[int, int, dict], None] | None = None,
 ) -> dict:
-    """Benchmark each camera's model on its held-out dataset and write the report files."""
+    """Benchmark each camera's model, at its own operating point, on its held-out dataset and
+    write the report files."""
     models = models or {}
     results = [
-        benchmark_detector(
-            models.get(camera, camera),
-            path,
-            score_threshold=score_threshold,
-            progress=progress,
-        )
+        benchmark_detector(models.get(camera, camera), path, progress=progress)
         for camera, path in datasets.items()
     ]
     files = write_detection_report(results, out)
