@@ -129,6 +129,15 @@ def test_bad_training_options_exit_2(tmp_path, args, message):
     assert not out.exists()
 
 
+@pytest.mark.parametrize("size", ["640", "480x0", "wide"])
+def test_bad_dataset_size_exits_2(tmp_path, size):
+    out = tmp_path / "voc"
+    result = spotgrasp("dataset", "generate", "--out", str(out), "--camera", "spot", "--size", size)
+    assert result.returncode == 2, result.stderr
+    assert "--size" in result.stderr and "Traceback" not in result.stderr
+    assert not out.exists()
+
+
 def test_grasp_static_json_lifts_the_bear_in_near_teddy(tmp_path):
     """The whole stationary grasp from the command line: trained detectors, physics judge."""
     rrd = tmp_path / "grasp.rrd"

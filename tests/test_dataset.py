@@ -83,6 +83,16 @@ def test_spot_images_are_grayscale_portrait(tmp_path: Path) -> None:
         assert cv2.imread(str(path), cv2.IMREAD_UNCHANGED).shape == (height, width)
 
 
+def test_size_overrides_the_profile(tmp_path: Path) -> None:
+    summary = generate_dataset(tmp_path, "spot", 2, seed=4, size=(240, 320))
+    assert summary["input_size"] == [240, 320]
+    for path in (tmp_path / "JPEGImages").glob("*.jpg"):
+        assert cv2.imread(str(path), cv2.IMREAD_UNCHANGED).shape == (320, 240)
+        ann = read_annotation(tmp_path / "Annotations" / f"{path.stem}.xml")
+        assert (ann.width, ann.height) == (240, 320)
+        assert all(0 <= o.box[0] < o.box[2] <= 240 for o in ann.objects)
+
+
 def test_annotation_round_trip(tmp_path: Path) -> None:
     ann = VocAnnotation(
         "x", 64, 48, 3, (VocObject("duck", (2.0, 3.0, 20.0, 30.0), True, False, 1.25),), "wrist"

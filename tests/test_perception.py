@@ -26,6 +26,7 @@ from spotgrasp.perception.detector import (
 from spotgrasp.perception.evaluate import benchmark_detector, write_detection_report
 from spotgrasp.perception.metrics import ClassAccumulator, ImageMatch, iou_matrix, match, voc_ap
 from spotgrasp.perception.presets import train_transforms
+from spotgrasp.perception.synth import generate_dataset
 from spotgrasp.perception.train import CROP_SIZES, TrainConfig, train_detector
 from spotgrasp.sim.world import World
 
@@ -159,6 +160,20 @@ def test_train_writes_weights_that_load_and_resume(tmp_path: Path) -> None:
     assert [h["epoch"] for h in resumed["history"]] == [0, 1]
     with pytest.raises(ConfigError, match="already trained"):
         train_detector(TrainConfig(**{**config.__dict__, "epochs": 2, "resume": True}))
+
+
+def test_a_detector_is_built_for_the_images_it_learns_from(tmp_path: Path) -> None:
+    """Trained on images rendered at another size than its profile's, the network is built
+    at theirs: weights from before a profile change are reproduced from such a dataset."""
+    dataset = tmp_path / "small"
+    generate_dataset(dataset, "spot", 4, seed=6, fractions=(0.5, 0.5, 0.0), size=(96, 128))
+    out = tmp_path / "small.pt"
+    config = TrainConfig(
+        dataset, "spot", out, epochs=1, batch_size=2, max_steps=1, checkpoint_dir=tmp_path
+    )
+    train_detector(config)
+    assert json.loads(out.with_suffix(".json").read_text())["input_size"] == [96, 128]
+    assert load_model(out)[1].input_size == (96, 128) != PROFILES["spot"].input_size
 
 
 def test_fine_tuning_starts_from_the_given_weights(tmp_path: Path) -> None:

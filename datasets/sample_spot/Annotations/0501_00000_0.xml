@@ -3,8 +3,8 @@
   <filename>0501_00000_0.jpg</filename>
   <source>spotgrasp synthetic, camera spot_right</source>
   <size>
-    <width>288</width>
-    <height>384</height>
+    <width>480</width>
+    <height>640</height>
     <depth>1</depth>
   </size>
   <segmented>1</segmented>
@@ -14,10 +14,10 @@
     <truncated>0</truncated>
     <difficult>0</difficult>
     <bndbox>
-      <xmin>30</xmin>
-      <ymin>130</ymin>
-      <xmax>38</xmax>
-      <ymax>139</ymax>
+      <xmin>50</xmin>
+      <ymin>216</ymin>
+      <xmax>63</xmax>
+      <ymax>231</ymax>
     </bndbox>
     <distance>3.054</distance>
   </object>

@@ -3,8 +3,8 @@
   <filename>0501_00000_1.jpg</filename>
   <source>spotgrasp synthetic, camera spot_right</source>
   <size>
-    <width>288</width>
-    <height>384</height>
+    <width>480</width>
+    <height>640</height>
     <depth>1</depth>
   </size>
   <segmented>1</segmented>
@@ -14,24 +14,24 @@
     <truncated>0</truncated>
     <difficult>0</difficult>
     <bndbox>
-      <xmin>26</xmin>
-      <ymin>126</ymin>
-      <xmax>37</xmax>
-      <ymax>139</ymax>
+      <xmin>336</xmin>
+      <ymin>191</ymin>
+      <xmax>346</xmax>
+      <ymax>203</ymax>
     </bndbox>
-    <distance>3.141</distance>
+    <distance>4.687</distance>
   </object>
   <object>
     <name>mug</name>
     <pose>Unspecified</pose>
-    <truncated>1</truncated>
-    <difficult>1</difficult>
+    <truncated>0</truncated>
+    <difficult>0</difficult>
     <bndbox>
-      <xmin>282</xmin>
-      <ymin>176</ymin>
-      <xmax>288</xmax>
-      <ymax>215</ymax>
+      <xmin>354</xmin>
+      <ymin>273</ymin>
+      <xmax>394</xmax>
+      <ymax>306</ymax>
     </bndbox>
-    <distance>1.100</distance>
+    <distance>1.310</distance>
   </object>
 </annotation>

@@ -3,8 +3,8 @@
   <filename>0501_00000_2.jpg</filename>
   <source>spotgrasp synthetic, camera spot_left</source>
   <size>
-    <width>288</width>
-    <height>384</height>
+    <width>480</width>
+    <height>640</height>
     <depth>1</depth>
   </size>
   <segmented>1</segmented>
@@ -14,12 +14,12 @@
     <truncated>0</truncated>
     <difficult>0</difficult>
     <bndbox>
-      <xmin>254</xmin>
-      <ymin>120</ymin>
-      <xmax>259</xmax>
-      <ymax>127</ymax>
+      <xmin>376</xmin>
+      <ymin>201</ymin>
+      <xmax>388</xmax>
+      <ymax>216</ymax>
     </bndbox>
-    <distance>5.583</distance>
+    <distance>4.211</distance>
   </object>
   <object>
     <name>mug</name>
@@ -27,11 +27,11 @@
     <truncated>0</truncated>
     <difficult>0</difficult>
     <bndbox>
-      <xmin>129</xmin>
-      <ymin>125</ymin>
-      <xmax>137</xmax>
-      <ymax>133</ymax>
+      <xmin>54</xmin>
+      <ymin>289</ymin>
+      <xmax>85</xmax>
+      <ymax>331</ymax>
     </bndbox>
-    <distance>3.248</distance>
+    <distance>1.160</distance>
   </object>
 </annotation>

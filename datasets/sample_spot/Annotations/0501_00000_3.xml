@@ -3,22 +3,35 @@
   <filename>0501_00000_3.jpg</filename>
   <source>spotgrasp synthetic, camera spot_right</source>
   <size>
-    <width>288</width>
-    <height>384</height>
+    <width>480</width>
+    <height>640</height>
     <depth>1</depth>
   </size>
   <segmented>1</segmented>
   <object>
     <name>mug</name>
     <pose>Unspecified</pose>
-    <truncated>0</truncated>
-    <difficult>0</difficult>
+    <truncated>1</truncated>
+    <difficult>1</difficult>
     <bndbox>
-      <xmin>238</xmin>
-      <ymin>130</ymin>
-      <xmax>254</xmax>
-      <ymax>145</ymax>
+      <xmin>1</xmin>
+      <ymin>261</ymin>
+      <xmax>20</xmax>
+      <ymax>309</ymax>
     </bndbox>
-    <distance>2.491</distance>
+    <distance>1.477</distance>
+  </object>
+  <object>
+    <name>mug</name>
+    <pose>Unspecified</pose>
+    <truncated>1</truncated>
+    <difficult>1</difficult>
+    <bndbox>
+      <xmin>443</xmin>
+      <ymin>331</ymin>
+      <xmax>480</xmax>
+      <ymax>390</ymax>
+    </bndbox>
+    <distance>0.916</distance>
   </object>
 </annotation>

@@ -3,8 +3,8 @@
   <filename>0501_00001_0.jpg</filename>
   <source>spotgrasp synthetic, camera spot_left</source>
   <size>
-    <width>288</width>
-    <height>384</height>
+    <width>480</width>
+    <height>640</height>
     <depth>1</depth>
   </size>
   <segmented>1</segmented>
@@ -15,9 +15,9 @@
     <difficult>0</difficult>
     <bndbox>
       <xmin>1</xmin>
-      <ymin>135</ymin>
-      <xmax>16</xmax>
-      <ymax>172</ymax>
+      <ymin>224</ymin>
+      <xmax>26</xmax>
+      <ymax>286</ymax>
     </bndbox>
     <distance>1.801</distance>
   </object>
@@ -27,10 +27,10 @@
     <truncated>0</truncated>
     <difficult>0</difficult>
     <bndbox>
-      <xmin>6</xmin>
-      <ymin>222</ymin>
-      <xmax>55</xmax>
-      <ymax>278</ymax>
+      <xmin>9</xmin>
+      <ymin>370</ymin>
+      <xmax>92</xmax>
+      <ymax>463</ymax>
     </bndbox>
     <distance>0.664</distance>
   </object>
@@ -40,10 +40,10 @@
     <truncated>0</truncated>
     <difficult>0</difficult>
     <bndbox>
-      <xmin>207</xmin>
-      <ymin>149</ymin>
-      <xmax>226</xmax>
-      <ymax>169</ymax>
+      <xmin>344</xmin>
+      <ymin>247</ymin>
+      <xmax>377</xmax>
+      <ymax>282</ymax>
     </bndbox>
     <distance>1.687</distance>
   </object>

@@ -3,8 +3,8 @@
   <filename>0501_00001_1.jpg</filename>
   <source>spotgrasp synthetic, camera spot_right</source>
   <size>
-    <width>288</width>
-    <height>384</height>
+    <width>480</width>
+    <height>640</height>
     <depth>1</depth>
   </size>
   <segmented>1</segmented>
@@ -14,25 +14,25 @@
     <truncated>0</truncated>
     <difficult>0</difficult>
     <bndbox>
-      <xmin>116</xmin>
-      <ymin>140</ymin>
-      <xmax>169</xmax>
-      <ymax>225</ymax>
+      <xmin>194</xmin>
+      <ymin>186</ymin>
+      <xmax>228</xmax>
+      <ymax>214</ymax>
     </bndbox>
-    <distance>0.829</distance>
+    <distance>3.277</distance>
   </object>
   <object>
     <name>mug</name>
     <pose>Unspecified</pose>
     <truncated>0</truncated>
-    <difficult>1</difficult>
+    <difficult>0</difficult>
     <bndbox>
-      <xmin>123</xmin>
-      <ymin>171</ymin>
-      <xmax>129</xmax>
-      <ymax>185</ymax>
+      <xmin>310</xmin>
+      <ymin>235</ymin>
+      <xmax>338</xmax>
+      <ymax>267</ymax>
     </bndbox>
-    <distance>1.089</distance>
+    <distance>1.723</distance>
   </object>
   <object>
     <name>box</name>
@@ -40,12 +40,12 @@
     <truncated>0</truncated>
     <difficult>0</difficult>
     <bndbox>
-      <xmin>234</xmin>
-      <ymin>132</ymin>
-      <xmax>247</xmax>
-      <ymax>146</ymax>
+      <xmin>229</xmin>
+      <ymin>213</ymin>
+      <xmax>250</xmax>
+      <ymax>238</ymax>
     </bndbox>
-    <distance>2.442</distance>
+    <distance>2.309</distance>
   </object>
   <object>
     <name>box</name>
@@ -53,12 +53,12 @@
     <truncated>0</truncated>
     <difficult>0</difficult>
     <bndbox>
-      <xmin>129</xmin>
-      <ymin>133</ymin>
-      <xmax>148</xmax>
-      <ymax>145</ymax>
+      <xmin>161</xmin>
+      <ymin>230</ymin>
+      <xmax>201</xmax>
+      <ymax>258</ymax>
     </bndbox>
-    <distance>2.244</distance>
+    <distance>1.910</distance>
   </object>
   <object>
     <name>box</name>
@@ -66,11 +66,11 @@
     <truncated>0</truncated>
     <difficult>0</difficult>
     <bndbox>
-      <xmin>116</xmin>
-      <ymin>224</ymin>
-      <xmax>188</xmax>
-      <ymax>293</ymax>
+      <xmin>171</xmin>
+      <ymin>218</ymin>
+      <xmax>201</xmax>
+      <ymax>234</ymax>
     </bndbox>
-    <distance>0.625</distance>
+    <distance>2.450</distance>
   </object>
 </annotation>

@@ -3,8 +3,8 @@
   <filename>0501_00001_2.jpg</filename>
   <source>spotgrasp synthetic, camera spot_right</source>
   <size>
-    <width>288</width>
-    <height>384</height>
+    <width>480</width>
+    <height>640</height>
     <depth>1</depth>
   </size>
   <segmented>1</segmented>
@@ -14,12 +14,25 @@
     <truncated>0</truncated>
     <difficult>0</difficult>
     <bndbox>
-      <xmin>183</xmin>
-      <ymin>110</ymin>
-      <xmax>200</xmax>
-      <ymax>131</ymax>
+      <xmin>369</xmin>
+      <ymin>188</ymin>
+      <xmax>399</xmax>
+      <ymax>228</ymax>
     </bndbox>
-    <distance>3.142</distance>
+    <distance>3.000</distance>
+  </object>
+  <object>
+    <name>mug</name>
+    <pose>Unspecified</pose>
+    <truncated>0</truncated>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>79</xmin>
+      <ymin>199</ymin>
+      <xmax>89</xmax>
+      <ymax>211</ymax>
+    </bndbox>
+    <distance>4.149</distance>
   </object>
   <object>
     <name>box</name>
@@ -27,12 +40,12 @@
     <truncated>0</truncated>
     <difficult>0</difficult>
     <bndbox>
-      <xmin>186</xmin>
-      <ymin>131</ymin>
-      <xmax>202</xmax>
-      <ymax>139</ymax>
+      <xmin>397</xmin>
+      <ymin>243</ymin>
+      <xmax>429</xmax>
+      <ymax>265</ymax>
     </bndbox>
-    <distance>2.616</distance>
+    <distance>1.968</distance>
   </object>
   <object>
     <name>box</name>
@@ -40,24 +53,11 @@
     <truncated>0</truncated>
     <difficult>0</difficult>
     <bndbox>
-      <xmin>54</xmin>
-      <ymin>123</ymin>
-      <xmax>68</xmax>
-      <ymax>140</ymax>
+      <xmin>260</xmin>
+      <ymin>192</ymin>
+      <xmax>272</xmax>
+      <ymax>201</ymax>
     </bndbox>
-    <distance>2.718</distance>
-  </object>
-  <object>
-    <name>box</name>
-    <pose>Unspecified</pose>
-    <truncated>0</truncated>
-    <difficult>0</difficult>
-    <bndbox>
-      <xmin>21</xmin>
-      <ymin>126</ymin>
-      <xmax>32</xmax>
-      <ymax>133</ymax>
-    </bndbox>
-    <distance>3.771</distance>
+    <distance>4.496</distance>
   </object>
 </annotation>

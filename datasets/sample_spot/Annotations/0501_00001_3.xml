@@ -1,10 +1,10 @@
 <annotation>
   <folder>JPEGImages</folder>
   <filename>0501_00001_3.jpg</filename>
-  <source>spotgrasp synthetic, camera spot_left</source>
+  <source>spotgrasp synthetic, camera spot_right</source>
   <size>
-    <width>288</width>
-    <height>384</height>
+    <width>480</width>
+    <height>640</height>
     <depth>1</depth>
   </size>
   <segmented>1</segmented>
@@ -14,25 +14,25 @@
     <truncated>0</truncated>
     <difficult>0</difficult>
     <bndbox>
-      <xmin>241</xmin>
-      <ymin>113</ymin>
-      <xmax>249</xmax>
-      <ymax>123</ymax>
+      <xmin>286</xmin>
+      <ymin>178</ymin>
+      <xmax>305</xmax>
+      <ymax>207</ymax>
     </bndbox>
-    <distance>6.143</distance>
+    <distance>3.981</distance>
   </object>
   <object>
-    <name>box</name>
+    <name>mug</name>
     <pose>Unspecified</pose>
     <truncated>0</truncated>
-    <difficult>1</difficult>
+    <difficult>0</difficult>
     <bndbox>
-      <xmin>248</xmin>
-      <ymin>125</ymin>
-      <xmax>254</xmax>
-      <ymax>129</ymax>
+      <xmin>196</xmin>
+      <ymin>208</ymin>
+      <xmax>218</xmax>
+      <ymax>231</ymax>
     </bndbox>
-    <distance>4.790</distance>
+    <distance>2.517</distance>
   </object>
   <object>
     <name>box</name>
@@ -40,12 +40,12 @@
     <truncated>0</truncated>
     <difficult>0</difficult>
     <bndbox>
-      <xmin>9</xmin>
-      <ymin>204</ymin>
-      <xmax>76</xmax>
-      <ymax>257</ymax>
+      <xmin>288</xmin>
+      <ymin>221</ymin>
+      <xmax>325</xmax>
+      <ymax>242</ymax>
     </bndbox>
-    <distance>0.798</distance>
+    <distance>2.293</distance>
   </object>
   <object>
     <name>box</name>
@@ -53,11 +53,11 @@
     <truncated>0</truncated>
     <difficult>0</difficult>
     <bndbox>
-      <xmin>250</xmin>
-      <ymin>134</ymin>
-      <xmax>265</xmax>
-      <ymax>142</ymax>
+      <xmin>366</xmin>
+      <ymin>200</ymin>
+      <xmax>382</xmax>
+      <ymax>210</ymax>
     </bndbox>
-    <distance>3.159</distance>
+    <distance>4.207</distance>
   </object>
 </annotation>

@@ -3,8 +3,8 @@
   <filename>0501_00002_0.jpg</filename>
   <source>spotgrasp synthetic, camera spot_right</source>
   <size>
-    <width>288</width>
-    <height>384</height>
+    <width>480</width>
+    <height>640</height>
     <depth>1</depth>
   </size>
   <segmented>1</segmented>
@@ -14,10 +14,10 @@
     <truncated>0</truncated>
     <difficult>0</difficult>
     <bndbox>
-      <xmin>96</xmin>
-      <ymin>106</ymin>
-      <xmax>105</xmax>
-      <ymax>119</ymax>
+      <xmin>160</xmin>
+      <ymin>176</ymin>
+      <xmax>175</xmax>
+      <ymax>199</ymax>
     </bndbox>
     <distance>4.923</distance>
   </object>

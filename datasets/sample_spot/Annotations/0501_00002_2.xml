@@ -1,24 +1,11 @@
 <annotation>
   <folder>JPEGImages</folder>
   <filename>0501_00002_2.jpg</filename>
-  <source>spotgrasp synthetic, camera spot_left</source>
+  <source>spotgrasp synthetic, camera spot_right</source>
   <size>
-    <width>288</width>
-    <height>384</height>
+    <width>480</width>
+    <height>640</height>
     <depth>1</depth>
   </size>
   <segmented>1</segmented>
-  <object>
-    <name>teddy_bear</name>
-    <pose>Unspecified</pose>
-    <truncated>0</truncated>
-    <difficult>0</difficult>
-    <bndbox>
-      <xmin>250</xmin>
-      <ymin>120</ymin>
-      <xmax>266</xmax>
-      <ymax>146</ymax>
-    </bndbox>
-    <distance>2.782</distance>
-  </object>
 </annotation>

@@ -1,24 +1,11 @@
 <annotation>
   <folder>JPEGImages</folder>
   <filename>0501_00002_3.jpg</filename>
-  <source>spotgrasp synthetic, camera spot_left</source>
+  <source>spotgrasp synthetic, camera spot_right</source>
   <size>
-    <width>288</width>
-    <height>384</height>
+    <width>480</width>
+    <height>640</height>
     <depth>1</depth>
   </size>
   <segmented>1</segmented>
-  <object>
-    <name>teddy_bear</name>
-    <pose>Unspecified</pose>
-    <truncated>1</truncated>
-    <difficult>1</difficult>
-    <bndbox>
-      <xmin>1</xmin>
-      <ymin>204</ymin>
-      <xmax>11</xmax>
-      <ymax>256</ymax>
-    </bndbox>
-    <distance>0.781</distance>
-  </object>
 </annotation>

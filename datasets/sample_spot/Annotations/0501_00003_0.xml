@@ -3,8 +3,8 @@
   <filename>0501_00003_0.jpg</filename>
   <source>spotgrasp synthetic, camera spot_right</source>
   <size>
-    <width>288</width>
-    <height>384</height>
+    <width>480</width>
+    <height>640</height>
     <depth>1</depth>
   </size>
   <segmented>1</segmented>
@@ -14,10 +14,10 @@
     <truncated>0</truncated>
     <difficult>0</difficult>
     <bndbox>
-      <xmin>249</xmin>
-      <ymin>112</ymin>
-      <xmax>261</xmax>
-      <ymax>127</ymax>
+      <xmin>415</xmin>
+      <ymin>186</ymin>
+      <xmax>435</xmax>
+      <ymax>211</ymax>
     </bndbox>
     <distance>4.257</distance>
   </object>
@@ -27,10 +27,10 @@
     <truncated>0</truncated>
     <difficult>0</difficult>
     <bndbox>
-      <xmin>245</xmin>
-      <ymin>122</ymin>
-      <xmax>255</xmax>
-      <ymax>133</ymax>
+      <xmin>408</xmin>
+      <ymin>203</ymin>
+      <xmax>425</xmax>
+      <ymax>221</ymax>
     </bndbox>
     <distance>3.651</distance>
   </object>
@@ -38,12 +38,12 @@
     <name>mug</name>
     <pose>Unspecified</pose>
     <truncated>0</truncated>
-    <difficult>1</difficult>
+    <difficult>0</difficult>
     <bndbox>
-      <xmin>253</xmin>
-      <ymin>126</ymin>
-      <xmax>257</xmax>
-      <ymax>132</ymax>
+      <xmin>421</xmin>
+      <ymin>209</ymin>
+      <xmax>429</xmax>
+      <ymax>220</ymax>
     </bndbox>
     <distance>3.769</distance>
   </object>
@@ -53,10 +53,10 @@
     <truncated>0</truncated>
     <difficult>0</difficult>
     <bndbox>
-      <xmin>255</xmin>
-      <ymin>132</ymin>
-      <xmax>268</xmax>
-      <ymax>143</ymax>
+      <xmin>425</xmin>
+      <ymin>219</ymin>
+      <xmax>446</xmax>
+      <ymax>238</ymax>
     </bndbox>
     <distance>2.794</distance>
   </object>

@@ -3,8 +3,8 @@
   <filename>0501_00003_1.jpg</filename>
   <source>spotgrasp synthetic, camera spot_right</source>
   <size>
-    <width>288</width>
-    <height>384</height>
+    <width>480</width>
+    <height>640</height>
     <depth>1</depth>
   </size>
   <segmented>1</segmented>
@@ -14,12 +14,12 @@
     <truncated>0</truncated>
     <difficult>0</difficult>
     <bndbox>
-      <xmin>131</xmin>
-      <ymin>171</ymin>
-      <xmax>227</xmax>
-      <ymax>313</ymax>
+      <xmin>303</xmin>
+      <ymin>184</ymin>
+      <xmax>335</xmax>
+      <ymax>226</ymax>
     </bndbox>
-    <distance>0.507</distance>
+    <distance>2.823</distance>
   </object>
   <object>
     <name>mug</name>
@@ -27,12 +27,12 @@
     <truncated>0</truncated>
     <difficult>0</difficult>
     <bndbox>
-      <xmin>200</xmin>
-      <ymin>150</ymin>
-      <xmax>229</xmax>
-      <ymax>181</ymax>
+      <xmin>177</xmin>
+      <ymin>220</ymin>
+      <xmax>207</xmax>
+      <ymax>253</ymax>
     </bndbox>
-    <distance>1.359</distance>
+    <distance>1.957</distance>
   </object>
   <object>
     <name>mug</name>
@@ -40,12 +40,12 @@
     <truncated>0</truncated>
     <difficult>0</difficult>
     <bndbox>
-      <xmin>195</xmin>
-      <ymin>132</ymin>
-      <xmax>203</xmax>
-      <ymax>142</ymax>
+      <xmin>133</xmin>
+      <ymin>293</ymin>
+      <xmax>167</xmax>
+      <ymax>341</ymax>
     </bndbox>
-    <distance>2.467</distance>
+    <distance>1.043</distance>
   </object>
   <object>
     <name>mug</name>
@@ -53,11 +53,11 @@
     <truncated>0</truncated>
     <difficult>0</difficult>
     <bndbox>
-      <xmin>47</xmin>
-      <ymin>128</ymin>
-      <xmax>57</xmax>
-      <ymax>138</ymax>
+      <xmin>270</xmin>
+      <ymin>198</ymin>
+      <xmax>284</xmax>
+      <ymax>211</ymax>
     </bndbox>
-    <distance>2.975</distance>
+    <distance>3.563</distance>
   </object>
 </annotation>

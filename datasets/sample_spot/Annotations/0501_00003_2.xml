@@ -1,25 +1,25 @@
 <annotation>
   <folder>JPEGImages</folder>
   <filename>0501_00003_2.jpg</filename>
-  <source>spotgrasp synthetic, camera spot_left</source>
+  <source>spotgrasp synthetic, camera spot_right</source>
   <size>
-    <width>288</width>
-    <height>384</height>
+    <width>480</width>
+    <height>640</height>
     <depth>1</depth>
   </size>
   <segmented>1</segmented>
   <object>
-    <name>mug</name>
+    <name>teddy_bear</name>
     <pose>Unspecified</pose>
-    <truncated>0</truncated>
+    <truncated>1</truncated>
     <difficult>0</difficult>
     <bndbox>
-      <xmin>183</xmin>
-      <ymin>125</ymin>
-      <xmax>193</xmax>
-      <ymax>132</ymax>
+      <xmin>440</xmin>
+      <ymin>213</ymin>
+      <xmax>480</xmax>
+      <ymax>278</ymax>
     </bndbox>
-    <distance>3.485</distance>
+    <distance>1.733</distance>
   </object>
   <object>
     <name>mug</name>
@@ -27,11 +27,37 @@
     <truncated>0</truncated>
     <difficult>0</difficult>
     <bndbox>
-      <xmin>152</xmin>
-      <ymin>122</ymin>
-      <xmax>160</xmax>
-      <ymax>127</ymax>
+      <xmin>383</xmin>
+      <ymin>197</ymin>
+      <xmax>395</xmax>
+      <ymax>212</ymax>
     </bndbox>
-    <distance>3.991</distance>
+    <distance>4.032</distance>
+  </object>
+  <object>
+    <name>mug</name>
+    <pose>Unspecified</pose>
+    <truncated>1</truncated>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>439</xmin>
+      <ymin>285</ymin>
+      <xmax>479</xmax>
+      <ymax>323</ymax>
+    </bndbox>
+    <distance>1.285</distance>
+  </object>
+  <object>
+    <name>mug</name>
+    <pose>Unspecified</pose>
+    <truncated>0</truncated>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>389</xmin>
+      <ymin>281</ymin>
+      <xmax>428</xmax>
+      <ymax>332</ymax>
+    </bndbox>
+    <distance>1.122</distance>
   </object>
 </annotation>

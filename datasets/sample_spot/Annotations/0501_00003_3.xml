@@ -3,61 +3,22 @@
   <filename>0501_00003_3.jpg</filename>
   <source>spotgrasp synthetic, camera spot_left</source>
   <size>
-    <width>288</width>
-    <height>384</height>
+    <width>480</width>
+    <height>640</height>
     <depth>1</depth>
   </size>
   <segmented>1</segmented>
   <object>
-    <name>teddy_bear</name>
-    <pose>Unspecified</pose>
-    <truncated>0</truncated>
-    <difficult>0</difficult>
-    <bndbox>
-      <xmin>44</xmin>
-      <ymin>113</ymin>
-      <xmax>52</xmax>
-      <ymax>127</ymax>
-    </bndbox>
-    <distance>4.977</distance>
-  </object>
-  <object>
     <name>mug</name>
     <pose>Unspecified</pose>
     <truncated>0</truncated>
     <difficult>0</difficult>
     <bndbox>
-      <xmin>68</xmin>
-      <ymin>125</ymin>
-      <xmax>77</xmax>
-      <ymax>137</ymax>
+      <xmin>360</xmin>
+      <ymin>270</ymin>
+      <xmax>405</xmax>
+      <ymax>315</ymax>
     </bndbox>
-    <distance>3.163</distance>
-  </object>
-  <object>
-    <name>mug</name>
-    <pose>Unspecified</pose>
-    <truncated>0</truncated>
-    <difficult>0</difficult>
-    <bndbox>
-      <xmin>44</xmin>
-      <ymin>128</ymin>
-      <xmax>50</xmax>
-      <ymax>134</ymax>
-    </bndbox>
-    <distance>3.684</distance>
-  </object>
-  <object>
-    <name>mug</name>
-    <pose>Unspecified</pose>
-    <truncated>0</truncated>
-    <difficult>0</difficult>
-    <bndbox>
-      <xmin>267</xmin>
-      <ymin>144</ymin>
-      <xmax>278</xmax>
-      <ymax>160</ymax>
-    </bndbox>
-    <distance>2.166</distance>
+    <distance>1.294</distance>
   </object>
 </annotation>

@@ -34,6 +34,14 @@ def _dataset_camera(camera: str) -> str:
     return camera
 
 
+def _image_size(text: str) -> tuple[int, int]:
+    """'WIDTHxHEIGHT' as two positive ints."""
+    parts = text.lower().split("x")
+    if len(parts) != 2 or not all(p.isdigit() and int(p) > 0 for p in parts):
+        raise UsageError(f"--size: expected WIDTHxHEIGHT such as 480x640, got '{text}'")
+    return int(parts[0]), int(parts[1])
+
+
 @app.command()
 def detect(
     scene: Annotated[
@@ -229,12 +237,21 @@ def dataset_generate(
     test_only: Annotated[
         bool, typer.Option("--test-only", help="Put every image in the test split (held out).")
     ] = False,
+    size: Annotated[
+        str | None,
+        typer.Option(
+            "--size",
+            metavar="WxH",
+            help="Stored (upright) image size; default: the camera's detector input size.",
+        ),
+    ] = None,
     json_output: JsonOption = False,
 ) -> None:
     """Render labelled images (PASCAL VOC) with domain randomisation, deterministic from --seed."""
 
     def command() -> dict:
         kind = _dataset_camera(camera)
+        image_size = None if size is None else _image_size(size)
         if out.exists() and any(out.iterdir()):
             raise UsageError(f"--out: {out} is not empty; choose a new folder")
         from spotgrasp.perception.synth import FRACTIONS, generate_dataset
@@ -242,7 +259,13 @@ def dataset_generate(
         fractions = (0.0, 0.0, 1.0) if test_only else FRACTIONS
         with progress_bar(f"render {kind}") as advance:
             return generate_dataset(
-                out, kind, images, seed=seed, fractions=fractions, progress=advance
+                out,
+                kind,
+                images,
+                seed=seed,
+                fractions=fractions,
+                size=image_size,
+                progress=advance,
             )
 
     def render(summary: dict) -> str:

@@ -43,9 +43,10 @@ PROFILES: dict[DatasetCamera, CameraProfile] = {
     # 1280x720 scaled by 0.4: a 0.24 m bear at 5 m is ~25 px wide (FACTS §1: f 1298 px)
     "wrist": CameraProfile(("wrist",), (512, 288), False, None, (0.4, 6.0)),
     # 640x480 rolled 90 deg (world up points to raw -x, so clockwise turns it upright, as the
-    # report does), scaled by 0.6: a bear at 3 m is ~20 px wide (f 416 px at the centre)
+    # report does), at full size: a bear at 3 m is ~33 px wide (f 416 px at the centre); scaled
+    # by 0.6 (the first shipped model) the same weights lost recall from 1.5 m on
     "spot": CameraProfile(
-        ("spot_left", "spot_right"), (288, 384), True, cv2.ROTATE_90_CLOCKWISE, (0.4, 5.0)
+        ("spot_left", "spot_right"), (480, 640), True, cv2.ROTATE_90_CLOCKWISE, (0.4, 5.0)
     ),
 }
 
@@ -184,6 +185,12 @@ class VocDetection(torch.utils.data.Dataset):
 
     def __len__(self) -> int:
         return len(self.ids)
+
+    @property
+    def image_size(self) -> tuple[int, int] | None:
+        """(width, height) shared by every image of the split; None if they differ."""
+        sizes = {(a.width, a.height) for a in self.annotations}
+        return sizes.pop() if len(sizes) == 1 else None
 
     def __getitem__(self, index: int):
         ann = self.annotations[index]

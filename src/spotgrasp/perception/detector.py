@@ -64,9 +64,12 @@ class ModelSpec:
     extra: dict = field(default_factory=dict)  # training record: dataset, seed, metrics, commit
 
     @classmethod
-    def for_camera(cls, camera: DatasetCamera) -> ModelSpec:
+    def for_camera(
+        cls, camera: DatasetCamera, input_size: tuple[int, int] | None = None
+    ) -> ModelSpec:
+        """The camera's network, at its profile's input size unless told another."""
         profile = PROFILES[camera]
-        return cls(camera, profile.input_size, profile.grayscale)
+        return cls(camera, input_size or profile.input_size, profile.grayscale)
 
     def to_json(self) -> dict:
         return asdict(self)

@@ -14,7 +14,7 @@ import logging
 import tempfile
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import cv2
@@ -86,9 +86,14 @@ def generate_dataset(
     *,
     seed: int = 0,
     fractions: tuple[float, float, float] = FRACTIONS,
+    size: tuple[int, int] | None = None,
     progress: Callable[[int, int], None] | None = None,
 ) -> dict:
-    """Render `images` labelled images into a VOC folder; returns a JSON-able summary."""
+    """Render `images` labelled images into a VOC folder; returns a JSON-able summary.
+
+    `size` (width, height) overrides the camera profile's input size, to reproduce a model
+    trained before its profile changed."""
+    profile = PROFILES[camera] if size is None else replace(PROFILES[camera], input_size=size)
     for sub in ("JPEGImages", "Annotations", "SegmentationObject"):
         (out / sub).mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
@@ -101,7 +106,7 @@ def generate_dataset(
             rng = np.random.default_rng([seed, scene_index])
             views = min(VIEWS_PER_SCENE, images - len(ids))
             for image_id, used in _render_scene(
-                out, camera, rng, textures, seed, scene_index, views
+                out, profile, rng, textures, seed, scene_index, views
             ):
                 ids.append(image_id)
                 renderer = used
@@ -114,6 +119,7 @@ def generate_dataset(
         ids,
         seed=seed,
         fractions=fractions,
+        size=profile.input_size,
         wall_time=time.perf_counter() - start,
         renderer=renderer,
     )
@@ -126,6 +132,7 @@ def finish_dataset(
     *,
     seed: int,
     fractions: tuple[float, float, float],
+    size: tuple[int, int],
     wall_time: float,
     renderer: str,
 ) -> dict:
@@ -151,7 +158,7 @@ def finish_dataset(
         "sim_cameras": list(PROFILES[camera].cameras),
         "images": len(ids),
         "seed": seed,
-        "input_size": list(PROFILES[camera].input_size),
+        "input_size": list(size),
         "splits": {k: len(v) for k, v in splits.items()},
         "instances": counts,
         "renderer": renderer,
@@ -161,9 +168,8 @@ def finish_dataset(
     return summary
 
 
-def _render_scene(out, camera, rng, textures, seed, scene_index, views):
+def _render_scene(out, profile, rng, textures, seed, scene_index, views):
     """Build one randomised World; yield (image id, renderer) for each view written."""
-    profile = PROFILES[camera]
     objects = []
     if rng.random() < P_BEAR:
         objects.append(("bear", TARGET_CLASS))
@@ -208,7 +214,7 @@ def _render_scene(out, camera, rng, textures, seed, scene_index, views):
             )
             image, seg = randomise.render_labelled(world, sim_camera, light)
             image_id = f"{seed:04d}_{scene_index:05d}_{view}"
-            _label_and_write(out, image_id, camera, sim_camera, world, things, image, seg, rng)
+            _label_and_write(out, image_id, profile, sim_camera, world, things, image, seg, rng)
             yield image_id, world.sim.renderer
 
 
@@ -284,9 +290,8 @@ def _in_view(pose, lens, point: np.ndarray) -> bool:
     return -mu <= u <= lens.width + mu and -mv <= v <= lens.height + mv
 
 
-def _label_and_write(out, image_id, camera, sim_camera, world, things, image, seg, rng):
+def _label_and_write(out, image_id, profile, sim_camera, world, things, image, seg, rng):
     """Boxes from the masks, sensor effects, and the three files of one VOC sample."""
-    profile = PROFILES[camera]
     spec = CAMERAS[sim_camera]
     pose = randomise.camera_pose(world, sim_camera)
     if profile.upright is not None:

@@ -40,7 +40,8 @@ from matplotlib import pyplot as plt  # noqa: E402 - after choosing the headless
 
 log = logging.getLogger(__name__)
 
-# training crops (height, width): ~2/3 of the input's pixels, at the input's pixel scale
+# training crops (height, width) at the input's pixel scale: ~2/3 of the wrist image's pixels,
+# ~1/4 of Spot's full 640 x 480 (the crop its fine-tune there was measured with)
 CROP_SIZES: dict[DatasetCamera, tuple[int, int]] = {"wrist": (256, 384), "spot": (320, 256)}
 FINAL_LR_SHARE = 0.02  # the cosine schedule ends at 2 % of the peak learning rate
 EMA_DECAY = 0.997  # weight average with a half-life of ~230 steps (~3 epochs of 1350 images)
@@ -110,7 +111,9 @@ def train_detector(
         generator=torch.Generator().manual_seed(config.seed),
     )
     steps_per_epoch = min(len(loader), config.max_steps or len(loader))
-    spec = ModelSpec.for_camera(config.camera)
+    # built for the images it learns from, so weights trained before a profile's input size
+    # changed are reproduced from a dataset rendered at the old size (`dataset generate --size`)
+    spec = ModelSpec.for_camera(config.camera, train.image_size)
     model = build_model(spec)
     if config.init is not None:
         model.load_state_dict(_initial_state(config.init, spec))
