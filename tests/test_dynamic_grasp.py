@@ -55,11 +55,17 @@ def test_with_the_real_robots_error_two_stage_misses_and_continuous_succeeds():
 
 @pytest.mark.slow
 @pytest.mark.parametrize(
-    "scene_file", ["regression_blocked_arm.yaml", "regression_drift_into_bear.yaml"]
+    "scene_file",
+    [
+        "regression_blocked_arm.yaml",
+        "regression_drift_into_bear.yaml",
+        "regression_head_axis_flip.yaml",
+    ],
 )
-def test_continuous_lifts_where_its_servo_is_blocked_or_spot_drifts_onto_the_bear(scene_file):
+def test_continuous_lifts_where_it_once_failed(scene_file):
     """Bench scenes it failed: the servo's joint-space pull stuck short of the pre-grasp (now a
-    planned way round), and Spot walking over the bear (now stopped before it)."""
+    planned way round), Spot walking over the bear (now stopped before it), and the grasp
+    re-chosen at every look as the head's axis flipped (now only when two looks agree)."""
     result = grasp(scene_file, "continuous")
     assert result["success"], result
 

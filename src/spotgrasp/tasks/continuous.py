@@ -107,6 +107,7 @@ class ContinuousGrasp:
         self.nearest = math.inf  # the tool's closest approach to the grasp's pre-grasp so far
         self.regrasped_at: SE2 | None = None  # where the grasp was last chosen for a descent
         self.planned_for: Grasp | None = None  # the grasp whose way the planner was asked for
+        self.turn_seen: float | None = None  # the top part's axis at the last look saw it turned
 
     # --- the loop -----------------------------------------------------------------------
     def run(self) -> DynamicGraspResult:
@@ -257,9 +258,16 @@ class ContinuousGrasp:
                 self._choose_grasp(estimate, goal)
 
     def _turned(self, estimate: ObjectEstimate) -> bool:
-        """The object's top part is seen turned from the grasp's (the gripper is symmetric)."""
-        turn = abs(np.angle(np.exp(2j * (top_part_yaw(estimate) - self.grasp.chosen_yaw)))) / 2
-        return bool(turn >= REPLAN_TURN)
+        """The object's top part is seen turned from the grasp's at two looks in a row that
+        agree on its new axis. One look is not enough: a bear's head can read as two axes 51 deg
+        apart at alternate looks, and re-choosing the grasp at each kept the arm from ever
+        reaching it (bench scene 170)."""
+        yaw = top_part_yaw(estimate)
+        previous, self.turn_seen = self.turn_seen, None
+        if _axis_turn(yaw, self.grasp.chosen_yaw) < REPLAN_TURN:
+            return False
+        self.turn_seen = yaw
+        return previous is not None and _axis_turn(yaw, previous) < REPLAN_TURN
 
     def _choose_grasp(self, estimate: ObjectEstimate, base: SE2) -> bool:
         """The grasp as seen from `base` (where Spot will stand), least arm motion first;
@@ -285,6 +293,7 @@ class ContinuousGrasp:
         )
         self.mode = "new grasp"  # the next tick starts from its joints
         self.nearest = math.inf
+        self.turn_seen = None
         self.task.recorder.log_grasp(candidate.pose)
         return True
 
@@ -507,6 +516,11 @@ class ContinuousGrasp:
         while self.world.time < end and not until():
             self._servo(target, touching=True)
             self.task.executor.step()
+
+
+def _axis_turn(a: float, b: float) -> float:
+    """The angle between two horizontal axes, in [0, pi/2] (the gripper is symmetric)."""
+    return float(abs(np.angle(np.exp(2j * (a - b)))) / 2)
 
 
 def run_continuous(task: DynamicGrasp) -> DynamicGraspResult:
