@@ -107,7 +107,7 @@ class ContinuousGrasp:
         self.nearest = math.inf  # the tool's closest approach to the grasp's pre-grasp so far
         self.regrasped_at: SE2 | None = None  # where the grasp was last chosen for a descent
         self.planned_for: Grasp | None = None  # the grasp whose way the planner was asked for
-        self.turn_seen: float | None = None  # the top part's axis at the last look saw it turned
+        self.turn_seen: float | None = None  # the top part's axis if the last look saw it turned
 
     # --- the loop -----------------------------------------------------------------------
     def run(self) -> DynamicGraspResult:
