@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from spotgrasp.geometry import SE2, Pose
+from spotgrasp.geometry import SE2, Pose, wrap_angle
 from spotgrasp.planning import ik, motion, servo
 from spotgrasp.planning.base import STANDOFF, base_goal, reachable_goal, walk_time
 from spotgrasp.planning.grasp_plan import LIFT, PLAN_TIME, REACH, body_matrix
@@ -520,7 +520,7 @@ class ContinuousGrasp:
 
 def _axis_turn(a: float, b: float) -> float:
     """The angle between two horizontal axes, in [0, pi/2] (the gripper is symmetric)."""
-    return float(abs(np.angle(np.exp(2j * (a - b)))) / 2)
+    return abs(wrap_angle(2.0 * (a - b))) / 2
 
 
 def run_continuous(task: DynamicGrasp) -> DynamicGraspResult:
