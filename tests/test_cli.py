@@ -115,8 +115,10 @@ def test_bad_options_exit_2(command, args, message):
     [
         (["--init", "spot", "--resume"], "pick one"),
         (["--init", "no/such/weights.pt"], "no detector weights"),
+        (["--calibrate", "--resume"], "takes no --init or --resume"),
+        (["--calibrate"], "no detector weights"),
     ],
-    ids=["init-and-resume", "missing-init"],
+    ids=["init-and-resume", "missing-init", "calibrate-and-resume", "calibrate-nothing"],
 )
 def test_bad_training_options_exit_2(tmp_path, args, message):
     dataset = REPO / "datasets" / "sample_spot"

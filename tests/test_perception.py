@@ -24,7 +24,14 @@ from spotgrasp.perception.detector import (
     save_weights,
 )
 from spotgrasp.perception.evaluate import benchmark_detector, write_detection_report
-from spotgrasp.perception.metrics import ClassAccumulator, ImageMatch, iou_matrix, match, voc_ap
+from spotgrasp.perception.metrics import (
+    SCORE_GRID,
+    ClassAccumulator,
+    ImageMatch,
+    iou_matrix,
+    match,
+    voc_ap,
+)
 from spotgrasp.perception.presets import train_transforms
 from spotgrasp.perception.synth import generate_dataset
 from spotgrasp.perception.train import CROP_SIZES, TrainConfig, train_detector
@@ -41,16 +48,29 @@ def test_iou_and_ap_by_hand() -> None:
     )
 
 
-def test_operating_point_is_the_best_f1_threshold_by_hand() -> None:
-    # three positives; detections at 0.9 hit, 0.6 miss, 0.4 hit, 0.2 miss: keeping those >= 0.25
-    # to 0.4 gives F1 2*2/(3+3) = 0.667, the best (>= 0.2: 4/7; >= 0.45 to 0.6: 2/5; >= 0.65: 2/4)
+def test_operating_point_is_the_best_f_beta_threshold_by_hand() -> None:
+    # three positives; detections at 0.9 hit, 0.6 miss, 0.4 hit, 0.2, 0.16 and 0.13 miss, 0.11
+    # hit. F1 = 2 h / (3 + r) is best keeping those >= 0.25 to 0.4 (h 2, r 3: 4/6; >= 0.1: 6/10;
+    # >= 0.65: 2/4). F2 = 5 h / (12 + r) weighs recall more: best at >= 0.1 (15/19, against 10/15)
     acc = ClassAccumulator()
-    scores = np.array([0.9, 0.6, 0.4, 0.2])
-    hits = np.array([True, False, True, False])
-    acc.add(ImageMatch(scores, hits, np.zeros(4, bool), np.array([0.9, 0.4, -1.0]), 3))
-    best = acc.best_f1()
-    assert best == {"score": 0.4, "f1": 0.6667, "precision": 0.6667, "recall": 0.6667}
-    assert ClassAccumulator().best_f1() is None
+    scores = np.array([0.9, 0.6, 0.4, 0.2, 0.16, 0.13, 0.11])
+    hits = np.array([True, False, True, False, False, False, True])
+    acc.add(ImageMatch(scores, hits, np.zeros(7, bool), np.array([0.9, 0.4, 0.11]), 3))
+    assert acc.operating_point(beta=1.0) == {
+        "score": 0.4,
+        "beta": 1.0,
+        "f_beta": 0.6667,
+        "precision": 0.6667,
+        "recall": 0.6667,
+    }
+    assert acc.operating_point() == {
+        "score": 0.1,
+        "beta": 2.0,
+        "f_beta": 0.7895,
+        "precision": 0.4286,
+        "recall": 1.0,
+    }
+    assert ClassAccumulator().operating_point() is None
 
 
 def test_match_ignores_difficult_and_duplicates() -> None:
@@ -160,6 +180,25 @@ def test_train_writes_weights_that_load_and_resume(tmp_path: Path) -> None:
     assert [h["epoch"] for h in resumed["history"]] == [0, 1]
     with pytest.raises(ConfigError, match="already trained"):
         train_detector(TrainConfig(**{**config.__dict__, "epochs": 2, "resume": True}))
+
+
+def test_calibration_moves_only_the_operating_point(tmp_path: Path) -> None:
+    """Calibrating trained weights on a val split makes its operating point theirs, keeps the
+    tensors and the training record, and says where the point came from."""
+    wrist, spec = load_model("wrist")
+    out = tmp_path / "wrist.pt"
+    save_weights(wrist, dataclasses.replace(spec, score_threshold=0.99), out)  # off SCORE_GRID
+    before = out.read_bytes()
+    config = TrainConfig(
+        SAMPLES / "sample_wrist", "wrist", out, eval_only=True, calibrate=True, batch_size=4
+    )
+    summary = train_detector(config)
+    point = summary["val"]["operating_point"]
+    calibrated = Detector.load(out)
+    assert calibrated.score_threshold == point["score"] in SCORE_GRID
+    assert calibrated.spec.extra["calibration"]["operating_point"] == point
+    assert calibrated.spec.extra["val_metrics"] == spec.extra["val_metrics"]
+    assert out.read_bytes() == before and not list(tmp_path.glob("*.partial.*"))
 
 
 def test_a_detector_is_built_for_the_images_it_learns_from(tmp_path: Path) -> None:

@@ -168,6 +168,14 @@ def train_detector(
     eval_only: Annotated[
         bool, typer.Option("--eval-only", help="Only evaluate the weights on val.")
     ] = False,
+    calibrate: Annotated[
+        bool,
+        typer.Option(
+            "--calibrate",
+            help="Evaluate the weights on val and make its operating point (best teddy_bear F2) "
+            "the one they report boxes from: their sidecar's score_threshold.",
+        ),
+    ] = False,
     force: Annotated[
         bool, typer.Option("--force", help="Replace existing weights at --out.")
     ] = False,
@@ -189,8 +197,12 @@ def train_detector(
 
         if init is not None and resume:
             raise UsageError("--init starts a new schedule; --resume continues one: pick one")
+        if calibrate and (init is not None or resume):
+            raise UsageError(
+                "--calibrate evaluates trained weights; it takes no --init or --resume"
+            )
         weights = out or WEIGHTS_DIR / f"{kind}.pt"
-        if weights.exists() and not (force or resume or eval_only):
+        if weights.exists() and not (force or resume or eval_only or calibrate):
             raise UsageError(f"--out: {weights} exists; pass --force to replace it")
         config = TrainConfig(
             dataset=dataset,
@@ -204,7 +216,8 @@ def train_detector(
             threads=threads,
             max_steps=max_steps,
             resume=resume,
-            eval_only=eval_only,
+            eval_only=eval_only or calibrate,
+            calibrate=calibrate,
             init=None if init is None else resolve_weights(init),
         )
         with progress_bar(f"train {kind}") as advance:
@@ -218,7 +231,13 @@ def train_detector(
 
     def render(summary: dict) -> str:
         if "val" in summary:
-            return f"{summary['weights']}: val mAP@0.5 {summary['val']['map50']:.3f}"
+            point = summary["val"]["operating_point"]
+            text = f"{summary['weights']}: val mAP@0.5 {summary['val']['map50']:.3f}"
+            if point is not None:
+                text += f", operating point {point['score']:g} (recall {point['recall']:.3f})"
+            if "sidecar" in summary:
+                text += f"; written to {summary['sidecar']}"
+            return text
         return (
             f"{summary['weights']}: best val teddy_bear AP@0.5 "
             f"{summary['best_val_teddy_ap50']:.3f}; sidecar {summary['sidecar']}, "

@@ -59,7 +59,7 @@ class ModelSpec:
     classes: tuple[str, ...] = CLASSES
     width_mult: float = WIDTH_MULT
     anchor_sizes: tuple[float, ...] = ANCHOR_SIZES
-    # `Detector` reports boxes from this score: the best teddy_bear F1 on the training val split
+    # `Detector` reports boxes from this score: the best teddy_bear F2 on the training val split
     score_threshold: float = DEFAULT_SCORE
     extra: dict = field(default_factory=dict)  # training record: dataset, seed, metrics, commit
 
@@ -177,11 +177,20 @@ def build_model(spec: ModelSpec, *, score_thresh: float = EVAL_SCORE) -> SSD:
 
 
 def save_weights(model: nn.Module, spec: ModelSpec, path: Path) -> Path:
-    """Write the state dict and its JSON sidecar (`<path>.json`)."""
+    """Write the state dict and its JSON sidecar (`<path>.json`), each to a partial file renamed
+    into place, so an interrupted write leaves the previous weights whole."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    torch.save(model.state_dict(), path)
-    sidecar = path.with_suffix(".json")
-    sidecar.write_text(json.dumps(spec.to_json(), indent=2) + "\n")
+    partial = path.with_suffix(".partial.pt")
+    torch.save(model.state_dict(), partial)
+    partial.replace(path)
+    return write_sidecar(spec, path)
+
+
+def write_sidecar(spec: ModelSpec, weights: Path) -> Path:
+    """The weights' JSON sidecar (`<weights>.json`), via a partial file renamed into place."""
+    sidecar, partial = weights.with_suffix(".json"), weights.with_suffix(".partial.json")
+    partial.write_text(json.dumps(spec.to_json(), indent=2) + "\n")
+    partial.replace(sidecar)
     return sidecar
 
 

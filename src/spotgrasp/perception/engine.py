@@ -91,7 +91,7 @@ def predict(model: nn.Module, loader: Iterable, progress: Progress | None = None
 
 def voc_metrics(predictions: Predictions, classes: tuple[str, ...]) -> dict:
     """VOC AP@0.5 per class, their mean over the classes that occur, and the target class's
-    best-F1 score threshold (`ClassAccumulator.best_f1`)."""
+    operating point (`ClassAccumulator.operating_point`)."""
     ap, operating_point = {}, None
     for index, name in enumerate(classes, start=1):
         acc = ClassAccumulator()
@@ -110,7 +110,7 @@ def voc_metrics(predictions: Predictions, classes: tuple[str, ...]) -> dict:
             )
         ap[name] = acc.average_precision()
         if name == TARGET_CLASS:
-            operating_point = acc.best_f1()
+            operating_point = acc.operating_point()
     present = [v for v in ap.values() if not math.isnan(v)]
     return {
         "ap50": {k: (None if math.isnan(v) else round(v, 4)) for k, v in ap.items()},

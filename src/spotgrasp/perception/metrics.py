@@ -9,6 +9,10 @@ import numpy as np
 
 IOU_MATCH = 0.5  # VOC's criterion
 SCORE_GRID = tuple(round(0.05 * k, 2) for k in range(1, 20))  # candidate operating thresholds
+# The operating point weighs recall twice as much as precision (F2): the grasp loop gates every
+# box against its track and looks again, so a false bear costs little, but it cannot grasp a bear
+# it never saw; and the goals are recall out to a range (issue 3).
+OPERATING_BETA = 2.0
 
 
 def iou_matrix(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -91,23 +95,26 @@ class ClassAccumulator:
         precision = tp_cum / np.arange(1, len(tp) + 1)
         return voc_ap(recall, precision)
 
-    def best_f1(self, thresholds: tuple[float, ...] = SCORE_GRID) -> dict | None:
-        """The score threshold with the best F1 (ties: the higher one), with its precision and
+    def operating_point(
+        self, beta: float = OPERATING_BETA, thresholds: tuple[float, ...] = SCORE_GRID
+    ) -> dict | None:
+        """The score threshold with the best F-beta (ties: the higher one), with its precision and
         recall: an operating point for a detector that reports boxes above one score."""
         if self.positives == 0:
             return None
         scores, tp = self._pooled()
-        best = (-1.0, 0.0, 0, 0)  # f1, threshold, hits, reported
+        best = (-1.0, 0.0, 0, 0)  # f_beta, threshold, hits, reported
         for threshold in thresholds:
             kept = scores >= threshold
             hits, reported = int(tp[kept].sum()), int(kept.sum())
-            f1 = 2 * hits / (self.positives + reported)
-            if f1 >= best[0]:
-                best = (f1, threshold, hits, reported)
-        f1, threshold, hits, reported = best
+            f_beta = (1 + beta**2) * hits / (beta**2 * self.positives + reported)
+            if f_beta >= best[0]:
+                best = (f_beta, threshold, hits, reported)
+        f_beta, threshold, hits, reported = best
         return {
             "score": threshold,
-            "f1": round(f1, 4),
+            "beta": beta,
+            "f_beta": round(f_beta, 4),
             "precision": round(hits / reported, 4) if reported else None,
             "recall": round(hits / self.positives, 4),
         }

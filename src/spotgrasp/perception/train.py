@@ -13,7 +13,7 @@ import logging
 import math
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
 import matplotlib
@@ -30,7 +30,13 @@ from spotgrasp.perception.data import (
     VocDetection,
     collate,
 )
-from spotgrasp.perception.detector import ModelSpec, build_model, load_model, save_weights
+from spotgrasp.perception.detector import (
+    ModelSpec,
+    build_model,
+    load_model,
+    save_weights,
+    write_sidecar,
+)
 from spotgrasp.perception.engine import Progress, evaluate, train_one_epoch
 from spotgrasp.perception.presets import Preset, eval_transforms, train_transforms
 from spotgrasp.provenance import git_commit
@@ -65,6 +71,7 @@ class TrainConfig:
     max_steps: int | None = None  # per epoch; for smoke tests
     resume: bool = False
     eval_only: bool = False
+    calibrate: bool = False  # with eval_only: the val operating point becomes the weights' own
     init: Path | None = None  # start from these weights (fine-tuning), with a schedule of its own
     checkpoint_dir: Path = Path("runs/detector")  # git-ignored; one full checkpoint per model
 
@@ -90,7 +97,10 @@ def train_detector(
     val_loader = DataLoader(val, batch_size=config.batch_size, collate_fn=collate)
     if config.eval_only:
         model, spec = load_model(config.out)
-        return {"weights": str(config.out), "val": evaluate(model, val_loader, spec.classes)}
+        summary = {"weights": str(config.out), "val": evaluate(model, val_loader, spec.classes)}
+        if config.calibrate:
+            summary["sidecar"] = str(_calibrate(spec, config, summary["val"]))
+        return summary
     train = VocDetection(
         config.dataset,
         "train",
@@ -197,6 +207,21 @@ def _initial_state(weights: Path, spec: ModelSpec) -> dict:
             f"{weights}: not a {spec.camera} detector like this one ({', '.join(differ)} differ)"
         )
     return model.state_dict()
+
+
+def _calibrate(spec: ModelSpec, config: TrainConfig, val: dict) -> Path:
+    """Set trained weights' operating point from `val` (after the rule that picks it changed,
+    say), keeping their training record and noting where the new point came from."""
+    operating = val["operating_point"]
+    if operating is None:
+        raise ConfigError(f"{config.dataset}: no {TARGET_CLASS} in the val split to calibrate on")
+    calibration = {
+        "dataset": str(config.dataset),
+        "operating_point": operating,
+        "commit": git_commit(),
+    }
+    extra = {**spec.extra, "calibration": calibration}
+    return write_sidecar(replace(spec, score_threshold=operating["score"], extra=extra), config.out)
 
 
 def _score(record: dict) -> float:
