@@ -11,7 +11,6 @@ import numpy as np
 import pytest
 import torch
 from torch.utils.data import DataLoader
-from torchvision.models.detection.ssd import SSD
 
 from spotgrasp.config import ConfigError
 from spotgrasp.perception.data import PROFILES, VocDetection, collate
@@ -181,22 +180,6 @@ def test_train_writes_weights_that_load_and_resume(tmp_path: Path) -> None:
     assert [h["epoch"] for h in resumed["history"]] == [0, 1]
     with pytest.raises(ConfigError, match="already trained"):
         train_detector(TrainConfig(**{**config.__dict__, "epochs": 2, "resume": True}))
-
-
-def test_overlapping_boxes_of_two_classes_are_one_object(monkeypatch) -> None:
-    """The model's per-class suppression keeps a bear and a duck on the same pixels; the
-    detector keeps only the better of the two, and boxes elsewhere of any class."""
-    per_class = {
-        "boxes": torch.tensor([[0, 0, 10, 10], [1, 0, 10, 10], [30, 30, 40, 40], [0, 0, 10, 5.0]]),
-        "scores": torch.tensor([0.6, 0.8, 0.5, 0.7]),
-        "labels": torch.tensor([1, 2, 1, 1]),  # bear, duck on it, bear apart, bear's top half
-    }
-    monkeypatch.setattr(SSD, "postprocess_detections", lambda self, *args: [per_class])
-    model = build_model(ModelSpec.for_camera("wrist"))
-    kept = model.postprocess_detections(None, None, None)[0]
-    assert kept["labels"].tolist() == [2, 1, 1] and kept["scores"].tolist() == pytest.approx(
-        [0.8, 0.7, 0.5]
-    )
 
 
 def test_calibration_moves_only_the_operating_point(tmp_path: Path) -> None:

@@ -25,7 +25,7 @@ from torchvision.models.detection.anchor_utils import DefaultBoxGenerator
 from torchvision.models.detection.image_list import ImageList
 from torchvision.models.detection.ssd import SSD
 from torchvision.models.detection.ssdlite import SSDLiteHead, _extra_block, _normal_init
-from torchvision.ops import nms
+from torchvision.ops import batched_nms
 
 from spotgrasp.config import ConfigError
 from spotgrasp.perception.data import CLASSES, PROFILES, DatasetCamera, profile_of
@@ -140,20 +140,6 @@ class MobileNetFeatures(nn.Module):
         return OrderedDict((str(i), v) for i, v in enumerate(out))
 
 
-class OneLabelSSD(SSD):
-    """torchvision's SSD, whose suppression is per class, with one more across classes: of boxes
-    that overlap by more than NMS_IOU only the best stays, whatever its label. A duck the model
-    half takes for a bear is then a duck, not also a bear: on the Spot model's training images
-    this drops a quarter of the false bears on distractors (31 to 23 of 2700) and no true one."""
-
-    def postprocess_detections(self, *args) -> list[dict[str, Tensor]]:
-        kept = []
-        for image in super().postprocess_detections(*args):
-            keep = nms(image["boxes"], image["scores"], self.nms_thresh)
-            kept.append({key: value[keep] for key, value in image.items()})
-        return kept
-
-
 def build_model(spec: ModelSpec, *, score_thresh: float = EVAL_SCORE) -> SSD:
     """An untrained SSDLite detector for `spec` (no weights are ever downloaded)."""
     backbone = mobilenet_v3_large(
@@ -173,7 +159,7 @@ def build_model(spec: ModelSpec, *, score_thresh: float = EVAL_SCORE) -> SSD:
     extractor.train()
     num_classes = len(spec.classes) + 1
     mean_std = [0.5] * (1 if spec.grayscale else 3)  # [0, 1] -> [-1, 1], as SSDLite
-    model = OneLabelSSD(
+    model = SSD(
         extractor,
         anchors,
         (width, height),
@@ -302,7 +288,7 @@ class Detector:
                     if np.any(cuts & (np.abs(d.box_xyxy - edges) < TILE_EDGE_PX)):
                         continue
                     found.append(Detection(d.label, d.score, d.box_xyxy + [x0, y0, x0, y0]))
-        return _merge(found)
+        return _merge(found, self.spec.classes)
 
     def _infer(self, image: np.ndarray) -> list[Detection]:
         """One pass of the model: the image resized to its input, the boxes scaled back."""
@@ -324,11 +310,11 @@ class Detector:
         ]
 
 
-def _merge(found: list[Detection]) -> list[Detection]:
-    """Non-maximum suppression over detections from overlapping views, across classes as in
-    the model (`OneLabelSSD`)."""
+def _merge(found: list[Detection], classes: tuple[str, ...]) -> list[Detection]:
+    """Class-wise non-maximum suppression over detections from overlapping views."""
     if not found:
         return []
     boxes = torch.tensor(np.array([d.box_xyxy for d in found]), dtype=torch.float32)
     scores = torch.tensor([d.score for d in found])
-    return [found[i] for i in nms(boxes, scores, NMS_IOU).tolist()]
+    labels = torch.tensor([classes.index(d.label) for d in found])
+    return [found[i] for i in batched_nms(boxes, scores, labels, NMS_IOU).tolist()]
