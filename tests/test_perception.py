@@ -189,9 +189,7 @@ def test_calibration_moves_only_the_operating_point(tmp_path: Path) -> None:
     out = tmp_path / "wrist.pt"
     save_weights(wrist, dataclasses.replace(spec, score_threshold=0.99), out)  # off SCORE_GRID
     before = out.read_bytes()
-    config = TrainConfig(
-        SAMPLES / "sample_wrist", "wrist", out, eval_only=True, calibrate=True, batch_size=4
-    )
+    config = TrainConfig(SAMPLES / "sample_wrist", "wrist", out, calibrate=True, batch_size=4)
     summary = train_detector(config)
     point = summary["val"]["operating_point"]
     calibrated = Detector.load(out)

@@ -216,7 +216,7 @@ def train_detector(
             threads=threads,
             max_steps=max_steps,
             resume=resume,
-            eval_only=eval_only or calibrate,
+            eval_only=eval_only,
             calibrate=calibrate,
             init=None if init is None else resolve_weights(init),
         )

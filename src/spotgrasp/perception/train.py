@@ -71,7 +71,7 @@ class TrainConfig:
     max_steps: int | None = None  # per epoch; for smoke tests
     resume: bool = False
     eval_only: bool = False
-    calibrate: bool = False  # with eval_only: the val operating point becomes the weights' own
+    calibrate: bool = False  # evaluate only, and make the val operating point the weights' own
     init: Path | None = None  # start from these weights (fine-tuning), with a schedule of its own
     checkpoint_dir: Path = Path("runs/detector")  # git-ignored; one full checkpoint per model
 
@@ -95,7 +95,7 @@ def train_detector(
         config.dataset, "val", grayscale=profile.grayscale, transforms=eval_transforms()
     )
     val_loader = DataLoader(val, batch_size=config.batch_size, collate_fn=collate)
-    if config.eval_only:
+    if config.eval_only or config.calibrate:
         model, spec = load_model(config.out)
         summary = {"weights": str(config.out), "val": evaluate(model, val_loader, spec.classes)}
         if config.calibrate:
@@ -258,7 +258,7 @@ def _save(model, spec: ModelSpec, config: TrainConfig, history: list[dict]) -> N
     }
     operating = best["val"]["operating_point"]
     threshold = operating["score"] if operating else spec.score_threshold
-    shipped = ModelSpec(**{**asdict(spec), "score_threshold": threshold, "extra": extra})
+    shipped = replace(spec, score_threshold=threshold, extra=extra)
     save_weights(model, shipped, config.out)
     figure, (ax_loss, ax_map) = plt.subplots(1, 2, figsize=(9, 3.5))
     epochs = [h["epoch"] for h in history]
