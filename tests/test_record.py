@@ -10,11 +10,11 @@ import pytest
 import rerun as rr
 from rerun.chunk import RrdReader
 
+from spotgrasp.files import partial_path_for
 from spotgrasp.geometry import Intrinsics, Pose
 from spotgrasp.record import (
     Recorder,
     Shape,
-    partial_path_for,
     recorded_entity_paths,
     recorded_timelines,
 )

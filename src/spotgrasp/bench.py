@@ -6,11 +6,7 @@ Each benchmark writes `<name>.json` (every number, with the machine, commit and 
 
 from __future__ import annotations
 
-import json
-import os
-import tempfile
 from collections.abc import Callable
-from pathlib import Path
 
 from spotgrasp.config import SceneConfig
 from spotgrasp.provenance import machine_info
@@ -85,16 +81,3 @@ def sim_speed_table(report: dict) -> str:
             f"| {row['wall_s']:.1f} / {row['sim_s']:g} |"
         )
     return "\n".join(lines) + "\n"
-
-
-def write_report(report: dict, table: str, out_dir: Path, name: str) -> list[Path]:
-    """Write JSON and Markdown atomically (temp file, then rename)."""
-    out_dir.mkdir(parents=True, exist_ok=True)
-    written = []
-    for suffix, text in ((".json", json.dumps(report, indent=2) + "\n"), (".md", table)):
-        target = out_dir / f"{name}{suffix}"
-        with tempfile.NamedTemporaryFile("w", dir=out_dir, delete=False, suffix=".tmp") as tmp:
-            tmp.write(text)
-        os.replace(tmp.name, target)
-        written.append(target)
-    return written

@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from spotgrasp.config import SceneConfig, parse_scene
+from spotgrasp.files import save_figure
 from spotgrasp.stats import wilson_interval
 
 TARGET_RANGE = (2.5, 5.0)  # m from Spot's centre (issue 6)
@@ -300,5 +301,5 @@ def plot_dynamic(report: dict, path: Path) -> None:
     failures.set(ylabel="trials", title="Failure reasons")
     failures.legend()
     figure.tight_layout()
-    figure.savefig(path, dpi=100)
+    save_figure(figure, path, dpi=100)
     plt.close(figure)

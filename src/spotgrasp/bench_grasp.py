@@ -13,6 +13,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from spotgrasp.config import SceneConfig
+from spotgrasp.files import save_figure
 from spotgrasp.geometry import SE2
 from spotgrasp.planning import ik, motion
 from spotgrasp.record import Recorder
@@ -267,7 +268,7 @@ def plot_map(report: dict, path) -> None:
         plt.Rectangle((0, 0), 1, 1, color="#b28dff", alpha=0.5, label="report's pie"),
     ]
     ax.legend(handles=handles, loc="lower right", fontsize=8)
-    fig.savefig(path, dpi=110, bbox_inches="tight")
+    save_figure(fig, path, dpi=110, bbox_inches="tight")
     plt.close(fig)
 
 

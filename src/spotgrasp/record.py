@@ -25,6 +25,7 @@ import rerun.blueprint as rrb
 from rerun.chunk import RrdReader
 from scipy.spatial.transform import Rotation
 
+from spotgrasp.files import partial_path_for
 from spotgrasp.geometry import Intrinsics, Pose
 
 log = logging.getLogger(__name__)
@@ -69,12 +70,6 @@ def camera_path(camera: str, part: Literal["", "image", "depth", "detections"] =
 def measurement_path(name: str, camera: str) -> str:
     """`world/estimates/<name>/measurements/<camera>`: that camera's ray and points."""
     return f"{ESTIMATES}/{name}/measurements/{camera}"
-
-
-def partial_path_for(path: str | os.PathLike[str]) -> Path:
-    """Where a recording to `path` is written until it is closed successfully."""
-    target = Path(path)
-    return target.with_name(f"{target.stem}.partial{target.suffix}")
 
 
 @dataclass(frozen=True)

@@ -17,6 +17,7 @@ from spotgrasp.cli.common import (
     run_command,
 )
 from spotgrasp.cli.run_commands import perceiver
+from spotgrasp.files import write_report
 
 app = typer.Typer(invoke_without_command=True)
 
@@ -47,7 +48,6 @@ def bench_dynamic_command(
             raise UsageError(
                 f"--strategies: expected some of {', '.join(STRATEGIES)}, got '{strategies}'"
             )
-        from spotgrasp.bench import write_report
         from spotgrasp.bench_dynamic import bench_dynamic, dynamic_table, plot_dynamic
         from spotgrasp.provenance import machine_info
 
@@ -94,7 +94,7 @@ def bench_sim(
 
     def command() -> dict:
         config = load_scene_option(scene, None)
-        from spotgrasp.bench import bench_sim_speed, sim_speed_table, write_report
+        from spotgrasp.bench import bench_sim_speed, sim_speed_table
 
         report = bench_sim_speed(
             config, duration=duration, progress=lambda m: logging.info("bench: %s", m)
@@ -129,7 +129,6 @@ def bench_planning_command(
             raise UsageError(
                 f"--planner: unknown planner '{planner}' (choose from {', '.join(PLANNERS)})"
             )
-        from spotgrasp.bench import write_report
         from spotgrasp.bench_grasp import bench_planning, planning_table
         from spotgrasp.provenance import machine_info
 
@@ -162,7 +161,6 @@ def bench_localise(
     def command() -> dict:
         if boxes not in ("oracle", "trained"):
             raise UsageError(f"--boxes: expected oracle or trained, got '{boxes}'")
-        from spotgrasp.bench import write_report
         from spotgrasp.perception.localise_bench import bench_localisation, localisation_table
         from spotgrasp.perception.oracle import ORACLE_BOXES
         from spotgrasp.provenance import machine_info
@@ -202,7 +200,6 @@ def bench_shape_fit(
     scenes apart from `bench localise`'s."""
 
     def command() -> dict:
-        from spotgrasp.bench import write_report
         from spotgrasp.perception.localise_bench import calibrate_shape_fit, shape_fit_table
         from spotgrasp.provenance import machine_info
 
@@ -234,7 +231,6 @@ def bench_grasp_map(
     """Stationary-grasp success over a grid of placements around Spot, with the report's pie."""
 
     def command() -> dict:
-        from spotgrasp.bench import write_report
         from spotgrasp.bench_grasp import (
             MAP_XS,
             MAP_YS,

@@ -28,6 +28,7 @@ from torchvision.models.detection.ssdlite import SSDLiteHead, _extra_block, _nor
 from torchvision.ops import batched_nms
 
 from spotgrasp.config import ConfigError
+from spotgrasp.files import write_text, write_whole
 from spotgrasp.perception.data import CLASSES, PROFILES, DatasetCamera, profile_of
 from spotgrasp.perception.types import Detection
 from spotgrasp.sim.cameras import CameraFrame
@@ -179,19 +180,13 @@ def build_model(spec: ModelSpec, *, score_thresh: float = EVAL_SCORE) -> SSD:
 def save_weights(model: nn.Module, spec: ModelSpec, path: Path) -> Path:
     """Write the state dict and its JSON sidecar (`<path>.json`), each to a partial file renamed
     into place, so an interrupted write leaves the previous weights whole."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    partial = path.with_suffix(".partial.pt")
-    torch.save(model.state_dict(), partial)
-    partial.replace(path)
+    write_whole(path, lambda partial: torch.save(model.state_dict(), partial))
     return write_sidecar(spec, path)
 
 
 def write_sidecar(spec: ModelSpec, weights: Path) -> Path:
     """The weights' JSON sidecar (`<weights>.json`), via a partial file renamed into place."""
-    sidecar, partial = weights.with_suffix(".json"), weights.with_suffix(".partial.json")
-    partial.write_text(json.dumps(spec.to_json(), indent=2) + "\n")
-    partial.replace(sidecar)
-    return sidecar
+    return write_text(weights.with_suffix(".json"), json.dumps(spec.to_json(), indent=2) + "\n")
 
 
 def resolve_weights(model: str | Path) -> Path:

@@ -16,6 +16,7 @@ import numpy as np
 import torch
 from torch.utils.data import DataLoader
 
+from spotgrasp.files import save_figure, write_report
 from spotgrasp.perception.data import (
     CLASSES,
     PROFILES,
@@ -231,10 +232,7 @@ def detection_table(results: list[dict]) -> str:
 
 def write_detection_report(results: list[dict], out: Path) -> list[Path]:
     """bench/results/detection.{json,md} and a recall-vs-distance plot (detection.png)."""
-    out.mkdir(parents=True, exist_ok=True)
     report = {"machine": {**machine_info(), "torch": torch.__version__}, "results": results}
-    paths = [out / "detection.json", out / "detection.md", out / "detection.png"]
-    paths[0].write_text(json.dumps(report, indent=2) + "\n")
     info = report["machine"]
     header = (
         f"# Detection benchmark\n\nMachine: {info['cpus']} CPUs ({info['processor']}), load "
@@ -245,7 +243,7 @@ def write_detection_report(results: list[dict], out: Path) -> list[Path]:
         f"bear (IoU < {BEAR_IOU}); on distractors: of those, on a labelled catalogue object "
         f"(IoU >= {DISTRACTOR_IOU}).\n\n"
     )
-    paths[1].write_text(header + detection_table(results) + "\n")
+    paths = write_report(report, header + detection_table(results) + "\n", out, "detection")
     figure, axis = plt.subplots(figsize=(6, 3.5))
     for r in results:
         rows = r["recall_by_distance"]
@@ -255,7 +253,7 @@ def write_detection_report(results: list[dict], out: Path) -> list[Path]:
     axis.set(xlabel="distance from camera (m)", ylabel="teddy_bear recall", ylim=(0, 1.02))
     axis.legend()
     figure.tight_layout()
-    figure.savefig(paths[2], dpi=100)
+    paths.append(save_figure(figure, out / "detection.png", dpi=100))
     plt.close(figure)
     return paths
 

@@ -23,6 +23,7 @@ from torch.optim.swa_utils import AveragedModel
 from torch.utils.data import DataLoader
 
 from spotgrasp.config import ConfigError
+from spotgrasp.files import save_figure
 from spotgrasp.perception.data import (
     PROFILES,
     TARGET_CLASS,
@@ -273,5 +274,5 @@ def _save(model, spec: ModelSpec, config: TrainConfig, history: list[dict]) -> N
     ax_map.set(xlabel="epoch", ylabel="val AP@0.5", ylim=(0, 1))
     ax_map.legend()
     figure.tight_layout()
-    figure.savefig(config.out.with_suffix(".png"), dpi=100)
+    save_figure(figure, config.out.with_suffix(".png"), dpi=100)
     plt.close(figure)
