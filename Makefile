@@ -53,4 +53,5 @@ weights: install
 	nice -n 19 $(BIN)/spotgrasp train-detector --dataset datasets/spot_384 --camera spot --out runs/candidates/spot_384.pt --epochs 30 --threads 1 --resume --force
 	nice -n 19 $(BIN)/spotgrasp train-detector --dataset datasets/spot_384 --camera spot --out runs/candidates/spot_384.pt --epochs 60 --threads 1 --resume --force
 	nice -n 19 $(BIN)/spotgrasp train-detector --dataset datasets/spot --camera spot --init runs/candidates/spot_384.pt --out weights/spot.pt --epochs 6 --lr 0.001 --threads 2 --force
+	nice -n 19 $(BIN)/spotgrasp train-detector --dataset datasets/spot --camera spot --out weights/spot.pt --epochs 12 --lr 0.001 --threads 2 --resume --force
 	nice -n 19 $(BIN)/spotgrasp bench detection --wrist datasets/wrist_test --spot datasets/spot_test --out bench/results
