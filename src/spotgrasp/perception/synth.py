@@ -23,6 +23,7 @@ import pybullet_data
 from scipy.spatial.transform import Rotation
 
 from spotgrasp.config import LightConfig, parse_scene
+from spotgrasp.files import write_text
 from spotgrasp.geometry import SE2
 from spotgrasp.perception.data import (
     CLASSES,
@@ -164,7 +165,7 @@ def finish_dataset(
         "renderer": renderer,
         "wall_time_s": round(wall_time, 1),
     }
-    (out / "dataset.json").write_text(json.dumps(summary, indent=2) + "\n")
+    write_text(out / "dataset.json", json.dumps(summary, indent=2) + "\n")  # marks it complete
     return summary
 
 
