@@ -55,7 +55,6 @@ def bench_dynamic_command(
 
         def save(report: dict) -> dict:
             report = {**report, **measured_on, "saved": machine_info()["date"]}
-            out.mkdir(parents=True, exist_ok=True)
             plot_dynamic(report, out / "dynamic_grasp.png")
             files = write_report(report, dynamic_table(report), out, "dynamic_grasp")
             return {**report, "files": [str(f) for f in [*files, out / "dynamic_grasp.png"]]}
@@ -253,7 +252,6 @@ def bench_grasp_map(
             progress=lambda m: logging.info("bench: %s", m),
         )
         report = {**report, **machine_info(), "perceiver": TRAINED}
-        out.mkdir(parents=True, exist_ok=True)
         plot_map(report, out / "stationary_grasp_map.png")
         files = write_report(report, stationary_map_table(report), out, "stationary_grasp_map")
         return {**report, "files": [str(f) for f in files]}
