@@ -194,3 +194,17 @@ def test_bench_rejects_an_unknown_strategy():
     result = spotgrasp("bench", "--scenes", "1", "--strategies", "sequential,teleport")
     assert result.returncode == 2
     assert "--strategies" in result.stderr and "Traceback" not in result.stderr
+
+
+def test_a_bench_scene_is_written_as_a_file_that_loads_as_the_same_scene(tmp_path):
+    from spotgrasp.bench_dynamic import random_scene
+    from spotgrasp.config import load_scene
+
+    path = tmp_path / "trial.yaml"
+    result = spotgrasp("bench", "scene", "102", "--out", str(path))
+    assert result.returncode == 0, result.stderr
+    assert f"--scene {path}" in result.stdout
+    assert load_scene(path) == random_scene(0, 102)
+    again = spotgrasp("bench", "scene", "7", "--out", str(path))
+    assert again.returncode == 2 and "exists" in again.stderr
+    assert load_scene(path) == random_scene(0, 102)

@@ -320,6 +320,11 @@ def parse_scene(data: Mapping[str, Any], source: str = "<scene>") -> SceneConfig
         raise ConfigError.from_validation(error, source) from None
 
 
+def scene_yaml(scene: SceneConfig) -> str:
+    """The scene as YAML text that `load_scene` reads back as the same scene."""
+    return yaml.safe_dump(scene.model_dump(mode="json", by_alias=True), sort_keys=False)
+
+
 def load_scene(path: str | Path) -> SceneConfig:
     """Read and validate a scene YAML file; every failure is a one-line `ConfigError`."""
     source = str(path)

@@ -17,7 +17,7 @@ from spotgrasp.cli.common import (
     run_command,
 )
 from spotgrasp.cli.run_commands import perceiver
-from spotgrasp.files import write_report
+from spotgrasp.files import write_report, write_text
 
 app = typer.Typer(invoke_without_command=True)
 
@@ -74,6 +74,41 @@ def bench_dynamic_command(
         from spotgrasp.bench_dynamic import dynamic_table
 
         return dynamic_table(report) + "\nwritten: " + ", ".join(report["files"])
+
+    run_command(command, json_output, render)
+
+
+@app.command("scene")
+def bench_scene(
+    index: Annotated[
+        int, typer.Argument(min=0, help="The trial's scene number (`scene` in dynamic_grasp.json).")
+    ],
+    seed: Annotated[int, typer.Option("--seed", min=0, help="Seed of the scene set.")] = 0,
+    out: Annotated[
+        Path | None,
+        typer.Option("--out", dir_okay=False, help="Scene file to write [bench_SEED_INDEX.yaml]."),
+    ] = None,
+    json_output: JsonOption = False,
+) -> None:
+    """Write one scene of the dynamic benchmark as a scene file, to replay its trial with
+    `spotgrasp grasp-dynamic --scene FILE --strategy S --record FILE.rrd`."""
+
+    def command() -> dict:
+        from spotgrasp.bench_dynamic import random_scene
+        from spotgrasp.config import scene_yaml
+
+        scene = random_scene(seed, index)
+        path = out or Path(f"{scene.name}.yaml")
+        if path.exists():
+            raise UsageError(f"--out: {path} exists; choose a new file name")
+        write_text(path, scene_yaml(scene))
+        return {"scene": scene.name, "file": str(path)}
+
+    def render(result: dict) -> str:
+        return (
+            f"wrote {result['file']}; replay a trial with: spotgrasp grasp-dynamic "
+            f"--scene {result['file']} --strategy continuous --record {result['scene']}.rrd"
+        )
 
     run_command(command, json_output, render)
 
