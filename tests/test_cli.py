@@ -117,8 +117,15 @@ def test_bad_options_exit_2(command, args, message):
         (["--init", "no/such/weights.pt"], "no detector weights"),
         (["--calibrate", "--resume"], "takes no --init or --resume"),
         (["--calibrate"], "no detector weights"),
+        (["--dataset", "no/such/dataset"], "no/such/dataset is not a VOC dataset"),
     ],
-    ids=["init-and-resume", "missing-init", "calibrate-and-resume", "calibrate-nothing"],
+    ids=[
+        "init-and-resume",
+        "missing-init",
+        "calibrate-and-resume",
+        "calibrate-nothing",
+        "second-dataset-missing",
+    ],
 )
 def test_bad_training_options_exit_2(tmp_path, args, message):
     dataset = REPO / "datasets" / "sample_spot"

@@ -7,12 +7,14 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pytest
+import torch
 
 from spotgrasp.config import ConfigError
 from spotgrasp.perception.data import (
     CLASSES,
     PROFILES,
     SPLITS,
+    TARGET_CLASS,
     VocAnnotation,
     VocDetection,
     VocObject,
@@ -73,6 +75,27 @@ def test_same_seed_same_dataset(tmp_path: Path) -> None:
         generate_dataset(tmp_path / name, "spot", 2, seed=9)
     for xml in (tmp_path / "a" / "Annotations").glob("*.xml"):
         assert xml.read_text() == (tmp_path / "b" / "Annotations" / xml.name).read_text()
+
+
+def test_splits_of_several_datasets_join(wrist_dataset: Path) -> None:
+    sample = Path(__file__).resolve().parents[1] / "datasets" / "sample_wrist"
+    first, second = VocDetection(wrist_dataset, "train"), VocDetection(sample, "train")
+    both = VocDetection((wrist_dataset, sample), "train")
+    assert len(both) == len(first) + len(second)
+    image, target = both[len(first)]
+    assert torch.equal(image, second[0][0])
+    assert torch.equal(target["boxes"], second[0][1]["boxes"])
+
+
+def test_cluttered_scenes_hold_more_catalogue_objects(tmp_path: Path) -> None:
+    per_image = {}
+    for mix in ("standard", "cluttered"):
+        summary = generate_dataset(tmp_path / mix, "spot", 8, seed=5, mix=mix)
+        assert summary["mix"] == mix
+        distractors = sum(n for name, n in summary["instances"].items() if name != TARGET_CLASS)
+        per_image[mix] = distractors / summary["images"]
+    assert per_image["cluttered"] >= 2.0, per_image
+    assert per_image["cluttered"] > per_image["standard"], per_image
 
 
 def test_spot_images_are_grayscale_portrait(tmp_path: Path) -> None:

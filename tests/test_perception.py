@@ -159,7 +159,7 @@ def test_two_training_steps_lower_the_loss(camera: str) -> None:
 def test_train_writes_weights_that_load_and_resume(tmp_path: Path) -> None:
     out = tmp_path / "wrist.pt"
     config = TrainConfig(
-        SAMPLES / "sample_wrist",
+        (SAMPLES / "sample_wrist",),
         "wrist",
         out,
         epochs=1,
@@ -189,7 +189,7 @@ def test_calibration_moves_only_the_operating_point(tmp_path: Path) -> None:
     out = tmp_path / "wrist.pt"
     save_weights(wrist, dataclasses.replace(spec, score_threshold=0.99), out)  # off SCORE_GRID
     before = out.read_bytes()
-    config = TrainConfig(SAMPLES / "sample_wrist", "wrist", out, calibrate=True, batch_size=4)
+    config = TrainConfig((SAMPLES / "sample_wrist",), "wrist", out, calibrate=True, batch_size=4)
     summary = train_detector(config)
     point = summary["val"]["operating_point"]
     calibrated = Detector.load(out)
@@ -206,7 +206,7 @@ def test_a_detector_is_built_for_the_images_it_learns_from(tmp_path: Path) -> No
     generate_dataset(dataset, "spot", 4, seed=6, fractions=(0.5, 0.5, 0.0), size=(96, 128))
     out = tmp_path / "small.pt"
     config = TrainConfig(
-        dataset, "spot", out, epochs=1, batch_size=2, max_steps=1, checkpoint_dir=tmp_path
+        (dataset,), "spot", out, epochs=1, batch_size=2, max_steps=1, checkpoint_dir=tmp_path
     )
     train_detector(config)
     assert json.loads(out.with_suffix(".json").read_text())["input_size"] == [96, 128]
@@ -217,7 +217,7 @@ def test_fine_tuning_starts_from_the_given_weights(tmp_path: Path) -> None:
     """From the shipped wrist weights, one step at a tiny learning rate already finds the sample's
     bears (from scratch one step finds none); weights of another camera's network are refused."""
     config = TrainConfig(
-        SAMPLES / "sample_wrist",
+        (SAMPLES / "sample_wrist",),
         "wrist",
         tmp_path / "tuned.pt",
         epochs=1,

@@ -139,7 +139,13 @@ def detect(
 
 @app.command("train-detector")
 def train_detector(
-    dataset: Annotated[Path, typer.Option("--dataset", help="VOC dataset folder.")],
+    dataset: Annotated[
+        list[Path],
+        typer.Option(
+            "--dataset",
+            help="VOC dataset folder; give it again to learn from several (splits joined).",
+        ),
+    ],
     camera: DatasetCameraOption = "wrist",
     out: Annotated[
         Path | None, typer.Option("--out", dir_okay=False, help="Weights file (weights/CAMERA.pt).")
@@ -190,8 +196,9 @@ def train_detector(
         kind = _dataset_camera(camera)
         if preset not in PRESETS:
             raise UsageError(f"--preset: expected one of {', '.join(PRESETS)}, got '{preset}'")
-        if not (dataset / "ImageSets" / "Main").is_dir():
-            raise UsageError(f"--dataset: {dataset} is not a VOC dataset (no ImageSets/Main)")
+        for folder in dataset:
+            if not (folder / "ImageSets" / "Main").is_dir():
+                raise UsageError(f"--dataset: {folder} is not a VOC dataset (no ImageSets/Main)")
         from spotgrasp.perception.detector import WEIGHTS_DIR, resolve_weights
         from spotgrasp.perception.train import TrainConfig, train_detector
 
@@ -205,7 +212,7 @@ def train_detector(
         if weights.exists() and not (force or resume or eval_only or calibrate):
             raise UsageError(f"--out: {weights} exists; pass --force to replace it")
         config = TrainConfig(
-            dataset=dataset,
+            datasets=tuple(dataset),
             camera=kind,
             out=weights,
             epochs=epochs,
@@ -264,6 +271,14 @@ def dataset_generate(
             help="Stored (upright) image size; default: the camera's detector input size.",
         ),
     ] = None,
+    mix: Annotated[
+        str,
+        typer.Option(
+            "--mix",
+            help="What scenes hold: standard; cluttered (3-8 catalogue objects, nearly all in "
+            "view, fewer bears: hard negatives); or far (every bear 3.5-6 m away).",
+        ),
+    ] = "standard",
     json_output: JsonOption = False,
 ) -> None:
     """Render labelled images (PASCAL VOC) with domain randomisation, deterministic from --seed."""
@@ -273,8 +288,10 @@ def dataset_generate(
         image_size = None if size is None else _image_size(size)
         if out.exists() and any(out.iterdir()):
             raise UsageError(f"--out: {out} is not empty; choose a new folder")
-        from spotgrasp.perception.synth import FRACTIONS, generate_dataset
+        from spotgrasp.perception.synth import FRACTIONS, MIXES, generate_dataset
 
+        if mix not in MIXES:
+            raise UsageError(f"--mix: expected one of {', '.join(MIXES)}, got '{mix}'")
         fractions = (0.0, 0.0, 1.0) if test_only else FRACTIONS
         with progress_bar(f"render {kind}") as advance:
             return generate_dataset(
@@ -284,6 +301,7 @@ def dataset_generate(
                 seed=seed,
                 fractions=fractions,
                 size=image_size,
+                mix=mix,
                 progress=advance,
             )
 

@@ -9,7 +9,9 @@ distance from the camera (`<distance>`, m), for recall-vs-distance benchmarks.
 
 from __future__ import annotations
 
+import json
 import xml.etree.ElementTree as ET
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
@@ -159,7 +161,8 @@ def write_splits(root: Path, splits: dict[str, list[str]]) -> None:
 
 
 class VocDetection(torch.utils.data.Dataset):
-    """A VOC split as torchvision detection samples: (image tensor, target dict).
+    """A VOC split as torchvision detection samples: (image tensor, target dict); of one dataset
+    or of several, one after the other (a standard one and one of hard negatives, say).
 
     Targets carry `boxes` (tv_tensors.BoundingBoxes, XYXY), `labels` (1-based indices into
     `classes`), `difficult` and `distance` (NaN when unknown). Unknown class names are skipped.
@@ -167,34 +170,35 @@ class VocDetection(torch.utils.data.Dataset):
 
     def __init__(
         self,
-        root: Path,
+        roots: Path | Sequence[Path],
         split: str,
         *,
         classes: tuple[str, ...] = CLASSES,
         grayscale: bool = False,
         transforms=None,
     ):
-        self.root = Path(root)
-        self.ids = read_split(self.root, split)
+        self.roots = (Path(roots),) if isinstance(roots, str | Path) else tuple(map(Path, roots))
         self.classes = classes
         self.grayscale = grayscale
         self.transforms = transforms
-        self.annotations = [
-            read_annotation(self.root / "Annotations" / f"{i}.xml") for i in self.ids
+        self.samples = [
+            (root, read_annotation(root / "Annotations" / f"{i}.xml"))
+            for root in self.roots
+            for i in read_split(root, split)
         ]
 
     def __len__(self) -> int:
-        return len(self.ids)
+        return len(self.samples)
 
     @property
     def image_size(self) -> tuple[int, int] | None:
         """(width, height) shared by every image of the split; None if they differ."""
-        sizes = {(a.width, a.height) for a in self.annotations}
+        sizes = {(a.width, a.height) for _, a in self.samples}
         return sizes.pop() if len(sizes) == 1 else None
 
     def __getitem__(self, index: int):
-        ann = self.annotations[index]
-        path = self.root / "JPEGImages" / f"{ann.image_id}.jpg"
+        root, ann = self.samples[index]
+        path = root / "JPEGImages" / f"{ann.image_id}.jpg"
         array = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE if self.grayscale else cv2.IMREAD_COLOR)
         if array is None:
             raise ConfigError(f"{path}: not a readable image")
@@ -220,6 +224,12 @@ class VocDetection(torch.utils.data.Dataset):
         if self.transforms is not None:
             image, target = self.transforms(image, target)
         return image, target
+
+
+def dataset_info(root: Path) -> dict | None:
+    """What a dataset's dataset.json says of how it was made (None: not written by us)."""
+    path = Path(root) / "dataset.json"
+    return json.loads(path.read_text()) if path.is_file() else None
 
 
 def collate(batch: list) -> tuple[list, list]:

@@ -4,7 +4,6 @@ of the whole `Detector` (resize, upright turn, model, box mapping) on raw-size c
 
 from __future__ import annotations
 
-import json
 import statistics
 import time
 from collections.abc import Callable
@@ -24,6 +23,7 @@ from spotgrasp.perception.data import (
     DatasetCamera,
     VocDetection,
     collate,
+    dataset_info,
 )
 from spotgrasp.perception.detector import EVAL_SCORE, Detector, resolve_weights
 from spotgrasp.perception.engine import predict, voc_metrics
@@ -96,7 +96,7 @@ def benchmark_detector(
         "camera": camera,
         "weights": str(resolve_weights(model)),
         "dataset": str(dataset),
-        "dataset_info": _read_json(Path(dataset) / "dataset.json"),
+        "dataset_info": dataset_info(dataset),
         "split": split,
         "images": images,
         "score_threshold": score_threshold,
@@ -188,10 +188,6 @@ def _latency(detector: Detector, data: VocDetection, camera: str) -> dict:
         "fps": round(1.0 / median, 1),
         "torch_threads": torch.get_num_threads(),
     }
-
-
-def _read_json(path: Path) -> dict | None:
-    return json.loads(path.read_text()) if path.is_file() else None
 
 
 def detection_table(results: list[dict]) -> str:

@@ -45,11 +45,10 @@ from spotgrasp.sim.world import World
 log = logging.getLogger(__name__)
 
 VIEWS_PER_SCENE = 4  # views per World: building one costs ~3 renders
-P_BEAR = 0.85  # share of scenes with a bear; the rest teach what is not a bear
-MAX_DISTRACTORS, MAX_CLUTTER = 5, 6
+MAX_CLUTTER = 6
 SCALE_JITTER = 0.2  # object scale 1 +- 20 % (issue 3)
 CLUTTER_SCALE = (0.5, 2.5)  # random_urdfs are 0.10-0.16 m at scale 1 (measured): 5-40 cm
-P_IN_VIEW = {"bear": 0.95, "distractor": 0.75, "clutter": 0.7}
+P_BEAR_IN_VIEW, P_CLUTTER_IN_VIEW = 0.95, 0.7
 P_TIPPED = 0.15  # objects lying on a side rather than upright
 P_OCCLUDER = 0.3  # a distractor placed between the camera and the bear
 MIN_SPACING = 0.25  # m between object centres
@@ -73,6 +72,25 @@ DATA_TEXTURES = ("checker_blue.png", "checker_grid.jpg", "tex256.png", "uvmap.pn
 FRACTIONS = (0.9, 0.1, 0.0)  # train, val, test: held-out test sets come from other seeds
 
 
+@dataclass(frozen=True)
+class SceneMix:
+    """What the scenes of a dataset hold."""
+
+    p_bear: float  # share of scenes with a bear; the rest teach what is not a bear
+    distractors: tuple[int, int]  # catalogue objects per scene, both ends included
+    p_distractor_in_view: float
+    bear_distance: tuple[float, float] | None = None  # m from the camera; None: the profile's
+
+
+MIXES: dict[str, SceneMix] = {
+    "standard": SceneMix(0.85, (0, 5), 0.75),
+    # hard negatives: boxes, mugs and the rest of the catalogue, many and in view, near and far
+    "cluttered": SceneMix(0.7, (3, 8), 0.95),
+    # the wrist model's far range, where a bear is 20-40 px wide
+    "far": SceneMix(0.85, (0, 5), 0.75, bear_distance=(3.5, 6.0)),
+}
+
+
 @dataclass
 class _Thing:
     body: int
@@ -88,9 +106,11 @@ def generate_dataset(
     seed: int = 0,
     fractions: tuple[float, float, float] = FRACTIONS,
     size: tuple[int, int] | None = None,
+    mix: str = "standard",
     progress: Callable[[int, int], None] | None = None,
 ) -> dict:
-    """Render `images` labelled images into a VOC folder; returns a JSON-able summary.
+    """Render `images` labelled images of `mix` scenes into a VOC folder; returns a JSON-able
+    summary.
 
     `size` (width, height) overrides the camera profile's input size, to reproduce a model
     trained before its profile changed."""
@@ -107,7 +127,7 @@ def generate_dataset(
             rng = np.random.default_rng([seed, scene_index])
             views = min(VIEWS_PER_SCENE, images - len(ids))
             for image_id, used in _render_scene(
-                out, profile, rng, textures, seed, scene_index, views
+                out, profile, MIXES[mix], rng, textures, seed, scene_index, views
             ):
                 ids.append(image_id)
                 renderer = used
@@ -121,6 +141,7 @@ def generate_dataset(
         seed=seed,
         fractions=fractions,
         size=profile.input_size,
+        mix=mix,
         wall_time=time.perf_counter() - start,
         renderer=renderer,
     )
@@ -134,6 +155,7 @@ def finish_dataset(
     seed: int,
     fractions: tuple[float, float, float],
     size: tuple[int, int],
+    mix: str,
     wall_time: float,
     renderer: str,
 ) -> dict:
@@ -160,6 +182,7 @@ def finish_dataset(
         "images": len(ids),
         "seed": seed,
         "input_size": list(size),
+        "mix": mix,
         "splits": {k: len(v) for k, v in splits.items()},
         "instances": counts,
         "renderer": renderer,
@@ -169,12 +192,13 @@ def finish_dataset(
     return summary
 
 
-def _render_scene(out, profile, rng, textures, seed, scene_index, views):
+def _render_scene(out, profile, mix, rng, textures, seed, scene_index, views):
     """Build one randomised World; yield (image id, renderer) for each view written."""
     objects = []
-    if rng.random() < P_BEAR:
+    if rng.random() < mix.p_bear:
         objects.append(("bear", TARGET_CLASS))
-    for i in range(rng.integers(0 if objects else 1, MAX_DISTRACTORS + 1)):
+    low, high = mix.distractors
+    for i in range(rng.integers(max(low, 0 if objects else 1), high + 1)):
         objects.append((f"d{i}", str(rng.choice(CLASSES[1:]))))
     scene = parse_scene(
         {
@@ -206,7 +230,7 @@ def _render_scene(out, profile, rng, textures, seed, scene_index, views):
         for view in range(views):
             sim_camera: CameraName = profile.cameras[int(rng.integers(len(profile.cameras)))]
             _pose_robot(world, sim_camera, rng)
-            _place_things(world, sim_camera, things, rng, profile.distance)
+            _place_things(world, sim_camera, things, rng, profile.distance, mix)
             light = LightConfig(
                 direction=(*rng.uniform(-1.0, 1.0, 2), float(rng.uniform(0.2, 1.0))),
                 ambient=float(rng.uniform(0.3, 0.8)),
@@ -239,7 +263,7 @@ def _pose_robot(world: World, camera: CameraName, rng: np.random.Generator) -> N
     world.robot.reset_pose(base, LOOK_POSE)
 
 
-def _place_things(world, camera, things, rng, distance) -> None:
+def _place_things(world, camera, things, rng, distance, mix) -> None:
     """Put each object at a random distance in (or near) the camera's view; maybe an occluder."""
     pose = randomise.camera_pose(world, camera)
     lens = CAMERAS[camera].image
@@ -247,15 +271,21 @@ def _place_things(world, camera, things, rng, distance) -> None:
     heading = np.arctan2(axis[1], axis[0])
     placed: list[np.ndarray] = []
     bear_xy = None
+    p_in_view = {
+        "bear": P_BEAR_IN_VIEW,
+        "distractor": mix.p_distractor_in_view,
+        "clutter": P_CLUTTER_IN_VIEW,
+    }
     for thing in things:
         xy = None
-        in_view = rng.random() < P_IN_VIEW[thing.kind]
+        in_view = rng.random() < p_in_view[thing.kind]
         if thing.kind == "distractor" and bear_xy is not None and rng.random() < P_OCCLUDER:
             along = rng.uniform(0.5, 0.9)
             xy = pose.position[:2] + along * (bear_xy - pose.position[:2])
             xy = xy + rng.uniform(-0.15, 0.15, 2)
+        span = mix.bear_distance if thing.kind == "bear" and mix.bear_distance else distance
         for _ in range(PLACEMENT_TRIES if xy is None else 0):
-            d = rng.uniform(*distance) if in_view else rng.uniform(0.5, 8.0)
+            d = rng.uniform(*span) if in_view else rng.uniform(0.5, 8.0)
             height = pose.position[2] - OBJECT_HEIGHT
             if d <= abs(height):
                 continue

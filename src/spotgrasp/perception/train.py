@@ -1,10 +1,10 @@
-"""`train-detector`: train one detector from scratch (or fine-tune trained weights, `init`) on a
-VOC dataset, with warm-up and a cosine schedule, a full checkpoint every epoch (`resume`),
-per-epoch VOC mAP on the val split, and the best weights so far (by teddy_bear AP@0.5 on val: the
-bear is what the robot looks for) always on disk with their sidecar and training curve. What is
-evaluated and shipped is an exponential moving average of the weights: from scratch, the raw
-weights' val AP swings by +-0.2 from one epoch to the next (measured on the first shipped
-models), the average's much less."""
+"""`train-detector`: train one detector from scratch (or fine-tune trained weights, `init`) on
+VOC datasets (their splits joined), with warm-up and a cosine schedule, a full checkpoint every
+epoch (`resume`), per-epoch VOC mAP on the val split, and the best weights so far (by teddy_bear
+AP@0.5 on val: the bear is what the robot looks for) always on disk with their sidecar and
+training curve. What is evaluated and shipped is an exponential moving average of the weights:
+from scratch, the raw weights' val AP swings by +-0.2 from one epoch to the next (measured on the
+first shipped models), the average's much less."""
 
 from __future__ import annotations
 
@@ -30,6 +30,7 @@ from spotgrasp.perception.data import (
     DatasetCamera,
     VocDetection,
     collate,
+    dataset_info,
 )
 from spotgrasp.perception.detector import (
     ModelSpec,
@@ -57,7 +58,7 @@ EMA_RAMP = 10  # early steps weigh more: decay = min(EMA_DECAY, (1 + n) / (EMA_R
 
 @dataclass(frozen=True)
 class TrainConfig:
-    dataset: Path
+    datasets: tuple[Path, ...]  # train and val are the union of their splits
     camera: DatasetCamera
     out: Path  # weights file (.pt); the JSON sidecar and the curve PNG go beside it
     epochs: int = 10
@@ -93,7 +94,7 @@ def train_detector(
     torch.manual_seed(config.seed)
     profile = PROFILES[config.camera]
     val = VocDetection(
-        config.dataset, "val", grayscale=profile.grayscale, transforms=eval_transforms()
+        config.datasets, "val", grayscale=profile.grayscale, transforms=eval_transforms()
     )
     val_loader = DataLoader(val, batch_size=config.batch_size, collate_fn=collate)
     if config.eval_only or config.calibrate:
@@ -103,7 +104,7 @@ def train_detector(
             summary["sidecar"] = str(_calibrate(spec, config, summary["val"]))
         return summary
     train = VocDetection(
-        config.dataset,
+        config.datasets,
         "train",
         grayscale=profile.grayscale,
         transforms=train_transforms(
@@ -111,7 +112,7 @@ def train_detector(
         ),
     )
     if len(train) < config.batch_size:
-        raise ConfigError(f"{config.dataset}: {len(train)} training images < batch size")
+        raise ConfigError(f"{_names(config)}: {len(train)} training images < batch size")
     loader = DataLoader(
         train,
         batch_size=config.batch_size,
@@ -215,14 +216,18 @@ def _calibrate(spec: ModelSpec, config: TrainConfig, val: dict) -> Path:
     say), keeping their training record and noting where the new point came from."""
     operating = val["operating_point"]
     if operating is None:
-        raise ConfigError(f"{config.dataset}: no {TARGET_CLASS} in the val split to calibrate on")
+        raise ConfigError(f"{_names(config)}: no {TARGET_CLASS} in the val split to calibrate on")
     calibration = {
-        "dataset": str(config.dataset),
+        "datasets": [str(d) for d in config.datasets],
         "operating_point": operating,
         "commit": git_commit(),
     }
     extra = {**spec.extra, "calibration": calibration}
     return write_sidecar(replace(spec, score_threshold=operating["score"], extra=extra), config.out)
+
+
+def _names(config: TrainConfig) -> str:
+    return " + ".join(map(str, config.datasets))
 
 
 def _score(record: dict) -> float:
@@ -245,12 +250,11 @@ def _lr_share(step: int, warmup: int, total: int) -> float:
 
 def _save(model, spec: ModelSpec, config: TrainConfig, history: list[dict]) -> None:
     """Weights, sidecar (classes, input size, data, seed, metrics, commit) and the curve PNG."""
-    dataset_info = config.dataset / "dataset.json"
     best = max(history, key=_score)
     extra = {
-        "dataset": str(config.dataset),
-        "dataset_info": json.loads(dataset_info.read_text()) if dataset_info.is_file() else None,
-        "train": {k: str(v) if isinstance(v, Path) else v for k, v in asdict(config).items()},
+        "datasets": [str(d) for d in config.datasets],
+        "dataset_info": [dataset_info(d) for d in config.datasets],
+        "train": json.loads(json.dumps(asdict(config), default=str)),
         "best_epoch": best["epoch"],
         "val_metrics": best["val"],
         "train_wall_time_s": round(sum(h["wall_time_s"] for h in history), 1),
