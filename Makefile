@@ -39,12 +39,14 @@ clean:
 # times and how the shipped files relate to them are in datasets/README.md. Each detector trains a
 # cosine schedule, then resumes with longer ones (warm restarts): the shipped weights' history.
 # The Spot model learnt at 288 x 384 (its input size then: datasets/spot_384), then was
-# fine-tuned at the full 480 x 640 on new scenes (datasets/spot).
+# fine-tuned at the full 480 x 640 on new scenes (datasets/spot), then on those joined with
+# cluttered ones (datasets/spot_cluttered: hard negatives).
 .PHONY: weights
 weights: install
 	test -f datasets/wrist/dataset.json || nice -n 19 $(BIN)/spotgrasp dataset generate --camera wrist --images 1500 --seed 1 --out datasets/wrist
 	test -f datasets/spot_384/dataset.json || nice -n 19 $(BIN)/spotgrasp dataset generate --camera spot --images 1500 --seed 2 --size 288x384 --out datasets/spot_384
 	test -f datasets/spot/dataset.json || nice -n 19 $(BIN)/spotgrasp dataset generate --camera spot --images 3000 --seed 3 --out datasets/spot
+	test -f datasets/spot_cluttered/dataset.json || nice -n 19 $(BIN)/spotgrasp dataset generate --camera spot --images 3000 --seed 5 --mix cluttered --out datasets/spot_cluttered
 	test -f datasets/wrist_test/dataset.json || nice -n 19 $(BIN)/spotgrasp dataset generate --camera wrist --images 400 --seed 1001 --test-only --out datasets/wrist_test
 	test -f datasets/spot_test/dataset.json || nice -n 19 $(BIN)/spotgrasp dataset generate --camera spot --images 400 --seed 1002 --test-only --out datasets/spot_test
 	nice -n 19 $(BIN)/spotgrasp train-detector --dataset datasets/wrist --camera wrist --out weights/wrist.pt --epochs 14 --threads 1 --force
@@ -52,6 +54,7 @@ weights: install
 	nice -n 19 $(BIN)/spotgrasp train-detector --dataset datasets/spot_384 --camera spot --out runs/candidates/spot_384.pt --epochs 18 --threads 1 --force
 	nice -n 19 $(BIN)/spotgrasp train-detector --dataset datasets/spot_384 --camera spot --out runs/candidates/spot_384.pt --epochs 30 --threads 1 --resume --force
 	nice -n 19 $(BIN)/spotgrasp train-detector --dataset datasets/spot_384 --camera spot --out runs/candidates/spot_384.pt --epochs 60 --threads 1 --resume --force
-	nice -n 19 $(BIN)/spotgrasp train-detector --dataset datasets/spot --camera spot --init runs/candidates/spot_384.pt --out weights/spot.pt --epochs 6 --lr 0.001 --threads 2 --force
-	nice -n 19 $(BIN)/spotgrasp train-detector --dataset datasets/spot --camera spot --out weights/spot.pt --epochs 12 --lr 0.001 --threads 2 --resume --force
+	nice -n 19 $(BIN)/spotgrasp train-detector --dataset datasets/spot --camera spot --init runs/candidates/spot_384.pt --out runs/candidates/spot_640.pt --epochs 6 --lr 0.001 --threads 2 --force
+	nice -n 19 $(BIN)/spotgrasp train-detector --dataset datasets/spot --camera spot --out runs/candidates/spot_640.pt --epochs 12 --lr 0.001 --threads 2 --resume --force
+	nice -n 19 $(BIN)/spotgrasp train-detector --dataset datasets/spot --dataset datasets/spot_cluttered --camera spot --init runs/candidates/spot_640.pt --out weights/spot.pt --epochs 5 --lr 0.001 --threads 2 --force
 	nice -n 19 $(BIN)/spotgrasp bench detection --wrist datasets/wrist_test --spot datasets/spot_test --out bench/results
