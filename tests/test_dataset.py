@@ -98,6 +98,17 @@ def test_cluttered_scenes_hold_more_catalogue_objects(tmp_path: Path) -> None:
     assert per_image["cluttered"] > per_image["standard"], per_image
 
 
+def test_far_scenes_hold_far_bears_only(tmp_path: Path) -> None:
+    generate_dataset(tmp_path, "wrist", 8, seed=5, mix="far")
+    bears = [
+        obj.distance
+        for xml in (tmp_path / "Annotations").glob("*.xml")
+        for obj in read_annotation(xml).objects
+        if obj.name == TARGET_CLASS
+    ]
+    assert bears and min(bears) >= 3.3, bears
+
+
 def test_spot_images_are_grayscale_portrait(tmp_path: Path) -> None:
     generate_dataset(tmp_path, "spot", 2, seed=4)
     width, height = PROFILES["spot"].input_size

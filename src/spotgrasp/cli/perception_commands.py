@@ -143,6 +143,7 @@ def train_detector(
         list[Path],
         typer.Option(
             "--dataset",
+            metavar="DIR",
             help="VOC dataset folder; give it again to learn from several (splits joined).",
         ),
     ],
@@ -187,7 +188,7 @@ def train_detector(
     ] = False,
     json_output: JsonOption = False,
 ) -> None:
-    """Train an SSD-MobileNetV3 detector on a VOC dataset, from scratch or from --init (best
+    """Train an SSD-MobileNetV3 detector on VOC datasets, from scratch or from --init (best
     weights kept)."""
 
     def command() -> dict:
