@@ -277,7 +277,8 @@ def dataset_generate(
         typer.Option(
             "--mix",
             help="What scenes hold: standard; cluttered (3-8 catalogue objects, nearly all in "
-            "view, fewer bears: hard negatives); or far (every bear 3.5-6 m away).",
+            "view, fewer bears: hard negatives); far (every bear 3.5-6 m away); or junk (6-12 "
+            "unlabelled procedural shapes, nearly all in view, fewer bears).",
         ),
     ] = "standard",
     json_output: JsonOption = False,

@@ -45,10 +45,9 @@ from spotgrasp.sim.world import World
 log = logging.getLogger(__name__)
 
 VIEWS_PER_SCENE = 4  # views per World: building one costs ~3 renders
-MAX_CLUTTER = 6
 SCALE_JITTER = 0.2  # object scale 1 +- 20 % (issue 3)
 CLUTTER_SCALE = (0.5, 2.5)  # random_urdfs are 0.10-0.16 m at scale 1 (measured): 5-40 cm
-P_BEAR_IN_VIEW, P_CLUTTER_IN_VIEW = 0.95, 0.7
+P_BEAR_IN_VIEW = 0.95
 P_TIPPED = 0.15  # objects lying on a side rather than upright
 P_OCCLUDER = 0.3  # a distractor placed between the camera and the bear
 MIN_SPACING = 0.25  # m between object centres
@@ -80,6 +79,8 @@ class SceneMix:
     distractors: tuple[int, int]  # catalogue objects per scene, both ends included
     p_distractor_in_view: float
     bear_distance: tuple[float, float] | None = None  # m from the camera; None: the profile's
+    clutter: tuple[int, int] = (0, 6)  # unlabelled procedural shapes per scene, both ends included
+    p_clutter_in_view: float = 0.7
 
 
 MIXES: dict[str, SceneMix] = {
@@ -88,6 +89,8 @@ MIXES: dict[str, SceneMix] = {
     "cluttered": SceneMix(0.7, (3, 8), 0.95),
     # the wrist model's far range, where a bear is 20-40 px wide
     "far": SceneMix(0.85, (0, 5), 0.75, bear_distance=(3.5, 6.0)),
+    # hard negatives of another kind: the wrist model's false bears are procedural shapes
+    "junk": SceneMix(0.7, (0, 5), 0.75, clutter=(6, 12), p_clutter_in_view=0.95),
 }
 
 
@@ -217,7 +220,8 @@ def _render_scene(out, profile, mix, rng, textures, seed, scene_index, views):
             _Thing(world.objects[n], "bear" if c == TARGET_CLASS else "distractor", c)
             for n, c in objects
         ]
-        for _ in range(rng.integers(0, MAX_CLUTTER + 1)):
+        low, high = mix.clutter
+        for _ in range(rng.integers(low, high + 1)):
             body = randomise.spawn_clutter(
                 world,
                 int(rng.integers(randomise.RANDOM_URDF_COUNT)),
@@ -274,7 +278,7 @@ def _place_things(world, camera, things, rng, distance, mix) -> None:
     p_in_view = {
         "bear": P_BEAR_IN_VIEW,
         "distractor": mix.p_distractor_in_view,
-        "clutter": P_CLUTTER_IN_VIEW,
+        "clutter": mix.p_clutter_in_view,
     }
     for thing in things:
         xy = None
