@@ -177,13 +177,13 @@ class VocDetection(torch.utils.data.Dataset):
         grayscale: bool = False,
         transforms=None,
     ):
-        self.roots = (Path(roots),) if isinstance(roots, str | Path) else tuple(map(Path, roots))
+        roots = (Path(roots),) if isinstance(roots, str | Path) else tuple(map(Path, roots))
         self.classes = classes
         self.grayscale = grayscale
         self.transforms = transforms
         self.samples = [
             (root, read_annotation(root / "Annotations" / f"{i}.xml"))
-            for root in self.roots
+            for root in roots
             for i in read_split(root, split)
         ]
 
