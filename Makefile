@@ -40,17 +40,21 @@ clean:
 # cosine schedule, then resumes with longer ones (warm restarts): the shipped weights' history.
 # The Spot model learnt at 288 x 384 (its input size then: datasets/spot_384), then was
 # fine-tuned at the full 480 x 640 on new scenes (datasets/spot), then on those joined with
-# cluttered ones (datasets/spot_cluttered: hard negatives).
+# cluttered ones (datasets/spot_cluttered: hard negatives). The wrist model was fine-tuned last
+# on its scenes joined with far bears (datasets/wrist_far) and clutter (datasets/wrist_junk).
 .PHONY: weights
 weights: install
 	test -f datasets/wrist/dataset.json || nice -n 19 $(BIN)/spotgrasp dataset generate --camera wrist --images 1500 --seed 1 --out datasets/wrist
 	test -f datasets/spot_384/dataset.json || nice -n 19 $(BIN)/spotgrasp dataset generate --camera spot --images 1500 --seed 2 --size 288x384 --out datasets/spot_384
 	test -f datasets/spot/dataset.json || nice -n 19 $(BIN)/spotgrasp dataset generate --camera spot --images 3000 --seed 3 --out datasets/spot
 	test -f datasets/spot_cluttered/dataset.json || nice -n 19 $(BIN)/spotgrasp dataset generate --camera spot --images 3000 --seed 5 --mix cluttered --out datasets/spot_cluttered
-	test -f datasets/wrist_test/dataset.json || nice -n 19 $(BIN)/spotgrasp dataset generate --camera wrist --images 400 --seed 1001 --test-only --out datasets/wrist_test
-	test -f datasets/spot_test/dataset.json || nice -n 19 $(BIN)/spotgrasp dataset generate --camera spot --images 400 --seed 1002 --test-only --out datasets/spot_test
-	nice -n 19 $(BIN)/spotgrasp train-detector --dataset datasets/wrist --camera wrist --out weights/wrist.pt --epochs 14 --threads 1 --force
-	nice -n 19 $(BIN)/spotgrasp train-detector --dataset datasets/wrist --camera wrist --out weights/wrist.pt --epochs 30 --threads 1 --resume --force
+	test -f datasets/wrist_far/dataset.json || nice -n 19 $(BIN)/spotgrasp dataset generate --camera wrist --images 1500 --seed 6 --mix far --out datasets/wrist_far
+	test -f datasets/wrist_junk/dataset.json || nice -n 19 $(BIN)/spotgrasp dataset generate --camera wrist --images 1500 --seed 7 --mix junk --out datasets/wrist_junk
+	test -f datasets/wrist_test/dataset.json || nice -n 19 $(BIN)/spotgrasp dataset generate --camera wrist --images 1200 --seed 1001 --test-only --out datasets/wrist_test
+	test -f datasets/spot_test/dataset.json || nice -n 19 $(BIN)/spotgrasp dataset generate --camera spot --images 800 --seed 1002 --test-only --out datasets/spot_test
+	nice -n 19 $(BIN)/spotgrasp train-detector --dataset datasets/wrist --camera wrist --out runs/candidates/wrist_30.pt --epochs 14 --threads 1 --force
+	nice -n 19 $(BIN)/spotgrasp train-detector --dataset datasets/wrist --camera wrist --out runs/candidates/wrist_30.pt --epochs 30 --threads 1 --resume --force
+	nice -n 19 $(BIN)/spotgrasp train-detector --dataset datasets/wrist --dataset datasets/wrist_far --dataset datasets/wrist_junk --camera wrist --init runs/candidates/wrist_30.pt --out weights/wrist.pt --epochs 4 --lr 0.001 --threads 2 --force
 	nice -n 19 $(BIN)/spotgrasp train-detector --dataset datasets/spot_384 --camera spot --out runs/candidates/spot_384.pt --epochs 18 --threads 1 --force
 	nice -n 19 $(BIN)/spotgrasp train-detector --dataset datasets/spot_384 --camera spot --out runs/candidates/spot_384.pt --epochs 30 --threads 1 --resume --force
 	nice -n 19 $(BIN)/spotgrasp train-detector --dataset datasets/spot_384 --camera spot --out runs/candidates/spot_384.pt --epochs 60 --threads 1 --resume --force
