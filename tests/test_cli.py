@@ -147,6 +147,18 @@ def test_bad_dataset_size_exits_2(tmp_path, size):
     assert not out.exists()
 
 
+def test_a_val_only_dataset_puts_every_image_in_val(tmp_path):
+    out = tmp_path / "voc"
+    args = ["--out", str(out), "--camera", "spot", "--images", "2", "--size", "96x128"]
+    result = spotgrasp("dataset", "generate", *args, "--val-only", "--json")
+    assert result.returncode == 0, result.stderr
+    assert json.loads(result.stdout)["splits"] == {"train": 0, "val": 2, "test": 0}
+    args[1] = str(tmp_path / "both")
+    both = spotgrasp("dataset", "generate", *args, "--val-only", "--test-only")
+    assert both.returncode == 2 and "pick one" in both.stderr
+    assert not Path(args[1]).exists()
+
+
 def test_grasp_static_json_lifts_the_bear_in_near_teddy(tmp_path):
     """The whole stationary grasp from the command line: trained detectors, physics judge."""
     rrd = tmp_path / "grasp.rrd"

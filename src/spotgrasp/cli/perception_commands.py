@@ -264,6 +264,13 @@ def dataset_generate(
     test_only: Annotated[
         bool, typer.Option("--test-only", help="Put every image in the test split (held out).")
     ] = False,
+    val_only: Annotated[
+        bool,
+        typer.Option(
+            "--val-only",
+            help="Put every image in the val split: a set to calibrate trained weights on.",
+        ),
+    ] = False,
     size: Annotated[
         str | None,
         typer.Option(
@@ -288,13 +295,15 @@ def dataset_generate(
     def command() -> dict:
         kind = _dataset_camera(camera)
         image_size = None if size is None else _image_size(size)
+        if test_only and val_only:
+            raise UsageError("--test-only and --val-only each take every image: pick one")
         if out.exists() and any(out.iterdir()):
             raise UsageError(f"--out: {out} is not empty; choose a new folder")
         from spotgrasp.perception.synth import FRACTIONS, MIXES, generate_dataset
 
         if mix not in MIXES:
             raise UsageError(f"--mix: expected one of {', '.join(MIXES)}, got '{mix}'")
-        fractions = (0.0, 0.0, 1.0) if test_only else FRACTIONS
+        fractions = (0.0, 0.0, 1.0) if test_only else (0.0, 1.0, 0.0) if val_only else FRACTIONS
         with progress_bar(f"render {kind}") as advance:
             return generate_dataset(
                 out,
