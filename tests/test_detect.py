@@ -9,10 +9,12 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pytest
+import torch
 
 from spotgrasp.config import ConfigError, load_scene
+from spotgrasp.perception.data import CLASSES
 from spotgrasp.perception.detect import detect_in_image, detect_in_scene
-from spotgrasp.perception.detector import Detector
+from spotgrasp.perception.detector import Detector, load_model
 from spotgrasp.perception.metrics import iou_matrix
 from spotgrasp.perception.oracle import box_from_mask
 from spotgrasp.sim.robot import LOOK_FAR_POSE
@@ -57,6 +59,25 @@ def test_search_finds_the_bear_at_4_5_m() -> None:
     found = Detector.load("wrist").detect(frame, search=True)
     bears = np.array([d.box_xyxy for d in found if d.label == "teddy_bear"]).reshape(-1, 4)
     assert len(bears) and iou_matrix(truth[None], bears).max() >= MIN_IOU, found
+
+
+def test_the_detector_reports_what_the_trained_network_finds() -> None:
+    # Detector folds the batch norms and prepares the input itself (for speed): same boxes
+    image = next((REPO / "datasets" / "sample_wrist" / "JPEGImages").glob("*.jpg"))
+    rgb = cv2.imread(str(image))[..., ::-1].copy()
+    network, _ = load_model("wrist")
+    with torch.inference_mode():
+        out = network([torch.from_numpy(rgb).permute(2, 0, 1) / 255.0])[0]
+    detector = Detector.load("wrist", score_threshold=0.3)
+    assert not any(isinstance(m, torch.nn.BatchNorm2d) for m in detector.model.modules())
+    found = detector.detect_image(rgb)
+    sure = out["scores"] >= 0.3
+    assert len(found) == int(sure.sum()) > 0
+    for d, box, score, label in zip(
+        found, out["boxes"][sure], out["scores"][sure], out["labels"][sure], strict=True
+    ):
+        assert d.label == CLASSES[int(label) - 1] and abs(d.score - float(score)) < 1e-4
+        assert np.allclose(d.box_xyxy, box.numpy(), atol=1e-2)
 
 
 def test_image_file_gives_json_detections(tmp_path: Path) -> None:

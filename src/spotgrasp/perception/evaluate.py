@@ -25,7 +25,7 @@ from spotgrasp.perception.data import (
     collate,
     dataset_info,
 )
-from spotgrasp.perception.detector import EVAL_SCORE, Detector, resolve_weights
+from spotgrasp.perception.detector import Detector, load_model, resolve_weights
 from spotgrasp.perception.engine import predict, voc_metrics
 from spotgrasp.perception.metrics import iou_matrix, match
 from spotgrasp.perception.presets import eval_transforms
@@ -62,11 +62,8 @@ def benchmark_detector(
     data = VocDetection(
         dataset, split, grayscale=detector.spec.grayscale, transforms=eval_transforms()
     )
-    detector.model.score_thresh = EVAL_SCORE  # the whole precision-recall curve, for AP
-    predictions = predict(
-        detector.model, DataLoader(data, batch_size=8, collate_fn=collate), progress
-    )
-    detector.model.score_thresh = score_threshold
+    network, _ = load_model(model)  # as training evaluates it: the whole precision-recall curve
+    predictions = predict(network, DataLoader(data, batch_size=8, collate_fn=collate), progress)
     label = CLASSES.index(TARGET_CLASS) + 1
     hits, distances, per_image = [], [], []
     false_bears = on_bears = on_distractors = 0
