@@ -361,12 +361,13 @@ class ContinuousGrasp:
 
     def _plan_the_way(self) -> bool:
         """The servo's straight pull in joint space towards the pre-grasp is blocked (the way
-        passes through Spot's body, the arm itself or the object): plan the way round with
-        OMPL, as the stationary grasp does, to collision-free joints at the pre-grasp (the
-        servo's own, else the nearest few), and follow it. The blocked arm rests on a padding's
-        edge, where a contact test comes out either way (pybullet keeps contacts from the last
-        test), so near where it is, states up to ESCAPE_DEPTH into a padding count as free: the
-        way out. Once per grasp; whether the arm got there."""
+        passes through Spot's body, the arm itself or the object), or its solver stalled short
+        of it: plan the way round with OMPL, as the stationary grasp does, to collision-free
+        joints at the pre-grasp (the servo's own if they get there, else the nearest few), and
+        follow it. The blocked arm rests on a padding's edge, where a contact test comes out
+        either way (pybullet keeps contacts from the last test), so near where it is, states up
+        to ESCAPE_DEPTH into a padding count as free: the way out. Once per grasp; whether the
+        arm got there."""
         if self.planned_for is self.grasp:
             return False
         self.planned_for = self.grasp
@@ -394,7 +395,11 @@ class ContinuousGrasp:
             rng=planner.rng,
             reference=q,
         )
-        goals = [self.q_goal] if free(self.q_goal) else []  # where the servo was pulling
+        position, angle = servo.tool_error(chain, self.q_goal, body)
+        at_pre_grasp = position < AT_PRE_GRASP[0] and angle < AT_PRE_GRASP[1]
+        # where the servo was pulling, unless its solver stalled short of the pre-grasp: a way
+        # there, where the arm already stood, changed nothing (bench scenes 52 and 73)
+        goals = [self.q_goal] if at_pre_grasp and free(self.q_goal) else []
         for goal in [*goals, *solved][:PLANNED_GOALS]:
             path = motion.plan(q, goal, free_or_out, limits, PLAN_TIME)
             if path is not None:
