@@ -232,7 +232,7 @@ def train_detector(
             summary = train_detector(
                 config,
                 progress=lambda step, steps, losses: advance(
-                    step, steps, f"loss {losses.get('loss', float('nan')):.3f}"
+                    step, steps, f"loss {losses['loss']:.3f}" if "loss" in losses else ""
                 ),
             )
         return summary

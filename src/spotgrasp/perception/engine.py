@@ -119,6 +119,11 @@ def voc_metrics(predictions: Predictions, classes: tuple[str, ...]) -> dict:
     }
 
 
-def evaluate(model: nn.Module, loader: Iterable, classes: tuple[str, ...]) -> dict:
+def evaluate(
+    model: nn.Module,
+    loader: Iterable,
+    classes: tuple[str, ...],
+    progress: Progress | None = None,
+) -> dict:
     """VOC mAP@0.5 of a model on a loader."""
-    return voc_metrics(predict(model, loader), classes)
+    return voc_metrics(predict(model, loader, progress), classes)

@@ -99,7 +99,8 @@ def train_detector(
     val_loader = DataLoader(val, batch_size=config.batch_size, collate_fn=collate)
     if config.eval_only or config.calibrate:
         model, spec = load_model(config.out)
-        summary = {"weights": str(config.out), "val": evaluate(model, val_loader, spec.classes)}
+        metrics = evaluate(model, val_loader, spec.classes, progress)
+        summary = {"weights": str(config.out), "val": metrics}
         if config.calibrate:
             summary["sidecar"] = str(_calibrate(spec, config, summary["val"]))
         return summary
