@@ -60,6 +60,7 @@ SETTLE_MAX = 0.3  # s after a straight move's end, at most, for the tool to reac
 REPLAN_MOVE = 0.03  # m the estimate moves before the grasp is chosen again
 REPLAN_TURN = math.radians(30.0)  # or its top part's axis turns
 REGRASP_MOVE = 0.02  # m Spot moves before an out-of-reach descent chooses the grasp again
+REFRESH_MOVE = 0.01  # m the estimate moved since the grasp was chosen: chosen again to go down
 REGOAL_MOVE = 0.06  # m it moves before Spot's goal is corrected while walking
 STUCK_TIME = 1.0  # s standing, the arm no nearer its pre-grasp, before a planned way or a walk
 PROGRESS = 0.01  # m (or 0.1 rad): the arm got this much nearer its pre-grasp
@@ -163,6 +164,8 @@ class ContinuousGrasp:
                             return task.finish(failure, attempts=max(self.attempts, 1))
                     continue
                 blocked_since = None
+                if self._refresh_grasp():
+                    continue
                 outcome = self._grasp()
                 if outcome is not None:
                     return outcome
@@ -342,6 +345,19 @@ class ContinuousGrasp:
             for _ in range(DESCENT_SOLVES):
                 q = servo.solve_near(chain, q, body, self.task.limits)
         return servo.tool_error(chain, q, body)[0] < DESCENT_TOLERANCE
+
+    def _refresh_grasp(self) -> bool:
+        """At the pre-grasp, about to go down: a grasp chosen for an estimate that has since
+        moved by more than REFRESH_MOVE is chosen again, from here, for the estimate now. It
+        holds the bear within +-2 cm, and one chosen from afar (the first look, 3-5 m away) may
+        be 2 cm off where the nearer looks put the bear: bench scene 6 missed three times so,
+        pushing the bear further each time. Whether it was chosen again."""
+        estimate = DetectingPerceiver.estimate(self.track, seen=True)
+        if isinstance(estimate, str):
+            return False
+        if np.linalg.norm(estimate.position - self.grasp.chosen_at) <= REFRESH_MOVE:
+            return False
+        return self._choose_grasp(estimate, self.robot.base_pose())
 
     def _regrasp_from_here(self) -> str | None:
         """The way down is out of reach from where Spot is: choose the grasp again as seen
