@@ -30,6 +30,7 @@ from spotgrasp.planning.base import STANDOFF, base_goal, reachable_goal, walk_ti
 from spotgrasp.planning.grasp_plan import LIFT, PLAN_TIME, REACH, body_matrix
 from spotgrasp.planning.grasps import GraspCandidate, ObjectEstimate, top_part_yaw
 from spotgrasp.sim.base_controller import NEAR_DISTANCE, BaseStatus
+from spotgrasp.sim.kinematics import ArmChain
 from spotgrasp.sim.robot import (
     BODY_HALF_LENGTH,
     BODY_HALF_WIDTH,
@@ -328,8 +329,7 @@ class ContinuousGrasp:
     def _ready_to_descend(self) -> bool:
         speed = np.linalg.norm(self.robot.base_velocity_odom()[:2])
         body = body_matrix(self.task.chain, self.robot.base_pose(), self.grasp.pre_grasp)
-        position, angle = servo.tool_error(self.task.chain, self.robot.arm_positions(), body)
-        return speed < SLOW_BASE and position < AT_PRE_GRASP[0] and angle < AT_PRE_GRASP[1]
+        return speed < SLOW_BASE and _tool_at(self.task.chain, self.robot.arm_positions(), body)
 
     def _descent_reachable(self) -> bool:
         """The arm can follow the straight line down to the grasp from where Spot is: it was
@@ -411,11 +411,9 @@ class ContinuousGrasp:
             rng=planner.rng,
             reference=q,
         )
-        position, angle = servo.tool_error(chain, self.q_goal, body)
-        at_pre_grasp = position < AT_PRE_GRASP[0] and angle < AT_PRE_GRASP[1]
         # where the servo was pulling, unless its solver stalled short of the pre-grasp: a way
         # there, where the arm already stood, changed nothing (bench scenes 52 and 73)
-        goals = [self.q_goal] if at_pre_grasp and free(self.q_goal) else []
+        goals = [self.q_goal] if _tool_at(chain, self.q_goal, body) and free(self.q_goal) else []
         for goal in [*goals, *solved][:PLANNED_GOALS]:
             path = motion.plan(q, goal, free_or_out, limits, PLAN_TIME)
             if path is not None:
@@ -537,6 +535,12 @@ class ContinuousGrasp:
         while self.world.time < end and not until():
             self._servo(target, touching=True)
             self.task.executor.step()
+
+
+def _tool_at(chain: ArmChain, q: np.ndarray, body: np.ndarray) -> bool:
+    """The tool at joints `q` is at the body-frame pose `body`, within AT_PRE_GRASP."""
+    position, angle = servo.tool_error(chain, q, body)
+    return position < AT_PRE_GRASP[0] and angle < AT_PRE_GRASP[1]
 
 
 def _axis_turn(a: float, b: float) -> float:
