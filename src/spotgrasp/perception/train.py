@@ -102,7 +102,7 @@ def train_detector(
         metrics = evaluate(model, val_loader, spec.classes, progress)
         summary = {"weights": str(config.out), "val": metrics}
         if config.calibrate:
-            summary["sidecar"] = str(_calibrate(spec, config, summary["val"]))
+            summary["sidecar"] = str(_calibrate(spec, config, metrics))
         return summary
     train = VocDetection(
         config.datasets,
