@@ -73,9 +73,12 @@ def test_reaches_goal_within_2_cm_and_limits(still_world, offset):
 
 
 def test_reports_going_near_then_at_goal(still_world):
+    """From the command on: a loop that asks right after sending a goal must not read the
+    last goal's at_goal."""
     robot = still_world.robot
+    walk(still_world, robot.base_pose().compose(SE2(0.3, 0.0, 0.0)))
     robot.command_base_goal(robot.base_pose().compose(SE2(1.5, 0.0, 0.0)))
-    seen = []
+    seen = [robot.base_status()]
     for _ in range(2400):
         still_world.step()
         status = robot.base_status()

@@ -103,11 +103,13 @@ class BaseController:
         self._velocity_command: tuple[np.ndarray, float] | None = None
 
     def command_goal(self, goal: SE2, pose: SE2) -> None:
-        """A trajectory goal in the odom frame; a new walk starts if Spot is standing still."""
+        """A trajectory goal in the odom frame; a new walk starts if Spot is standing still.
+        The status reports the new goal at once, not from the next step."""
         if self.walk is None or self._standing_still():
             self.walk = Walk(start=pose, draw=self._rng.standard_normal(3))
         self.walk.arrived = False
         self.goal = goal
+        self._target = self._displaced_goal(goal, self.walk)
         self._velocity_command = None
 
     def command_velocity(self, velocity: tuple[float, float, float], duration: float) -> None:

@@ -105,6 +105,7 @@ class ContinuousGrasp:
         self.mode = "gaze"
         self.q_goal = self.robot.arm_positions()
         self.corrections = 0
+        self.correcting = False  # on a corrective walk: the arm gazes until Spot stands
         self.attempts = 0
         self.nearest = math.inf  # the tool's closest approach to the grasp's pre-grasp so far
         self.regrasped_at: SE2 | None = None  # where the grasp was last chosen for a descent
@@ -144,10 +145,11 @@ class ContinuousGrasp:
             if self.world.time >= next_look:  # looks missed during a grasp are not caught up
                 next_look = self.world.time + self.look_period
                 self._look()
-            reachable = self._pre_grasp_reachable()
+            self.correcting = self.correcting and self._walking()
+            reachable = not self.correcting and self._pre_grasp_reachable()
             if reachable:
                 self._servo(self.grasp.pre_grasp)
-            elif self._time_to_reach():
+            elif not self.correcting and self._time_to_reach():
                 self._servo(self.grasp.pre_grasp, seen_from=task.goal)
             else:
                 self._servo(None)
@@ -423,7 +425,10 @@ class ContinuousGrasp:
         return False
 
     def _correct_base(self) -> str | None:
-        """Spot stopped where it cannot grasp: a short walk from here; or why not."""
+        """Spot stopped where it cannot grasp: a short walk from here; or why not. The arm
+        gazes on the way, then reaches from where Spot stands: one left reaching, stalled on
+        the floor's padding (bench scene 49) or on another branch (138), was carried into the
+        object by the walk, pushing it, and the wrist camera, inside it, saw no depth."""
         self.corrections += 1
         estimate = DetectingPerceiver.estimate(self.track, seen=True)
         if isinstance(estimate, str):
@@ -437,6 +442,7 @@ class ContinuousGrasp:
             return "unreachable"
         log.info("continuous: grasp out of reach where Spot stopped; corrective walk")
         self._send(goal)
+        self.correcting = True
         self._choose_grasp(estimate, goal)
         return None
 
