@@ -60,12 +60,14 @@ def test_with_the_real_robots_error_two_stage_misses_and_continuous_succeeds():
         "regression_blocked_arm.yaml",
         "regression_drift_into_bear.yaml",
         "regression_head_axis_flip.yaml",
+        "regression_corrective_walk.yaml",
     ],
 )
 def test_continuous_lifts_where_it_once_failed(scene_file):
     """Bench scenes it failed: the servo's joint-space pull stuck short of the pre-grasp (now a
-    planned way round), Spot walking over the bear (now stopped before it), and the grasp
-    re-chosen at every look as the head's axis flipped (now only when two looks agree)."""
+    planned way round), Spot walking over the bear (now stopped before it), the grasp
+    re-chosen at every look as the head's axis flipped (now only when two looks agree), and a
+    corrective walk that carried the reaching arm into the bear (now it gazes on the way)."""
     result = grasp(scene_file, "continuous")
     assert result["success"], result
 
