@@ -12,7 +12,8 @@ and lifts: one motion, no re-plan.
 Spot is also stopped, wherever its goal is, before the object would come under its body.
 If Spot stands still and the arm gets no nearer the pre-grasp, the way there is planned with
 OMPL; if Spot stands with the grasp out of reach (a large tracking error), it is sent a short
-corrective walk; a missed grasp opens, rises back to the pre-grasp and tries again.
+corrective walk, on which the arm gazes; a missed grasp opens, rises back to the pre-grasp and
+tries again.
 """
 
 from __future__ import annotations
