@@ -117,6 +117,7 @@ def test_bad_options_exit_2(command, args, message):
         (["--init", "no/such/weights.pt"], "no detector weights"),
         (["--calibrate", "--resume"], "takes no --init or --resume"),
         (["--calibrate"], "no detector weights"),
+        (["--score-threshold", "0.35"], "add --calibrate"),
         (["--dataset", "no/such/dataset"], "no/such/dataset is not a VOC dataset"),
     ],
     ids=[
@@ -124,6 +125,7 @@ def test_bad_options_exit_2(command, args, message):
         "missing-init",
         "calibrate-and-resume",
         "calibrate-nothing",
+        "score-threshold-alone",
         "second-dataset-missing",
     ],
 )

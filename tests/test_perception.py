@@ -197,6 +197,10 @@ def test_calibration_moves_only_the_operating_point(tmp_path: Path) -> None:
     assert calibrated.spec.extra["calibration"]["operating_point"] == point
     assert calibrated.spec.extra["val_metrics"] == spec.extra["val_metrics"]
     assert out.read_bytes() == before and not list(tmp_path.glob("*.partial.*"))
+    train_detector(dataclasses.replace(config, score_threshold=0.35))
+    chosen = Detector.load(out)
+    assert chosen.score_threshold == 0.35
+    assert chosen.spec.extra["calibration"]["operating_point"] == point
 
 
 def test_a_detector_is_built_for_the_images_it_learns_from(tmp_path: Path) -> None:

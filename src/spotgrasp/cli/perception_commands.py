@@ -183,6 +183,16 @@ def train_detector(
             "the one they report boxes from: their sidecar's score_threshold.",
         ),
     ] = False,
+    score_threshold: Annotated[
+        float | None,
+        typer.Option(
+            "--score-threshold",
+            min=0.0,
+            max=1.0,
+            help="With --calibrate: this operating point instead of val's best F2 one (which "
+            "is recorded beside it).",
+        ),
+    ] = None,
     force: Annotated[
         bool, typer.Option("--force", help="Replace existing weights at --out.")
     ] = False,
@@ -209,6 +219,8 @@ def train_detector(
             raise UsageError(
                 "--calibrate evaluates trained weights; it takes no --init or --resume"
             )
+        if score_threshold is not None and not calibrate:
+            raise UsageError("--score-threshold sets a calibrated operating point: add --calibrate")
         weights = out or WEIGHTS_DIR / f"{kind}.pt"
         if weights.exists() and not (force or resume or eval_only or calibrate):
             raise UsageError(f"--out: {weights} exists; pass --force to replace it")
@@ -226,6 +238,7 @@ def train_detector(
             resume=resume,
             eval_only=eval_only,
             calibrate=calibrate,
+            score_threshold=score_threshold,
             init=None if init is None else resolve_weights(init),
         )
         with progress_bar(f"train {kind}") as advance:

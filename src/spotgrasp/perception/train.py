@@ -74,6 +74,7 @@ class TrainConfig:
     resume: bool = False
     eval_only: bool = False
     calibrate: bool = False  # evaluate only, and make the val operating point the weights' own
+    score_threshold: float | None = None  # with calibrate: this score, not val's F2 point
     init: Path | None = None  # start from these weights (fine-tuning), with a schedule of its own
     checkpoint_dir: Path = Path("runs/detector")  # git-ignored; one full checkpoint per model
 
@@ -214,17 +215,21 @@ def _initial_state(weights: Path, spec: ModelSpec) -> dict:
 
 def _calibrate(spec: ModelSpec, config: TrainConfig, val: dict) -> Path:
     """Set trained weights' operating point from `val` (after the rule that picks it changed,
-    say), keeping their training record and noting where the new point came from."""
+    say), keeping their training record and noting where the new point came from. A score
+    given in the config wins over val's F2 point (kept in the record beside it): F2 ignores
+    false bears on distractors, which have a goal of their own."""
     operating = val["operating_point"]
     if operating is None:
         raise ConfigError(f"{_names(config)}: no {TARGET_CLASS} in the val split to calibrate on")
+    score = operating["score"] if config.score_threshold is None else config.score_threshold
     calibration = {
         "datasets": [str(d) for d in config.datasets],
         "operating_point": operating,
+        "score_threshold": score,
         "commit": git_commit(),
     }
     extra = {**spec.extra, "calibration": calibration}
-    return write_sidecar(replace(spec, score_threshold=operating["score"], extra=extra), config.out)
+    return write_sidecar(replace(spec, score_threshold=score, extra=extra), config.out)
 
 
 def _names(config: TrainConfig) -> str:
