@@ -255,9 +255,10 @@ def train_detector(
             point = summary["val"]["operating_point"]
             text = f"{summary['weights']}: val mAP@0.5 {summary['val']['map50']:.3f}"
             if point is not None:
-                text += f", operating point {point['score']:g} (recall {point['recall']:.3f})"
+                text += f", best F2 point {point['score']:g} (recall {point['recall']:.3f})"
             if "sidecar" in summary:
-                text += f"; written to {summary['sidecar']}"
+                chosen = point["score"] if score_threshold is None else score_threshold
+                text += f"; score threshold {chosen:g} written to {summary['sidecar']}"
             return text
         return (
             f"{summary['weights']}: best val teddy_bear AP@0.5 "
