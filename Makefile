@@ -40,7 +40,9 @@ clean:
 # cosine schedule, then resumes with longer ones (warm restarts): the shipped weights' history.
 # The Spot model learnt at 288 x 384 (its input size then: datasets/spot_384), then was
 # fine-tuned at the full 480 x 640 on new scenes (datasets/spot), then on those joined with
-# cluttered ones (datasets/spot_cluttered: hard negatives). The wrist model was fine-tuned last
+# cluttered ones (datasets/spot_cluttered: hard negatives), then on its scenes joined with far
+# bears and clutter (datasets/spot_far, datasets/spot_junk), its operating point held at 0.35 for
+# the false-bears-on-distractors goal. The wrist model was fine-tuned last
 # on its scenes joined with far bears (datasets/wrist_far) and clutter (datasets/wrist_junk);
 # its operating point is then set on a val-only set of its own (datasets/wrist_val).
 .PHONY: weights
@@ -54,6 +56,9 @@ weights: install
 	test -f datasets/wrist_test/dataset.json || nice -n 19 $(BIN)/spotgrasp dataset generate --camera wrist --images 1200 --seed 1001 --test-only --out datasets/wrist_test
 	test -f datasets/spot_test/dataset.json || nice -n 19 $(BIN)/spotgrasp dataset generate --camera spot --images 800 --seed 1002 --test-only --out datasets/spot_test
 	test -f datasets/wrist_val/dataset.json || nice -n 19 $(BIN)/spotgrasp dataset generate --camera wrist --images 1200 --seed 1005 --val-only --out datasets/wrist_val
+	test -f datasets/spot_far/dataset.json || nice -n 19 $(BIN)/spotgrasp dataset generate --camera spot --images 1500 --seed 8 --mix far --out datasets/spot_far
+	test -f datasets/spot_junk/dataset.json || nice -n 19 $(BIN)/spotgrasp dataset generate --camera spot --images 1500 --seed 9 --mix junk --out datasets/spot_junk
+	test -f datasets/spot_val/dataset.json || nice -n 19 $(BIN)/spotgrasp dataset generate --camera spot --images 800 --seed 1006 --val-only --out datasets/spot_val
 	nice -n 19 $(BIN)/spotgrasp train-detector --dataset datasets/wrist --camera wrist --out runs/candidates/wrist_30.pt --epochs 14 --threads 1 --force
 	nice -n 19 $(BIN)/spotgrasp train-detector --dataset datasets/wrist --camera wrist --out runs/candidates/wrist_30.pt --epochs 30 --threads 1 --resume --force
 	nice -n 19 $(BIN)/spotgrasp train-detector --dataset datasets/wrist --dataset datasets/wrist_far --dataset datasets/wrist_junk --camera wrist --init runs/candidates/wrist_30.pt --out weights/wrist.pt --epochs 4 --lr 0.001 --threads 2 --force
@@ -63,5 +68,7 @@ weights: install
 	nice -n 19 $(BIN)/spotgrasp train-detector --dataset datasets/spot_384 --camera spot --out runs/candidates/spot_384.pt --epochs 60 --threads 1 --resume --force
 	nice -n 19 $(BIN)/spotgrasp train-detector --dataset datasets/spot --camera spot --init runs/candidates/spot_384.pt --out runs/candidates/spot_640.pt --epochs 6 --lr 0.001 --threads 2 --force
 	nice -n 19 $(BIN)/spotgrasp train-detector --dataset datasets/spot --camera spot --out runs/candidates/spot_640.pt --epochs 12 --lr 0.001 --threads 2 --resume --force
-	nice -n 19 $(BIN)/spotgrasp train-detector --dataset datasets/spot --dataset datasets/spot_cluttered --camera spot --init runs/candidates/spot_640.pt --out weights/spot.pt --epochs 5 --lr 0.001 --threads 2 --force
+	nice -n 19 $(BIN)/spotgrasp train-detector --dataset datasets/spot --dataset datasets/spot_cluttered --camera spot --init runs/candidates/spot_640.pt --out runs/candidates/spot_hn.pt --epochs 5 --lr 0.001 --threads 2 --force
+	nice -n 19 $(BIN)/spotgrasp train-detector --dataset datasets/spot --dataset datasets/spot_far --dataset datasets/spot_junk --dataset datasets/spot_val --camera spot --init runs/candidates/spot_hn.pt --out weights/spot.pt --epochs 4 --lr 0.001 --threads 2 --force
+	nice -n 19 $(BIN)/spotgrasp train-detector --calibrate --score-threshold 0.35 --out weights/spot.pt --dataset datasets/spot_val --camera spot --threads 1
 	nice -n 19 $(BIN)/spotgrasp bench detection --wrist datasets/wrist_test --spot datasets/spot_test --out bench/results
