@@ -257,8 +257,10 @@ def train_detector(
             if point is not None:
                 text += f", best F2 point {point['score']:g} (recall {point['recall']:.3f})"
             if "sidecar" in summary:
-                chosen = point["score"] if score_threshold is None else score_threshold
-                text += f"; score threshold {chosen:g} written to {summary['sidecar']}"
+                text += (
+                    f"; score threshold {summary['score_threshold']:g} "
+                    f"written to {summary['sidecar']}"
+                )
             return text
         return (
             f"{summary['weights']}: best val teddy_bear AP@0.5 "

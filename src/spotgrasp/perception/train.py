@@ -103,7 +103,8 @@ def train_detector(
         metrics = evaluate(model, val_loader, spec.classes, progress)
         summary = {"weights": str(config.out), "val": metrics}
         if config.calibrate:
-            summary["sidecar"] = str(_calibrate(spec, config, metrics))
+            sidecar, summary["score_threshold"] = _calibrate(spec, config, metrics)
+            summary["sidecar"] = str(sidecar)
         return summary
     train = VocDetection(
         config.datasets,
@@ -213,11 +214,11 @@ def _initial_state(weights: Path, spec: ModelSpec) -> dict:
     return model.state_dict()
 
 
-def _calibrate(spec: ModelSpec, config: TrainConfig, val: dict) -> Path:
+def _calibrate(spec: ModelSpec, config: TrainConfig, val: dict) -> tuple[Path, float]:
     """Set trained weights' operating point from `val` (after the rule that picks it changed,
     say), keeping their training record and noting where the new point came from. A score
     given in the config wins over val's F2 point (kept in the record beside it): F2 ignores
-    false bears on distractors, which have a goal of their own."""
+    false bears on distractors, which have a goal of their own. The sidecar and the score."""
     operating = val["operating_point"]
     if operating is None:
         raise ConfigError(f"{_names(config)}: no {TARGET_CLASS} in the val split to calibrate on")
@@ -229,7 +230,7 @@ def _calibrate(spec: ModelSpec, config: TrainConfig, val: dict) -> Path:
         "commit": git_commit(),
     }
     extra = {**spec.extra, "calibration": calibration}
-    return write_sidecar(replace(spec, score_threshold=score, extra=extra), config.out)
+    return write_sidecar(replace(spec, score_threshold=score, extra=extra), config.out), score
 
 
 def _names(config: TrainConfig) -> str:
