@@ -36,6 +36,8 @@ cameras:                     # render rate per camera in Hz (image and depth tog
   wrist: 5.0                 # the arm's RGB-D camera
   spot_left: 5.0             # Spot's front-left grayscale + depth camera (it looks front-right)
   spot_right: 5.0            # Spot's front-right camera (it looks front-left)
+  images: consumer           # consumer: each image rendered at the size its detector reads
+                             # (the wrist's at 512x288); sensor: at the sensor's full resolution
 
 floor:
   texture: checker_blue.png  # a file in pybullet_data, or a path; null = plain colour

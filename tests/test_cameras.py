@@ -3,9 +3,11 @@ agrees with an independent ray cast through the same pixel."""
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
 import pytest
 
+from spotgrasp.perception.data import PROFILES, profile_of
 from spotgrasp.sim.cameras import CAMERAS, DepthNoise
 from spotgrasp.sim.world import World
 
@@ -63,10 +65,41 @@ def test_depth_equals_ray_cast_depth(shot):
 def test_image_formats_as_delivered(shot):
     camera, _, frame = shot
     spec = CAMERAS[camera]
-    expected = (spec.image.height, spec.image.width) + (() if spec.grayscale else (3,))
+    width, height = spec.read_size
+    expected = (height, width) + (() if spec.grayscale else (3,))
     assert frame.image.shape == expected and frame.image.dtype == np.uint8
+    lens = frame.image_intrinsics
+    assert (lens.width, lens.height) == (width, height)
     assert frame.depth_mm.shape == (spec.depth.height, spec.depth.width)
     assert frame.depth_mm.dtype == np.uint16
+
+
+def test_each_camera_renders_at_the_size_its_detector_reads():
+    for camera, spec in CAMERAS.items():
+        profile = PROFILES[profile_of(camera)]
+        width, height = profile.input_size
+        upright = (width, height) if profile.upright is None else (height, width)
+        assert spec.read_size == upright, camera
+
+
+def test_a_smaller_render_shows_what_the_sensor_shows(make_scene):
+    """The wrist image rendered at its detector's size is the sensor's image shrunk (area
+    filter), pixel for pixel within a grey level on average: the same lens, fewer pixels. A
+    zoomed frame (a search) is twice the size; `images: sensor` gives the sensor's own."""
+    bear = [{"name": "bear", "class": "teddy_bear", "x": 3.0, "y": 0.2}]
+    with World(make_scene(bear, cameras={"images": "sensor"})) as world:
+        full = world.capture("wrist")
+    with World(make_scene(bear)) as world:
+        small, zoomed = world.capture("wrist"), world.capture("wrist", zoom=2.0)
+    sensor = CAMERAS["wrist"].image
+    assert full.image.shape[:2] == (sensor.height, sensor.width)
+    assert zoomed.image.shape[:2] == (2 * small.image.shape[0], 2 * small.image.shape[1])
+    width, height = small.image.shape[1], small.image.shape[0]
+    shrunk = cv2.resize(full.image, (width, height), interpolation=cv2.INTER_AREA)
+    difference = np.abs(shrunk.astype(float) - small.image)
+    assert difference.mean() < 1.0
+    assert np.percentile(difference, 99) < 25.0  # edges alias a little, nothing moves
+    assert np.array_equal(full.depth_mm, small.depth_mm)
 
 
 def test_realistic_depth_noise_grows_with_range_squared(make_scene):

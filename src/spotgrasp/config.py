@@ -129,12 +129,16 @@ class NoiseConfig(ConfigModel):
     depth: Literal["none", "realistic"] = "none"
 
 
-class CameraRates(ConfigModel):
-    """Render rate of each camera in Hz (colour/grayscale and depth together); 0 turns it off."""
+class CamerasConfig(ConfigModel):
+    """Render rate of each camera in Hz (colour/grayscale and depth together; 0 turns it off),
+    and at what size images are rendered: `consumer`, the size the detector reading them uses
+    (the wrist's 1280x720 at its detector's 512x288: a third of the render time, the same
+    detections), or `sensor`, the sensor's full resolution (a faithful recording)."""
 
     wrist: Number = Field(DEFAULT_CAMERA_RATE, ge=0.0)
     spot_left: Number = Field(DEFAULT_CAMERA_RATE, ge=0.0)
     spot_right: Number = Field(DEFAULT_CAMERA_RATE, ge=0.0)
+    images: Literal["consumer", "sensor"] = "consumer"
 
 
 class FloorConfig(ConfigModel):
@@ -178,7 +182,7 @@ class SceneConfig(ConfigModel):
     objects: tuple[SceneObject, ...]
     target: str
     noise: NoiseConfig = NoiseConfig()
-    cameras: CameraRates = CameraRates()
+    cameras: CamerasConfig = CamerasConfig()
     floor: FloorConfig = FloorConfig()
     light: LightConfig = LightConfig()
     sim: SimConfig = SimConfig()

@@ -120,6 +120,18 @@ class Intrinsics:
     def centred(cls, width: int, height: int, focal: float) -> Intrinsics:
         return cls(width, height, focal, focal, width / 2.0, height / 2.0)
 
+    def scaled(self, scale: float) -> Intrinsics:
+        """The same lens on an image resized by `scale` (pixel centres at index + 0.5)."""
+        return Intrinsics(
+            round(self.width * scale),
+            round(self.height * scale),
+            self.fx * scale,
+            self.fy * scale,
+            self.cx * scale,
+            self.cy * scale,
+            self.model,
+        )
+
     @property
     def matrix(self) -> np.ndarray:
         return np.array([[self.fx, 0.0, self.cx], [0.0, self.fy, self.cy], [0.0, 0.0, 1.0]])

@@ -14,7 +14,7 @@ from spotgrasp.geometry import Intrinsics, Pose
 from spotgrasp.perception.data import profile_of
 from spotgrasp.perception.detector import Detector
 from spotgrasp.perception.metrics import iou_matrix
-from spotgrasp.perception.types import Detection
+from spotgrasp.perception.types import SEARCH_ZOOM, Detection
 from spotgrasp.record import Recorder
 from spotgrasp.sim.cameras import CameraName
 from spotgrasp.sim.world import World
@@ -37,7 +37,7 @@ def detect_in_scene(
     `search`: the whole image and its tiles, as a first look does (`Detector.detect_image`)."""
     detector = Detector.load(model or profile_of(camera), score_threshold=score_threshold)
     with World(scene) as world:
-        frame = world.capture(camera, segmentation=True)
+        frame = world.capture(camera, segmentation=True, zoom=SEARCH_ZOOM if search else 1.0)
         bodies, steps = dict(world.objects), world.sim.steps
     start = time.perf_counter()
     detections = detector.detect(frame, search=search)

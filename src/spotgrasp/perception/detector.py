@@ -32,7 +32,7 @@ from torchvision.ops import batched_nms
 from spotgrasp.config import ConfigError
 from spotgrasp.files import write_text, write_whole
 from spotgrasp.perception.data import CLASSES, PROFILES, DatasetCamera, profile_of
-from spotgrasp.perception.types import Detection
+from spotgrasp.perception.types import SEARCH_ZOOM, Detection
 from spotgrasp.sim.cameras import CameraFrame
 
 WEIGHTS_DIR = Path(str(resources.files("spotgrasp"))).parents[1] / "weights"
@@ -295,7 +295,7 @@ class Detector:
         by class. A box cut by a tile's edge is dropped: the overlap puts an object under a
         quarter of the image whole in another tile, and a larger one is found in the whole view."""
         height, width = image.shape[:2]
-        tile_h, tile_w = height // 2, width // 2
+        tile_h, tile_w = height // SEARCH_ZOOM, width // SEARCH_ZOOM
         edges = np.array([0.0, 0.0, tile_w, tile_h])
         found = self._infer(image)
         for y0 in np.linspace(0, height - tile_h, SEARCH_GRID).astype(int):

@@ -34,6 +34,11 @@ class Detection:
         }
 
 
+# A searching detector also reads the image's tiles, each half its width and height, at its input
+# size: twice the pixel scale of a plain look, so a frame to search is rendered twice as large.
+SEARCH_ZOOM = 2
+
+
 class DetectFn(Protocol):
     """Boxes in a camera frame. `search`: look harder, at several times the cost, for a first
     look at a scene whose object may be far and small."""

@@ -53,6 +53,21 @@ class CameraSpec:
     grayscale: bool
     depth_range: tuple[float, float]
     rolled: bool  # raw images come out rotated 90 degrees (Spot's front cameras)
+    # (width, height) its detector reads the raw image at: rendered at this size, not the
+    # sensor's, unless the scene asks for the sensor's (cameras.images: sensor)
+    read_size: tuple[int, int]
+
+    def image_lens(self, *, zoom: float = 1.0, sensor: bool = False) -> Intrinsics:
+        """The lens of the image delivered: the sensor's scaled to `zoom` times the read size
+        (a consumer that looks closer, as a detector searching tiles, asks for more), never
+        beyond the sensor's own resolution."""
+        lens = self.image
+        scale = 1.0 if sensor else min(zoom * self.read_size[0] / lens.width, 1.0)
+        if scale == 1.0:
+            return lens
+        if lens.model != "pinhole":
+            raise ValueError(f"{self.name}: only a pinhole image can be rendered smaller")
+        return lens.scaled(scale)
 
     @cached_property
     def depth_rays(self) -> np.ndarray:
@@ -102,6 +117,7 @@ CAMERAS: dict[CameraName, CameraSpec] = {
         grayscale=False,
         depth_range=(0.18, 4.0),
         rolled=False,
+        read_size=(512, 288),  # the wrist detector's input (perception/data.py), 0.4 x sensor
     ),
     # Spot front-left looks front-right and vice versa (FACTS §2); depth 0.3-4 m
     "spot_left": CameraSpec(
@@ -113,6 +129,7 @@ CAMERAS: dict[CameraName, CameraSpec] = {
         grayscale=True,
         depth_range=(0.3, 4.0),
         rolled=True,
+        read_size=(640, 480),  # the Spot detector reads the whole image
     ),
     "spot_right": CameraSpec(
         "spot_right",
@@ -123,6 +140,7 @@ CAMERAS: dict[CameraName, CameraSpec] = {
         grayscale=True,
         depth_range=(0.3, 4.0),
         rolled=True,
+        read_size=(640, 480),  # the Spot detector reads the whole image
     ),
 }
 
@@ -144,16 +162,20 @@ class CameraFrame:
 
 
 @dataclass(frozen=True)
-class RawRender:
-    rgb: np.ndarray
-    depth: np.ndarray  # metres along the optical axis
+class Shot:
+    """An image as the camera delivers it: raw orientation, its lens, the body-id segmentation
+    if asked for (ground truth, for labelling)."""
+
+    image: np.ndarray
+    lens: Intrinsics
     segmentation: np.ndarray | None
 
 
-def render(
+def _camera_image(
     sim: Sim, pose: Pose, lens: Intrinsics, light: LightConfig, *, segmentation: bool
-) -> RawRender:
-    """Render a pinhole view from an optical-frame pose."""
+) -> tuple:
+    """pybullet's render of a pinhole view from an optical-frame pose: (rgba, depth buffer,
+    segmentation), each H x W."""
     view = (pose @ GL_FROM_OPTICAL).inverse().matrix
     flags = 0 if segmentation else pybullet.ER_NO_SEGMENTATION_MASK
     _, _, rgba, depth_buffer, seg = sim.client.getCameraImage(
@@ -169,13 +191,43 @@ def render(
         lightSpecularCoeff=light.specular,
         shadow=int(light.shadows),
     )
-    rgb = np.asarray(rgba, dtype=np.uint8).reshape(lens.height, lens.width, 4)[:, :, :3]
-    d = np.asarray(depth_buffer, dtype=np.float64).reshape(lens.height, lens.width)
-    depth = CLIP_FAR * CLIP_NEAR / (CLIP_FAR - (CLIP_FAR - CLIP_NEAR) * d)
-    mask = (
-        np.asarray(seg, dtype=np.int32).reshape(lens.height, lens.width) if segmentation else None
-    )
-    return RawRender(np.ascontiguousarray(rgb), depth, mask)
+    shape = (lens.height, lens.width)
+    return np.reshape(rgba, (*shape, 4)), np.reshape(depth_buffer, shape), np.reshape(seg, shape)
+
+
+def render_depth(
+    sim: Sim, pose: Pose, lens: Intrinsics, light: LightConfig, *, segmentation: bool = False
+) -> tuple[np.ndarray, np.ndarray | None]:
+    """True depth along the optical axis (m, float32) of a pinhole view, and its body-id
+    segmentation if asked for."""
+    _, buffer, seg = _camera_image(sim, pose, lens, light, segmentation=segmentation)
+    far, near = np.float32(CLIP_FAR), np.float32(CLIP_NEAR)
+    depth = far * near / (far - (far - near) * np.asarray(buffer, dtype=np.float32))
+    return depth, np.asarray(seg, dtype=np.int32) if segmentation else None
+
+
+def render_image(
+    sim: Sim,
+    spec: CameraSpec,
+    pose: Pose,
+    light: LightConfig,
+    *,
+    lens: Intrinsics,
+    segmentation: bool = False,
+) -> Shot:
+    """The camera's image sensor at `lens`: a pinhole render (for a fisheye, a wider pinhole
+    render remapped through the lens), in grey levels for a grayscale sensor."""
+    maps = spec.fisheye_maps
+    render_lens = lens if maps is None else maps[2]
+    rgba, _, seg = _camera_image(sim, pose, render_lens, light, segmentation=segmentation)
+    image = cv2.cvtColor(rgba, cv2.COLOR_RGBA2GRAY if spec.grayscale else cv2.COLOR_RGBA2RGB)
+    mask = np.asarray(seg, dtype=np.int32) if segmentation else None
+    if maps is not None:
+        map_x, map_y, _ = maps
+        image = cv2.remap(image, map_x, map_y, cv2.INTER_LINEAR)
+        if mask is not None:
+            mask = cv2.remap(mask, map_x, map_y, cv2.INTER_NEAREST, borderValue=-1)
+    return Shot(image, lens, mask)
 
 
 def _projection(lens: Intrinsics) -> np.ndarray:
@@ -200,32 +252,26 @@ def capture(
     light: LightConfig,
     noise: DepthNoise | None,
     rng: np.random.Generator,
+    image_lens: Intrinsics | None = None,
     segmentation: bool = False,
 ) -> CameraFrame:
-    """Render both sensors of a camera and apply its lens and depth noise."""
-    maps = spec.fisheye_maps
-    lens = spec.image if maps is None else maps[2]
-    shot = render(sim, image_pose, lens, light, segmentation=segmentation)
-    image, image_seg = shot.rgb, shot.segmentation
-    if maps is not None:
-        map_x, map_y, _ = maps
-        image = cv2.remap(image, map_x, map_y, cv2.INTER_LINEAR)
-        if image_seg is not None:
-            image_seg = cv2.remap(image_seg, map_x, map_y, cv2.INTER_NEAREST, borderValue=-1)
-    if spec.grayscale:
-        image = cv2.cvtColor(image, cv2.COLOR_RGB2GRAY)
-    depth_shot = render(sim, depth_pose, spec.depth, light, segmentation=segmentation)
+    """Render both sensors of a camera and apply its lens and depth noise; the image at
+    `image_lens` (default: the sensor's)."""
+    shot = render_image(
+        sim, spec, image_pose, light, lens=image_lens or spec.image, segmentation=segmentation
+    )
+    depth, depth_seg = render_depth(sim, depth_pose, spec.depth, light, segmentation=segmentation)
     return CameraFrame(
         camera=spec.name,
         time=sim.time,
-        image=image,
-        depth_mm=sensor_depth_mm(depth_shot.depth, spec.name, noise, rng),
-        image_intrinsics=spec.image,
+        image=shot.image,
+        depth_mm=sensor_depth_mm(depth, spec.name, noise, rng),
+        image_intrinsics=shot.lens,
         depth_intrinsics=spec.depth,
         image_pose=image_pose,
         depth_pose=depth_pose,
-        image_segmentation=image_seg,
-        depth_segmentation=depth_shot.segmentation,
+        image_segmentation=shot.segmentation,
+        depth_segmentation=depth_seg,
     )
 
 
@@ -275,10 +321,15 @@ def _edges(depth: np.ndarray, jump: float) -> np.ndarray:
 
 
 def _grazing_cosine(depth: np.ndarray, rays: np.ndarray) -> np.ndarray:
-    """|cos| of the angle between each pixel's viewing ray and the surface normal there."""
+    """|cos| of the angle between each pixel's viewing ray and the surface normal there (the
+    normal from the cross product of the surface's image-space gradients, written out per
+    component: np.cross on images is five times slower)."""
     points = rays * depth[:, :, None]
-    along_u = cv2.Sobel(points, cv2.CV_32F, 1, 0, ksize=1)
-    along_v = cv2.Sobel(points, cv2.CV_32F, 0, 1, ksize=1)
-    normal = np.cross(along_u, along_v)
-    cosine = np.abs(np.sum(normal * rays, axis=2))
-    return cosine / (np.linalg.norm(normal, axis=2) * np.linalg.norm(rays, axis=2) + 1e-12)
+    du = cv2.Sobel(points, cv2.CV_32F, 1, 0, ksize=1)
+    dv = cv2.Sobel(points, cv2.CV_32F, 0, 1, ksize=1)
+    (ux, uy, uz), (vx, vy, vz) = np.moveaxis(du, 2, 0), np.moveaxis(dv, 2, 0)
+    nx, ny, nz = uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx
+    rx, ry, rz = np.moveaxis(rays, 2, 0)
+    cosine = np.abs(nx * rx + ny * ry + nz * rz)
+    norms = np.sqrt((nx * nx + ny * ny + nz * nz) * (rx * rx + ry * ry + rz * rz))
+    return cosine / (norms + 1e-12)

@@ -9,14 +9,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import cv2
 import numpy as np
 import pybullet
 import pybullet_data
 
 from spotgrasp.config import LightConfig
-from spotgrasp.geometry import Pose
-from spotgrasp.sim.cameras import CAMERAS, CameraName, render
+from spotgrasp.geometry import Intrinsics, Pose
+from spotgrasp.sim.cameras import CAMERAS, CameraName, render_image
 from spotgrasp.sim.world import World
 
 RANDOM_URDF_COUNT = 1000  # pybullet_data/random_urdfs/000..999 (FACTS.md §3)
@@ -62,23 +61,21 @@ def camera_pose(world: World, camera: CameraName) -> Pose:
 
 
 def render_labelled(
-    world: World, camera: CameraName, light: LightConfig
+    world: World, camera: CameraName, light: LightConfig, *, lens: Intrinsics | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
-    """The camera's raw image (as `World.capture` gives it) and its body-id segmentation, without
-    the depth render that labelling does not need."""
+    """The camera's raw image (as `World.capture` gives it, at `lens`: default the sensor's)
+    and its body-id segmentation, without the depth render that labelling does not need."""
     spec = CAMERAS[camera]
-    maps = spec.fisheye_maps
-    lens = spec.image if maps is None else maps[2]
-    shot = render(world.sim, camera_pose(world, camera), lens, light, segmentation=True)
-    image, segmentation = shot.rgb, shot.segmentation
-    assert segmentation is not None
-    if maps is not None:
-        map_x, map_y, _ = maps
-        image = cv2.remap(image, map_x, map_y, cv2.INTER_LINEAR)
-        segmentation = cv2.remap(segmentation, map_x, map_y, cv2.INTER_NEAREST, borderValue=-1)
-    if spec.grayscale:
-        image = cv2.cvtColor(image, cv2.COLOR_RGB2GRAY)
-    return image, segmentation
+    shot = render_image(
+        world.sim,
+        spec,
+        camera_pose(world, camera),
+        light,
+        lens=lens or spec.image,
+        segmentation=True,
+    )
+    assert shot.segmentation is not None
+    return shot.image, shot.segmentation
 
 
 def set_shadows(world: World, on: bool) -> None:

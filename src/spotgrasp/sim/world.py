@@ -71,9 +71,14 @@ class World:
         for _ in range(int(round(seconds / self.sim.timestep))):
             self.step()
 
-    def capture(self, camera: CameraName, *, segmentation: bool = False) -> CameraFrame:
-        """Render one camera now, posed by the robot's own kinematics and odometry."""
+    def capture(
+        self, camera: CameraName, *, segmentation: bool = False, zoom: float = 1.0
+    ) -> CameraFrame:
+        """Render one camera now, posed by the robot's own kinematics and odometry; its image
+        at the size its detector reads (`zoom` times that for one that looks closer), or the
+        sensor's if the scene says so."""
         spec = CAMERAS[camera]
+        sensor = self.scene.cameras.images == "sensor"
         return capture(
             self.sim,
             spec,
@@ -82,6 +87,7 @@ class World:
             light=self.scene.light,
             noise=self._depth_noise,
             rng=self._camera_rng,
+            image_lens=spec.image_lens(zoom=zoom, sensor=sensor),
             segmentation=segmentation,
         )
 

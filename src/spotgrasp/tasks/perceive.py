@@ -14,7 +14,7 @@ from spotgrasp.perception.data import profile_of
 from spotgrasp.perception.detector import Detector
 from spotgrasp.perception.fusion import ObjectTrack, best_measurement
 from spotgrasp.perception.localise import LocaliserConfig
-from spotgrasp.perception.types import BoxSource, DetectFn, Detection
+from spotgrasp.perception.types import SEARCH_ZOOM, BoxSource, DetectFn, Detection
 from spotgrasp.planning.grasps import MIN_POINTS, ObjectEstimate
 from spotgrasp.record import Recorder
 from spotgrasp.sim.cameras import CAMERA_NAMES, CameraFrame, CameraName
@@ -77,7 +77,8 @@ class DetectingPerceiver:
         detected the target's class at all."""
         seen = False
         for camera in self.cameras:
-            frame = world.capture(camera, segmentation=self.masks)
+            zoom = SEARCH_ZOOM if self.search else 1.0
+            frame = world.capture(camera, segmentation=self.masks, zoom=zoom)
             detections = self.detect(frame, search=self.search)
             log_frame(self.recorder, frame, detections)
             seen |= any(d.label == track.label for d in detections)
