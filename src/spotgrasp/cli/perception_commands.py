@@ -304,6 +304,15 @@ def dataset_generate(
             "unlabelled procedural shapes, nearly all in view, fewer bears).",
         ),
     ] = "standard",
+    render_at: Annotated[
+        str,
+        typer.Option(
+            "--render",
+            help="sensor: each image rendered at the sensor's resolution, then shrunk to the "
+            "input size (as a real camera's is); consumer: rendered at the size the simulated "
+            "robot renders it (scene key cameras.images), to compare the two.",
+        ),
+    ] = "sensor",
     json_output: JsonOption = False,
 ) -> None:
     """Render labelled images (PASCAL VOC) with domain randomisation, deterministic from --seed."""
@@ -319,6 +328,8 @@ def dataset_generate(
 
         if mix not in MIXES:
             raise UsageError(f"--mix: expected one of {', '.join(MIXES)}, got '{mix}'")
+        if render_at not in ("sensor", "consumer"):
+            raise UsageError(f"--render: expected sensor or consumer, got '{render_at}'")
         fractions = (0.0, 0.0, 1.0) if test_only else (0.0, 1.0, 0.0) if val_only else FRACTIONS
         with progress_bar(f"render {kind}") as advance:
             return generate_dataset(
@@ -329,6 +340,7 @@ def dataset_generate(
                 fractions=fractions,
                 size=image_size,
                 mix=mix,
+                render=render_at,
                 progress=advance,
             )
 

@@ -16,6 +16,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import Literal
 
 import cv2
 import numpy as np
@@ -101,6 +102,9 @@ class _Thing:
     label: str | None  # class name, None for clutter
 
 
+RenderSize = Literal["sensor", "consumer"]
+
+
 def generate_dataset(
     out: Path,
     camera: DatasetCamera,
@@ -110,13 +114,17 @@ def generate_dataset(
     fractions: tuple[float, float, float] = FRACTIONS,
     size: tuple[int, int] | None = None,
     mix: str = "standard",
+    render: RenderSize = "sensor",
     progress: Callable[[int, int], None] | None = None,
 ) -> dict:
     """Render `images` labelled images of `mix` scenes into a VOC folder; returns a JSON-able
     summary.
 
     `size` (width, height) overrides the camera profile's input size, to reproduce a model
-    trained before its profile changed."""
+    trained before its profile changed. `render`: each image rendered at the sensor's
+    resolution and shrunk to the input size (what a real camera's pipeline does), or at the
+    size the simulated robot renders it (`cameras.images: consumer`), to check that the two
+    look alike to a detector."""
     profile = PROFILES[camera] if size is None else replace(PROFILES[camera], input_size=size)
     for sub in ("JPEGImages", "Annotations", "SegmentationObject"):
         (out / sub).mkdir(parents=True, exist_ok=True)
@@ -130,7 +138,7 @@ def generate_dataset(
             rng = np.random.default_rng([seed, scene_index])
             views = min(VIEWS_PER_SCENE, images - len(ids))
             for image_id, used in _render_scene(
-                out, profile, MIXES[mix], rng, textures, seed, scene_index, views
+                out, profile, MIXES[mix], rng, textures, seed, scene_index, views, render
             ):
                 ids.append(image_id)
                 renderer = used
@@ -147,6 +155,7 @@ def generate_dataset(
         mix=mix,
         wall_time=time.perf_counter() - start,
         renderer=renderer,
+        render=render,
     )
 
 
@@ -161,6 +170,7 @@ def finish_dataset(
     mix: str,
     wall_time: float,
     renderer: str,
+    render: RenderSize = "sensor",
 ) -> dict:
     """Split the images (a permutation drawn from the seed) and write dataset.json.
 
@@ -189,13 +199,14 @@ def finish_dataset(
         "splits": {k: len(v) for k, v in splits.items()},
         "instances": counts,
         "renderer": renderer,
+        "render": render,
         "wall_time_s": round(wall_time, 1),
     }
     write_text(out / "dataset.json", json.dumps(summary, indent=2) + "\n")  # marks it complete
     return summary
 
 
-def _render_scene(out, profile, mix, rng, textures, seed, scene_index, views):
+def _render_scene(out, profile, mix, rng, textures, seed, scene_index, views, render):
     """Build one randomised World; yield (image id, renderer) for each view written."""
     objects = []
     if rng.random() < mix.p_bear:
@@ -241,9 +252,11 @@ def _render_scene(out, profile, mix, rng, textures, seed, scene_index, views):
                 diffuse=float(rng.uniform(0.2, 0.8)),
                 specular=float(rng.uniform(0.0, 0.4)),
             )
-            image, seg = randomise.render_labelled(world, sim_camera, light)
+            lens = CAMERAS[sim_camera].image_lens(sensor=render == "sensor")
+            image, seg = randomise.render_labelled(world, sim_camera, light, lens=lens)
             image_id = f"{seed:04d}_{scene_index:05d}_{view}"
-            _label_and_write(out, image_id, profile, sim_camera, world, things, image, seg, rng)
+            shot = (image, seg, lens)
+            _label_and_write(out, image_id, profile, sim_camera, world, things, shot, rng)
             yield image_id, world.sim.renderer
 
 
@@ -325,9 +338,10 @@ def _in_view(pose, lens, point: np.ndarray) -> bool:
     return -mu <= u <= lens.width + mu and -mv <= v <= lens.height + mv
 
 
-def _label_and_write(out, image_id, profile, sim_camera, world, things, image, seg, rng):
-    """Boxes from the masks, sensor effects, and the three files of one VOC sample."""
-    spec = CAMERAS[sim_camera]
+def _label_and_write(out, image_id, profile, sim_camera, world, things, shot, rng):
+    """Boxes from the masks, sensor effects, and the three files of one VOC sample; `shot` is
+    the raw image, its segmentation and its lens."""
+    image, seg, lens = shot
     pose = randomise.camera_pose(world, sim_camera)
     if profile.upright is not None:
         image, seg = cv2.rotate(image, profile.upright), cv2.rotate(seg, profile.upright)
@@ -349,7 +363,7 @@ def _label_and_write(out, image_id, profile, sim_camera, world, things, image, s
         corners = pose.inverse().apply(randomise.box_corners(world, thing.body))
         visible = 1.0
         if np.all(corners[:, 2] > 0.05):
-            uv = spec.image.project(corners)
+            uv = lens.project(corners)
             full = np.prod(uv.max(axis=0) - uv.min(axis=0)) * scale**2
             visible = float((box[2] - box[0]) * (box[3] - box[1]) / max(full, 1e-9))
         centre = randomise.box_corners(world, thing.body).mean(axis=0)
