@@ -89,7 +89,9 @@ def _visible(
     up = np.cross(towards, right)
     depth = -(points @ towards)
     cells = np.floor(np.stack([points @ right, points @ up], axis=1) / ZBUFFER_CELL).astype(int)
-    _, cell_of = np.unique(cells, axis=0, return_inverse=True)
+    cells -= cells.min(axis=0)
+    # one integer per cell: np.unique over rows (axis=0) sorts structured rows, 10x slower
+    _, cell_of = np.unique(cells[:, 0] * (cells[:, 1].max() + 1) + cells[:, 1], return_inverse=True)
     nearest = np.full(cell_of.max() + 1, np.inf)
     np.minimum.at(nearest, cell_of.ravel(), depth)
     seen = depth <= nearest[cell_of.ravel()] + SELF_OCCLUSION
