@@ -6,12 +6,32 @@ Each benchmark writes `<name>.json` (every number, with the machine, commit and 
 
 from __future__ import annotations
 
+import statistics
+import time
 from collections.abc import Callable
+from dataclasses import replace
+from typing import TYPE_CHECKING
+
+import numpy as np
 
 from spotgrasp.config import SceneConfig
 from spotgrasp.provenance import machine_info
 from spotgrasp.record import Recorder
+from spotgrasp.sim.cameras import (
+    CAMERA_NAMES,
+    CAMERAS,
+    CameraName,
+    DepthNoise,
+    camera_buffers,
+    metres,
+    sensor_depth_mm,
+    sensor_image,
+)
+from spotgrasp.sim.world import World
 from spotgrasp.tasks.scene_tour import run_scene_tour
+
+if TYPE_CHECKING:
+    from spotgrasp.perception.detector import Detector
 
 RENDERERS = ("egl", "tiny")
 # Camera rates (Hz) per run: physics and control only, the wrist camera alone as while walking up,
@@ -24,42 +44,115 @@ CAMERA_SETS = {
 }
 
 
+IMAGE_SIZES = ("consumer", "sensor")  # scene key cameras.images: the detector's size, the sensor's
+BREAKDOWN_REPEATS = 15  # timings per stage; the median is reported
+
+
 def bench_sim_speed(
     scene: SceneConfig, *, duration: float, progress: Callable[[str], None] = lambda _: None
 ) -> dict:
-    """Real-time factor of `spotgrasp scene` (recording off) per renderer and camera rate."""
+    """Real-time factor of `spotgrasp scene` (recording off) per renderer, camera rate and
+    image size, and where one camera period's time goes."""
+    # torch's native libraries load before the first EGL world (Mesa's LLVM): torchvision
+    # imported after one crashes the process
+    detectors = _shipped_detectors()
     rows = []
     for renderer in RENDERERS:
-        for label, rates in CAMERA_SETS.items():
-            progress(f"{renderer} renderer, cameras {label}")
-            configured = scene.model_copy(
-                update={
-                    "sim": scene.sim.model_copy(update={"renderer": renderer}),
-                    "cameras": scene.cameras.model_copy(update=rates),
-                }
-            )
-            result = run_scene_tour(configured, duration=duration, recorder=Recorder.disabled())
-            if (
-                result.renderer != renderer
-            ):  # EGL asked for but not available: skip, do not mislabel
-                continue
-            rows.append(
-                {
-                    "renderer": renderer,
-                    "cameras": label,
-                    "frames": result.frames,
-                    "sim_s": duration,
-                    "wall_s": round(result.wall_time_s, 3),
-                    "real_time_factor": round(result.real_time_factor, 3),
-                }
-            )
+        for images in IMAGE_SIZES:
+            for label, rates in CAMERA_SETS.items():
+                progress(f"{renderer} renderer, {images} images, cameras {label}")
+                configured = scene.model_copy(
+                    update={
+                        "sim": scene.sim.model_copy(update={"renderer": renderer}),
+                        "cameras": scene.cameras.model_copy(update={**rates, "images": images}),
+                    }
+                )
+                result = run_scene_tour(configured, duration=duration, recorder=Recorder.disabled())
+                if result.renderer != renderer:  # EGL asked for, not available: do not mislabel
+                    continue
+                rows.append(
+                    {
+                        "renderer": renderer,
+                        "images": images,
+                        "cameras": label,
+                        "frames": result.frames,
+                        "sim_s": duration,
+                        "wall_s": round(result.wall_time_s, 3),
+                        "real_time_factor": round(result.real_time_factor, 3),
+                    }
+                )
+    progress("camera period breakdown")
     return {
         "benchmark": "sim_speed",
         "scene": scene.name,
         "seed": scene.seed,
         **machine_info(),
         "runs": rows,
+        "breakdown_ms": camera_period_breakdown(scene, detectors),
     }
+
+
+def camera_period_breakdown(
+    scene: SceneConfig, detectors: dict[str, Detector], *, repeats: int = BREAKDOWN_REPEATS
+) -> dict:
+    """Median milliseconds of each stage of one camera period (every camera once) in the
+    settled scene, with images at the consumer's and at the sensor's size: the render and
+    read-back of each sensor, turning the buffers into images (colour conversion, the fisheye
+    remap, depth in metres), the depth noise, and detection with `detectors` (by profile)."""
+    from spotgrasp.perception.data import profile_of
+
+    with World(scene) as world:
+        return {
+            images: {
+                camera: _camera_period(
+                    world, camera, images, detectors[profile_of(camera)], repeats
+                )
+                for camera in CAMERA_NAMES
+            }
+            for images in IMAGE_SIZES
+        }
+
+
+def _shipped_detectors() -> dict[str, Detector]:
+    from spotgrasp.perception.detector import Detector
+
+    return {name: Detector.load(name) for name in ("wrist", "spot")}
+
+
+def _camera_period(
+    world: World, camera: CameraName, images: str, detector: Detector, repeats: int
+) -> dict[str, float]:
+    """One camera's stages (median ms) as `camera_period_breakdown` reports them."""
+    sim, light, spec = world.sim, world.scene.light, CAMERAS[camera]
+    lens = spec.image_lens(sensor=images == "sensor")
+    drawn = lens if spec.fisheye_maps is None else spec.fisheye_maps[2]
+    at, depth_at = (world.robot.link_pose(link) for link in (spec.image_link, spec.depth_link))
+    rgba, _, _ = camera_buffers(sim, at, drawn, light, segmentation=False)
+    _, buffer, _ = camera_buffers(sim, depth_at, spec.depth, light, segmentation=False)
+    depth = metres(buffer)
+    frame = replace(world.capture(camera), image=sensor_image(spec, lens, rgba, None).image)
+    noise, rng = DepthNoise(), np.random.default_rng(world.scene.seed)
+    stages = {
+        "image render": lambda: camera_buffers(sim, at, drawn, light, segmentation=False),
+        "image to pixels": lambda: sensor_image(spec, lens, rgba, None),
+        "depth render": lambda: camera_buffers(
+            sim, depth_at, spec.depth, light, segmentation=False
+        ),
+        "depth to metres": lambda: metres(buffer),
+        "depth noise": lambda: sensor_depth_mm(depth, camera, noise, rng),
+        "detection": lambda: detector.detect(frame),
+    }
+    return {name: _median_ms(work, repeats) for name, work in stages.items()}
+
+
+def _median_ms(work: Callable[[], object], repeats: int) -> float:
+    work()  # the first call at a new size allocates the renderer's buffers
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        work()
+        times.append(time.perf_counter() - start)
+    return round(1000.0 * statistics.median(times), 2)
 
 
 def sim_speed_table(report: dict) -> str:
@@ -72,12 +165,38 @@ def sim_speed_table(report: dict) -> str:
         "(setup excluded), recording off. A camera is its image sensor and its depth sensor,",
         "both rendered.",
         "",
-        "| renderer | cameras | real-time factor | wall s for sim s |",
-        "| --- | --- | --- | --- |",
+        "| renderer | images | cameras | real-time factor | wall s for sim s |",
+        "| --- | --- | --- | --- | --- |",
     ]
     for row in report["runs"]:
         lines.append(
-            f"| {row['renderer']} | {row['cameras']} | {row['real_time_factor']:.2f} "
-            f"| {row['wall_s']:.1f} / {row['sim_s']:g} |"
+            f"| {row['renderer']} | {row['images']} | {row['cameras']} | "
+            f"{row['real_time_factor']:.2f} | {row['wall_s']:.1f} / {row['sim_s']:g} |"
         )
+    breakdown = report["breakdown_ms"]
+    columns = [(images, camera) for images in breakdown for camera in breakdown[images]]
+    stages = list(breakdown[columns[0][0]][columns[0][1]])
+    lines += [
+        "",
+        "Where one camera period's time goes (ms, median of "
+        f"{BREAKDOWN_REPEATS}; each camera once, {report['runs'][0]['renderer']} renderer):",
+        "",
+        "| stage | " + " | ".join(f"{camera} ({images})" for images, camera in columns) + " |",
+        "| --- |" + " --- |" * len(columns),
+    ]
+    for stage in [*stages, "total"]:
+        cells = [
+            sum(breakdown[i][c].values()) if stage == "total" else breakdown[i][c][stage]
+            for i, c in columns
+        ]
+        lines.append(f"| {stage} | " + " | ".join(f"{v:.1f}" for v in cells) + " |")
+    periods = {
+        images: sum(sum(stage.values()) for stage in breakdown[images].values())
+        for images in breakdown
+    }
+    lines.append(
+        "\nA period of every camera: "
+        + ", ".join(f"{images} images {ms:.0f} ms" for images, ms in periods.items())
+        + "."
+    )
     return "\n".join(lines) + "\n"

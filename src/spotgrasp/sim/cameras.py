@@ -171,11 +171,11 @@ class Shot:
     segmentation: np.ndarray | None
 
 
-def _camera_image(
+def camera_buffers(
     sim: Sim, pose: Pose, lens: Intrinsics, light: LightConfig, *, segmentation: bool
 ) -> tuple:
-    """pybullet's render of a pinhole view from an optical-frame pose: (rgba, depth buffer,
-    segmentation), each H x W."""
+    """pybullet's render of a pinhole view from an optical-frame pose, read back: (rgba, depth
+    buffer, segmentation), each H x W."""
     view = (pose @ GL_FROM_OPTICAL).inverse().matrix
     flags = 0 if segmentation else pybullet.ER_NO_SEGMENTATION_MASK
     _, _, rgba, depth_buffer, seg = sim.client.getCameraImage(
@@ -200,10 +200,14 @@ def render_depth(
 ) -> tuple[np.ndarray, np.ndarray | None]:
     """True depth along the optical axis (m, float32) of a pinhole view, and its body-id
     segmentation if asked for."""
-    _, buffer, seg = _camera_image(sim, pose, lens, light, segmentation=segmentation)
+    _, buffer, seg = camera_buffers(sim, pose, lens, light, segmentation=segmentation)
+    return metres(buffer), np.asarray(seg, dtype=np.int32) if segmentation else None
+
+
+def metres(buffer: np.ndarray) -> np.ndarray:
+    """An OpenGL depth buffer (non-linear, 0-1) as depth along the optical axis (m, float32)."""
     far, near = np.float32(CLIP_FAR), np.float32(CLIP_NEAR)
-    depth = far * near / (far - (far - near) * np.asarray(buffer, dtype=np.float32))
-    return depth, np.asarray(seg, dtype=np.int32) if segmentation else None
+    return far * near / (far - (far - near) * np.asarray(buffer, dtype=np.float32))
 
 
 def render_image(
@@ -218,12 +222,20 @@ def render_image(
     """The camera's image sensor at `lens`: a pinhole render (for a fisheye, a wider pinhole
     render remapped through the lens), in grey levels for a grayscale sensor."""
     maps = spec.fisheye_maps
-    render_lens = lens if maps is None else maps[2]
-    rgba, _, seg = _camera_image(sim, pose, render_lens, light, segmentation=segmentation)
+    drawn = lens if maps is None else maps[2]
+    rgba, _, seg = camera_buffers(sim, pose, drawn, light, segmentation=segmentation)
+    return sensor_image(spec, lens, rgba, seg if segmentation else None)
+
+
+def sensor_image(
+    spec: CameraSpec, lens: Intrinsics, rgba: np.ndarray, segmentation: np.ndarray | None
+) -> Shot:
+    """What the image sensor delivers from a render's buffers: colour or grey levels, through
+    the fisheye lens if it has one."""
     image = cv2.cvtColor(rgba, cv2.COLOR_RGBA2GRAY if spec.grayscale else cv2.COLOR_RGBA2RGB)
-    mask = np.asarray(seg, dtype=np.int32) if segmentation else None
-    if maps is not None:
-        map_x, map_y, _ = maps
+    mask = None if segmentation is None else np.asarray(segmentation, dtype=np.int32)
+    if spec.fisheye_maps is not None:
+        map_x, map_y, _ = spec.fisheye_maps
         image = cv2.remap(image, map_x, map_y, cv2.INTER_LINEAR)
         if mask is not None:
             mask = cv2.remap(mask, map_x, map_y, cv2.INTER_NEAREST, borderValue=-1)
