@@ -69,7 +69,7 @@ def test_the_detector_reports_what_the_trained_network_finds() -> None:
     with torch.inference_mode():
         out = network([torch.from_numpy(rgb).permute(2, 0, 1) / 255.0])[0]
     detector = Detector.load("wrist", score_threshold=0.3)
-    assert not any(isinstance(m, torch.nn.BatchNorm2d) for m in detector.model.modules())
+    assert not any(isinstance(m, torch.nn.BatchNorm2d) for m in detector.backend.graph.modules())
     found = detector.detect_image(rgb)
     sure = out["scores"] >= 0.3
     assert len(found) == int(sure.sum()) > 0

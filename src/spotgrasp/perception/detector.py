@@ -5,6 +5,10 @@ bear 5 m from the wrist camera is ~25 px in our 512 x 288 input, so we also tap 
 anchors out in pixels (square in pixels whatever the input's shape, and the same on training
 crops as on whole images). Weights are a plain state dict (`torch.load(..., weights_only=True)`)
 beside a JSON sidecar that holds everything needed to rebuild the model.
+
+`Detector` runs the network as an `SSDGraph` (backbone, head and box decoding: the graph
+`export-detector` writes as ONNX) through a backend, PyTorch or onnxruntime, and post-processes
+either backend's outputs the same way (`select_boxes`).
 """
 
 from __future__ import annotations
@@ -14,14 +18,12 @@ from collections import OrderedDict
 from dataclasses import asdict, dataclass, field
 from functools import partial
 from importlib import resources
-from itertools import pairwise
 from pathlib import Path
 
 import cv2
 import numpy as np
 import torch
 from torch import Tensor, nn
-from torch.nn.utils.fusion import fuse_conv_bn_eval
 from torchvision.models import mobilenet_v3_large
 from torchvision.models.detection.anchor_utils import DefaultBoxGenerator
 from torchvision.models.detection.image_list import ImageList
@@ -31,6 +33,18 @@ from torchvision.ops import batched_nms
 
 from spotgrasp.config import ConfigError
 from spotgrasp.files import write_text, write_whole
+from spotgrasp.perception.backends import (
+    DETECTIONS_PER_IMAGE,
+    INPUT_MEAN,
+    INPUT_STD,
+    NMS_IOU,
+    TOPK_CANDIDATES,
+    Backend,
+    OnnxBackend,
+    TorchBackend,
+    prepare_input,
+    select_boxes,
+)
 from spotgrasp.perception.data import CLASSES, PROFILES, DatasetCamera, profile_of
 from spotgrasp.perception.types import Detection
 from spotgrasp.sim.cameras import CameraFrame
@@ -45,7 +59,7 @@ BN = partial(nn.BatchNorm2d, eps=0.001, momentum=0.03)  # torchvision SSDLite's 
 INFERENCE_THREADS = 1
 DEFAULT_SCORE = 0.5  # `Detector`'s threshold for weights whose sidecar names none
 EVAL_SCORE = 0.01  # the model keeps low scores too, for precision-recall curves
-NMS_IOU = 0.5
+ONNX_SUFFIX = ".onnx"
 # A search also runs the model on 3 x 3 half-size tiles at quarter strides: each tile reaches the
 # model at twice the full frame's pixel scale, so a far bear is seen as at half its distance.
 SEARCH_GRID = 3
@@ -73,6 +87,11 @@ class ModelSpec:
         """The camera's network, at its profile's input size unless told another."""
         profile = PROFILES[camera]
         return cls(camera, input_size or profile.input_size, profile.grayscale)
+
+    @property
+    def channels(self) -> int:
+        """What the network's input holds: 1 (gray) or 3 (RGB)."""
+        return 1 if self.grayscale else 3
 
     def to_json(self) -> dict:
         return asdict(self)
@@ -157,23 +176,22 @@ def build_model(spec: ModelSpec, *, score_thresh: float = EVAL_SCORE) -> SSD:
     anchors = PixelBoxGenerator(spec.anchor_sizes, ASPECT_RATIOS)
     width, height = spec.input_size
     with torch.no_grad():
-        probe = extractor.eval()(torch.zeros(1, 1 if spec.grayscale else 3, height, width))
+        probe = extractor.eval()(torch.zeros(1, spec.channels, height, width))
     channels = [f.shape[1] for f in probe.values()]
     extractor.train()
     num_classes = len(spec.classes) + 1
-    mean_std = [0.5] * (1 if spec.grayscale else 3)  # [0, 1] -> [-1, 1], as SSDLite
     model = SSD(
         extractor,
         anchors,
         (width, height),
         num_classes,
         head=SSDLiteHead(channels, anchors.num_anchors_per_location(), num_classes, BN),
-        image_mean=mean_std,
-        image_std=mean_std,
+        image_mean=[INPUT_MEAN] * spec.channels,
+        image_std=[INPUT_STD] * spec.channels,
         score_thresh=score_thresh,
         nms_thresh=NMS_IOU,
-        detections_per_img=100,
-        topk_candidates=200,
+        detections_per_img=DETECTIONS_PER_IMAGE,
+        topk_candidates=TOPK_CANDIDATES,
         _skip_resize=True,  # training crops stay at their pixel scale
     )
     return model.to(memory_format=torch.channels_last)  # ~1.5x faster on CPU (measured)
@@ -192,19 +210,29 @@ def write_sidecar(spec: ModelSpec, weights: Path) -> Path:
 
 
 def resolve_weights(model: str | Path) -> Path:
-    """`wrist`, `spot` or a path to a .pt file; missing files are a one-line error."""
+    """`wrist`, `spot` or a path to a .pt (or exported .onnx) file; missing files are a one-line
+    error."""
     path = WEIGHTS_DIR / f"{model}.pt" if str(model) in PROFILES else Path(model)
     if not path.is_file():
-        raise ConfigError(f"{path}: no detector weights here (run `make weights` to train them)")
+        make = "spotgrasp export-detector" if path.suffix == ONNX_SUFFIX else "make weights"
+        raise ConfigError(f"{path}: no detector weights here (run `{make}` to make them)")
     if not path.with_suffix(".json").is_file():
         raise ConfigError(f"{path.with_suffix('.json')}: the weights' JSON sidecar is missing")
     return path
 
 
+def read_spec(path: Path) -> ModelSpec:
+    """The sidecar of resolved weights (`resolve_weights`)."""
+    try:
+        return ModelSpec.from_json(json.loads(path.with_suffix(".json").read_text()))
+    except (OSError, ValueError, TypeError, KeyError) as error:
+        raise ConfigError(f"{path.with_suffix('.json')}: not a detector sidecar: {error}") from None
+
+
 def load_model(model: str | Path) -> tuple[SSD, ModelSpec]:
     path = resolve_weights(model)
+    spec = read_spec(path)
     try:
-        spec = ModelSpec.from_json(json.loads(path.with_suffix(".json").read_text()))
         net = build_model(spec)
         net.load_state_dict(torch.load(path, map_location="cpu", weights_only=True))
     except (OSError, ValueError, TypeError, KeyError, RuntimeError) as error:
@@ -212,17 +240,16 @@ def load_model(model: str | Path) -> tuple[SSD, ModelSpec]:
     return net.eval(), spec
 
 
-def fold_batch_norms(model: nn.Module) -> nn.Module:
-    """Fold each batch norm that follows a convolution into it, in place, for inference: the
-    same outputs without a pass over every feature map per norm. The model can no longer train."""
-    for block in model.modules():
-        if not isinstance(block, nn.Sequential):
-            continue
-        for i, (conv, norm) in enumerate(pairwise(list(block))):
-            if isinstance(conv, nn.Conv2d) and isinstance(norm, nn.BatchNorm2d):
-                block[i] = fuse_conv_bn_eval(conv.eval(), norm.eval())
-                block[i + 1] = nn.Identity()
-    return model.eval()
+def load_onnx(path: Path) -> tuple[OnnxBackend, ModelSpec]:
+    """An exported detector (`export-detector`) in onnxruntime, and its sidecar."""
+    spec = read_spec(path)
+    try:
+        backend = OnnxBackend(path, threads=INFERENCE_THREADS)
+    except (RuntimeError, ValueError) as error:
+        raise ConfigError(f"{path}: cannot load the ONNX detector: {error}") from None
+    if backend.input_size != spec.input_size:
+        raise ConfigError(f"{path}: input {backend.input_size}, sidecar {spec.input_size}")
+    return backend, spec
 
 
 def boxes_to_raw(boxes: np.ndarray, rotation: int | None, raw_size: tuple[int, int]) -> np.ndarray:
@@ -241,28 +268,26 @@ def boxes_to_raw(boxes: np.ndarray, rotation: int | None, raw_size: tuple[int, i
 class Detector:
     """A trained detector: images or camera frames in, `Detection`s in raw-image pixels out."""
 
-    def __init__(self, model: SSD, spec: ModelSpec, *, score_threshold: float | None = None):
-        """`model`: a trained network, which the detector takes over for inference (it can no
-        longer train); `score_threshold`: None for the weights' own operating point."""
+    def __init__(self, backend: Backend, spec: ModelSpec, *, score_threshold: float | None = None):
+        """`backend`: the network to run; `score_threshold`: None for the weights' own operating
+        point (scores above it are reported)."""
         self.score_threshold = spec.score_threshold if score_threshold is None else score_threshold
-        transform = model.transform
-        self._mean = 255.0 * torch.tensor(transform.image_mean).view(-1, 1, 1)
-        self._std = 255.0 * torch.tensor(transform.image_std).view(-1, 1, 1)
-        # `_infer` hands the model its input ready; with the batch norms folded, a frame on one
-        # thread took 33 ms instead of 47 (wrist) and 50 instead of 82 (Spot) on 2026-12-17
-        model.transform = _PreparedInput()
-        self.model = fold_batch_norms(model)
-        self.model.score_thresh = self.score_threshold  # drop low scores before NMS: much faster
+        self.backend = backend
         self.spec = spec
 
     @classmethod
     def load(cls, model: str | Path, *, score_threshold: float | None = None) -> Detector:
+        """`wrist`, `spot`, a .pt file (PyTorch) or an exported .onnx file (onnxruntime)."""
         # One thread for inference: beside rendering and physics on a small CPU, torch's
         # threads spin against the other work (measured on 2 loaded cores: 33 ms per wrist
         # frame on one thread, 900 ms on two).
         torch.set_num_threads(INFERENCE_THREADS)
-        net, spec = load_model(model)
-        return cls(net, spec, score_threshold=score_threshold)
+        path = resolve_weights(model)
+        if path.suffix == ONNX_SUFFIX:
+            return cls(*load_onnx(path), score_threshold=score_threshold)
+        net, spec = load_model(path)
+        backend = TorchBackend(net, spec.input_size, spec.channels)
+        return cls(backend, spec, score_threshold=score_threshold)
 
     @classmethod
     def for_camera(cls, camera: str, **kwargs) -> Detector:
@@ -308,36 +333,17 @@ class Detector:
         return _merge(found, self.spec.classes)
 
     def _infer(self, image: np.ndarray) -> list[Detection]:
-        """One pass of the model: the image resized to its input, the boxes scaled back."""
-        width, height = self.spec.input_size
-        if self.spec.grayscale and image.ndim == 3:
-            image = cv2.cvtColor(image, cv2.COLOR_RGB2GRAY)
-        elif not self.spec.grayscale and image.ndim == 2:
-            image = cv2.cvtColor(image, cv2.COLOR_GRAY2RGB)
-        small = cv2.resize(image, (width, height), interpolation=cv2.INTER_AREA)
-        tensor = torch.from_numpy(np.ascontiguousarray(small))
-        tensor = tensor[None] if tensor.ndim == 2 else tensor.permute(2, 0, 1)  # channels-last
-        with torch.inference_mode():
-            out = self.model([(tensor.float() - self._mean) / self._std])[0]
-        scale = np.array([image.shape[1] / width, image.shape[0] / height] * 2)
+        """One pass of the network on the image resized to its input; boxes in image pixels."""
+        scores, boxes = self.backend(
+            prepare_input(image, self.spec.input_size, self.backend.channels)
+        )
+        height, width = image.shape[:2]
+        boxes = boxes * np.array([width, height, width, height], np.float32)
+        boxes, scores, labels = select_boxes(scores, boxes, self.score_threshold)
         return [
-            Detection(self.spec.classes[int(label) - 1], float(score), box.numpy() * scale)
-            for box, score, label in zip(out["boxes"], out["scores"], out["labels"], strict=True)
-            if score >= self.score_threshold
+            Detection(self.spec.classes[int(label) - 1], float(score), box)
+            for box, score, label in zip(boxes, scores, labels, strict=True)
         ]
-
-
-class _PreparedInput(nn.Module):
-    """The SSD's input transform for `Detector`, which hands it one image already at the input
-    size and normalised, laid out channels-last: torchvision's own would normalise it, resize it
-    to the size it has and copy it twice more."""
-
-    def forward(self, images: list[Tensor], targets: None = None) -> tuple[ImageList, None]:
-        (image,) = images
-        return ImageList(image[None], [tuple(image.shape[-2:])]), targets
-
-    def postprocess(self, detections: list[dict], image_sizes, original_sizes) -> list[dict]:
-        return detections
 
 
 def _merge(found: list[Detection], classes: tuple[str, ...]) -> list[Detection]:
