@@ -29,6 +29,7 @@ TOPK_CANDIDATES = 200  # per class, before NMS (torchvision SSD's default)
 DETECTIONS_PER_IMAGE = 100  # after NMS (torchvision SSD's default)
 INPUT_NAME = "input_0"  # detectNet's --input-blob
 OUTPUT_NAMES = ("scores", "boxes")  # detectNet's --output-cvg and --output-bbox
+SPEC_KEY = "spotgrasp_spec"  # the ONNX file's metadata entry that holds the weights' sidecar
 
 
 class SSDGraph(nn.Module):
@@ -80,8 +81,8 @@ class TorchBackend:
 
 
 class OnnxBackend:
-    """An exported `SSDGraph` in onnxruntime on the CPU; its input size and channels are the
-    file's (`input_size` is width, height)."""
+    """An exported `SSDGraph` in onnxruntime on the CPU; its input size (width, height),
+    channels and metadata are the file's."""
 
     name = "onnx"
 
@@ -96,6 +97,7 @@ class OnnxBackend:
             raise ValueError(f"expected one 1 x C x H x W input named {INPUT_NAME}")
         _, channels, height, width = inputs[0].shape
         self.channels, self.input_size = int(channels), (int(width), int(height))
+        self.metadata: dict[str, str] = self.session.get_modelmeta().custom_metadata_map
 
     def __call__(self, batch: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         scores, boxes = self.session.run(OUTPUT_NAMES, {INPUT_NAME: np.ascontiguousarray(batch)})

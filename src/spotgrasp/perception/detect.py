@@ -63,6 +63,7 @@ def detect_in_scene(
         "camera": camera,
         "model": str(detector.spec.camera if model is None else model),
         "detections": [d.to_json() for d in detections],
+        "backend": detector.backend.name,
         "latency_ms": round(1000 * latency, 2),
         "score_threshold": detector.score_threshold,
         "truth": truth,
@@ -98,6 +99,7 @@ def detect_in_image(
         "image_file": str(path),
         "model": str(model),
         "detections": [d.to_json() for d in detections],
+        "backend": detector.backend.name,
         "latency_ms": round(1000 * latency, 2),
         "score_threshold": detector.score_threshold,
     }

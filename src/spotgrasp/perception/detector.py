@@ -38,6 +38,7 @@ from spotgrasp.perception.backends import (
     INPUT_MEAN,
     INPUT_STD,
     NMS_IOU,
+    SPEC_KEY,
     TOPK_CANDIDATES,
     Backend,
     OnnxBackend,
@@ -210,28 +211,29 @@ def write_sidecar(spec: ModelSpec, weights: Path) -> Path:
 
 
 def resolve_weights(model: str | Path) -> Path:
-    """`wrist`, `spot` or a path to a .pt (or exported .onnx) file; missing files are a one-line
-    error."""
+    """`wrist`, `spot` or a path to a .pt file with its sidecar, or to an exported .onnx file
+    (which holds its sidecar); missing files are a one-line error."""
     path = WEIGHTS_DIR / f"{model}.pt" if str(model) in PROFILES else Path(model)
+    onnx = path.suffix == ONNX_SUFFIX
     if not path.is_file():
-        make = "spotgrasp export-detector" if path.suffix == ONNX_SUFFIX else "make weights"
+        make = "spotgrasp export-detector" if onnx else "make weights"
         raise ConfigError(f"{path}: no detector weights here (run `{make}` to make them)")
-    if not path.with_suffix(".json").is_file():
+    if not onnx and not path.with_suffix(".json").is_file():
         raise ConfigError(f"{path.with_suffix('.json')}: the weights' JSON sidecar is missing")
     return path
 
 
-def read_spec(path: Path) -> ModelSpec:
-    """The sidecar of resolved weights (`resolve_weights`)."""
+def parse_spec(text: str, source: Path) -> ModelSpec:
+    """A sidecar's JSON text; `source` names it in the one-line error."""
     try:
-        return ModelSpec.from_json(json.loads(path.with_suffix(".json").read_text()))
-    except (OSError, ValueError, TypeError, KeyError) as error:
-        raise ConfigError(f"{path.with_suffix('.json')}: not a detector sidecar: {error}") from None
+        return ModelSpec.from_json(json.loads(text))
+    except (ValueError, TypeError, KeyError) as error:
+        raise ConfigError(f"{source}: not a detector sidecar: {error}") from None
 
 
 def load_model(model: str | Path) -> tuple[SSD, ModelSpec]:
     path = resolve_weights(model)
-    spec = read_spec(path)
+    spec = parse_spec(path.with_suffix(".json").read_text(), path.with_suffix(".json"))
     try:
         net = build_model(spec)
         net.load_state_dict(torch.load(path, map_location="cpu", weights_only=True))
@@ -241,12 +243,14 @@ def load_model(model: str | Path) -> tuple[SSD, ModelSpec]:
 
 
 def load_onnx(path: Path) -> tuple[OnnxBackend, ModelSpec]:
-    """An exported detector (`export-detector`) in onnxruntime, and its sidecar."""
-    spec = read_spec(path)
+    """An exported detector (`export-detector`) in onnxruntime, and the sidecar it holds."""
     try:
         backend = OnnxBackend(path, threads=INFERENCE_THREADS)
     except (RuntimeError, ValueError) as error:
         raise ConfigError(f"{path}: cannot load the ONNX detector: {error}") from None
+    if SPEC_KEY not in backend.metadata:
+        raise ConfigError(f"{path}: no {SPEC_KEY} in its metadata (not from export-detector)")
+    spec = parse_spec(backend.metadata[SPEC_KEY], path)
     if backend.input_size != spec.input_size:
         raise ConfigError(f"{path}: input {backend.input_size}, sidecar {spec.input_size}")
     return backend, spec
