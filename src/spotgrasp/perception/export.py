@@ -15,6 +15,7 @@ import json
 import os
 import statistics
 import time
+import warnings
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
@@ -102,15 +103,18 @@ def export_detector(model: str | Path, out: Path, *, force: bool = False) -> dic
     network = nn.Sequential(GrayFromRgb(), graph) if spec.grayscale else graph
     partial = partial_path_for(out)
     try:
-        torch.onnx.export(
-            network,
-            (torch.zeros(1, 3, height, width),),
-            str(partial),
-            input_names=[INPUT_NAME],
-            output_names=list(OUTPUT_NAMES),
-            opset_version=OPSET,
-            dynamo=False,
-        )
+        with warnings.catch_warnings():
+            # the trace keeps torchvision's box decoding's 0.5 tensors as constants, as it should
+            warnings.simplefilter("ignore", torch.jit.TracerWarning)
+            torch.onnx.export(
+                network,
+                (torch.zeros(1, 3, height, width),),
+                str(partial),
+                input_names=[INPUT_NAME],
+                output_names=list(OUTPUT_NAMES),
+                opset_version=OPSET,
+                dynamo=False,
+            )
         exported = onnx.load(str(partial))
         sidecar = replace(spec, extra={**spec.extra, "exported_from": str(weights)})
         onnx.helper.set_model_props(exported, {SPEC_KEY: json.dumps(sidecar.to_json())})
