@@ -233,6 +233,8 @@ def parse_spec(text: str, source: Path) -> ModelSpec:
 
 def load_model(model: str | Path) -> tuple[SSD, ModelSpec]:
     path = resolve_weights(model)
+    if path.suffix == ONNX_SUFFIX:
+        raise ConfigError(f"{path}: an ONNX export; this needs the PyTorch weights (.pt)")
     spec = parse_spec(path.with_suffix(".json").read_text(), path.with_suffix(".json"))
     try:
         net = build_model(spec)
