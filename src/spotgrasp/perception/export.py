@@ -124,6 +124,8 @@ def export_detector(model: str | Path, out: Path, *, force: bool = False) -> dic
         check = compare_backends(detector, onnx_detector, SAMPLE_DATASETS / f"sample_{spec.camera}")
         labels = write_text(labels_path(out), "\n".join((BACKGROUND, *spec.classes)) + "\n")
         partial.replace(out)
+    except OSError as error:  # a full disk, a read-only folder (which root's os.access allows)
+        raise ConfigError(f"--out: cannot write {out}: {error.strerror or error}") from None
     finally:
         partial.unlink(missing_ok=True)
     return {
