@@ -5,11 +5,12 @@ from __future__ import annotations
 import pytest
 
 from spotgrasp.bench_dynamic import _report, dynamic_table
+from spotgrasp.executors import DEFAULT_EXECUTOR, ExecutorConfig
 from spotgrasp.provenance import machine_info
 from spotgrasp.stats import wilson_interval
 
 
-def report(strategies: tuple[str, ...]) -> dict:
+def report(strategies: tuple[str, ...], executor: ExecutorConfig = DEFAULT_EXECUTOR) -> dict:
     trials = [
         {
             "scene": 0,
@@ -23,7 +24,15 @@ def report(strategies: tuple[str, ...]) -> dict:
         }
         for strategy in strategies
     ]
-    return {**_report(trials, 1, 0, strategies, 2, {}), **machine_info(), "complete": True}
+    summary = _report(
+        trials,
+        scenes=1,
+        seed=0,
+        strategies=strategies,
+        executor=executor,
+        detectors={},
+    )
+    return {**summary, **machine_info(), "complete": True}
 
 
 @pytest.mark.parametrize(
@@ -41,6 +50,15 @@ def report(strategies: tuple[str, ...]) -> dict:
 )
 def test_the_report_names_the_strategies_when_not_all_ran(strategies, command):
     assert command in dynamic_table(report(strategies))
+
+
+def test_the_report_names_the_ray_cluster_it_ran_on(monkeypatch):
+    monkeypatch.delenv("RAY_ADDRESS", raising=False)
+    started = dynamic_table(report(("continuous",), ExecutorConfig("ray", workers=4)))
+    assert "--seed 0 --executor ray --workers 4 --strategies continuous`" in started
+    monkeypatch.setenv("RAY_ADDRESS", "head:6379")
+    joined = dynamic_table(report(("continuous",), ExecutorConfig("ray", workers=4)))
+    assert "--executor ray --address head:6379 --strategies" in joined
 
 
 def test_wilson_interval_is_sound_at_the_edges_and_for_few_trials() -> None:

@@ -229,3 +229,35 @@ def test_a_bench_scene_is_written_as_a_file_that_loads_as_the_same_scene(tmp_pat
     again = spotgrasp("bench", "scene", "7", "--out", str(path))
     assert again.returncode == 2 and "exists" in again.stderr
     assert load_scene(path) == random_scene(0, 102)
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--executor", "bogus"], "error: --executor: expected one of local, ray, got 'bogus'"),
+        (["--address", "head:6379"], "error: --address names a Ray cluster: add --executor ray"),
+        ([], "pass --resume to continue it"),
+    ],
+    ids=["unknown-executor", "address-without-ray", "report-exists"],
+)
+def test_bench_executor_and_resume_misuse_exits_2_with_one_line(tmp_path, args, message):
+    (tmp_path / "dynamic_grasp.json").write_text("{}")  # a finished report, not to be lost
+    result = spotgrasp("bench", "--scenes", "1", "--out", str(tmp_path), *args)
+    assert result.returncode == 2
+    assert message in result.stderr and len(result.stderr.strip().splitlines()) == 1
+    assert (tmp_path / "dynamic_grasp.json").read_text() == "{}"
+
+
+def test_bench_on_ray_without_ray_installed_exits_2_saying_how_to_install(tmp_path):
+    probe = (
+        "import sys; sys.modules['ray'] = None; from spotgrasp.cli import app;"
+        f"app(['bench', '--scenes', '1', '--executor', 'ray', '--out', {str(tmp_path)!r}])"
+    )
+    result = subprocess.run(
+        [sys.executable, "-c", probe], capture_output=True, text=True, timeout=120
+    )
+    assert result.returncode == 2
+    assert result.stderr.strip().splitlines() == [
+        "error: --executor ray: Ray is not installed (pip install 'spotgrasp[ray]')"
+    ]
+    assert not any(tmp_path.iterdir())

@@ -1,6 +1,6 @@
 """The dynamic-grasp benchmark (`spotgrasp bench`): every chosen strategy on the same random
-scenes, in worker processes; success with a 95% interval, grasp time, speed-up against
-sequential on the scenes both solved, and the failure reasons.
+scenes, on local worker processes or a Ray cluster (executors.py); success with a 95% interval,
+grasp time, speed-up against sequential on the scenes both solved, and the failure reasons.
 
 Scenes are drawn from a seed: the bear 2.5-5 m from Spot within the wrist camera's view at a
 random yaw, two or three distractors off the walking line, Spot's seed tracking error and
@@ -10,21 +10,20 @@ physics judge.
 
 from __future__ import annotations
 
+import contextlib
+import functools
 import hashlib
 import math
-import multiprocessing
-import os
-import shutil
 import statistics
 import tempfile
 from collections import Counter
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 import numpy as np
 
 from spotgrasp.config import SceneConfig, parse_scene
+from spotgrasp.executors import DEFAULT_EXECUTOR, ExecutorConfig, ResultLog, run_jobs
 from spotgrasp.files import save_figure
 from spotgrasp.stats import wilson_interval
 
@@ -90,29 +89,46 @@ def random_scene(seed: int, index: int) -> SceneConfig:
     )
 
 
-def _quiet_worker() -> None:
-    """Workers' native chatter (pybullet's EGL plugin) would bury the progress bar."""
-    devnull = os.open(os.devnull, os.O_WRONLY)
-    os.dup2(devnull, 1)
-    os.dup2(devnull, 2)
-
-
-def _run_one(seed: int, index: int, strategy: str, weights: dict[str, Path]) -> dict:
-    """One trial in a worker process (detectors loaded there, from the run's own copy)."""
+def _run_one(detectors: dict[str, dict[str, bytes]], job: tuple[int, int, str]) -> dict:
+    """One trial in a worker, with the run's own detectors (written out here: a Ray node has no
+    copy of the driver's files)."""
     from spotgrasp.record import Recorder
     from spotgrasp.tasks.dynamic_grasp import run_dynamic_grasp
     from spotgrasp.tasks.perceive import TrainedDetectors
 
+    seed, index, strategy = job
     scene = random_scene(seed, index)
+    with tempfile.TemporaryDirectory() as folder:
+        weights = {}
+        for name, files in detectors.items():
+            for suffix, data in files.items():
+                (Path(folder) / f"{name}{suffix}").write_bytes(data)
+            weights[name] = Path(folder) / f"{name}.pt"
+        result = run_dynamic_grasp(
+            scene,
+            strategy=strategy,
+            detect=TrainedDetectors(weights=weights),
+            recorder=Recorder.disabled(),
+        )
+    return {"scene": index, "distance_m": _distance(scene), **result.to_json()}
+
+
+def _distance(scene: SceneConfig) -> float:
     target = scene.target_object
-    detect = TrainedDetectors(weights=weights)
-    result = run_dynamic_grasp(
-        scene, strategy=strategy, detect=detect, recorder=Recorder.disabled()
-    )
+    return round(math.hypot(target.x, target.y), 3)
+
+
+def _failed_trial(job: tuple[int, int, str], reason: str) -> dict:
+    """The record of a trial that raised or lost its worker on every attempt."""
+    seed, index, strategy = job
     return {
         "scene": index,
-        "distance_m": round(math.hypot(target.x, target.y), 3),
-        **result.to_json(),
+        "distance_m": _distance(random_scene(seed, index)),
+        "success": False,
+        "strategy": strategy,
+        "grasp_time_s": None,
+        "failure": reason,
+        "base_error_m": None,
     }
 
 
@@ -121,35 +137,56 @@ def bench_dynamic(
     scenes: int,
     strategies: Sequence[str],
     seed: int = 0,
-    workers: int = 2,
+    executor: ExecutorConfig = DEFAULT_EXECUTOR,
+    trials_file: Path | None = None,
     progress: Callable[[int, int], None] = lambda done, total: None,
     checkpoint: Callable[[dict], None] = lambda report: None,
 ) -> dict:
     """Run every strategy on scenes 0..scenes-1 of `seed`; the report (JSON-able).
 
-    `checkpoint` receives the report so far every CHECKPOINT_EVERY trials (`complete` false),
-    so a long run that is cut off keeps what it measured. The detectors are copied first:
-    weights replaced on disk during the run cannot mix into it.
+    Each trial is appended to `trials_file` as it finishes; the trials already there (from a
+    run of the same seed and detectors that was cut off) are kept and not run again.
+    `checkpoint` receives the report so far every CHECKPOINT_EVERY trials (`complete` false).
+    The detectors are read once, first: weights replaced on disk during the run cannot mix
+    into it.
     """
+    detectors = {name: _read_weights(name) for name in ("wrist", "spot")}
+    digests = {name: _sha256(files[".pt"]) for name, files in detectors.items()}
     jobs = [(seed, i, s) for i in range(scenes) for s in strategies]
-    trials: list[dict] = []
-    context = multiprocessing.get_context("spawn")  # each worker builds its own simulators
-    with tempfile.TemporaryDirectory() as copy:
-        weights = {name: _copy_weights(name, Path(copy)) for name in ("wrist", "spot")}
-        detectors = {name: _sha256(path) for name, path in weights.items()}
-        with ProcessPoolExecutor(
-            max_workers=workers, mp_context=context, initializer=_quiet_worker
-        ) as pool:
-            futures = [pool.submit(_run_one, *job, weights) for job in jobs]
-            for done, future in enumerate(as_completed(futures), start=1):
-                trials.append(future.result())
-                progress(done, len(jobs))
-                if done % CHECKPOINT_EVERY == 0 and done < len(jobs):
-                    checkpoint(_report(trials, scenes, seed, strategies, workers, detectors))
-    return {**_report(trials, scenes, seed, strategies, workers, detectors), "complete": True}
+    with contextlib.ExitStack() as stack:
+        log = None
+        if trials_file is not None:
+            header = {"seed": seed, "detectors_sha256": digests}
+            log = stack.enter_context(ResultLog(trials_file, header))
+        wanted = {(i, s) for _, i, s in jobs}
+        earlier = {(t["scene"], t["strategy"]): t for t in log.earlier} if log else {}
+        trials = [t for key, t in earlier.items() if key in wanted]
+        todo = [job for job in jobs if job[1:] not in earlier]
+        report = functools.partial(
+            _report,
+            scenes=scenes,
+            seed=seed,
+            strategies=strategies,
+            executor=executor,
+            detectors=digests,
+            resumed=len(trials),
+        )
+        progress(len(trials), len(jobs))
+        for result in run_jobs(_run_one, todo, shared=detectors, config=executor):
+            trial = (
+                result.value if result.error is None else _failed_trial(result.job, result.error)
+            )
+            trial = {**trial, "retried": result.attempts > 1}
+            trials.append(trial)
+            if log is not None:
+                log.append(trial)
+            progress(len(trials), len(jobs))
+            if len(trials) % CHECKPOINT_EVERY == 0 and len(trials) < len(jobs):
+                checkpoint(report(trials))
+    return {**report(trials), "complete": True}
 
 
-def _report(trials, scenes, seed, strategies, workers, detectors) -> dict:
+def _report(trials, *, scenes, seed, strategies, executor, detectors, resumed=0) -> dict:
     trials = sorted(trials, key=lambda t: (t["scene"], strategies.index(t["strategy"])))
     summary = {s: _summary([t for t in trials if t["strategy"] == s]) for s in strategies}
     if "sequential" in strategies:
@@ -159,25 +196,28 @@ def _report(trials, scenes, seed, strategies, workers, detectors) -> dict:
         "scenes": scenes,
         "seed": seed,
         "strategies": list(strategies),
-        "workers": workers,
+        "executor": executor.kind,
+        "workers": executor.workers,
+        "address": executor.cluster(),
+        "executor_options": executor.describe(),
         "complete": False,
         "detectors_sha256": detectors,
+        "resumed": resumed,
+        "retried": sum(bool(t.get("retried")) for t in trials),
         "summary": summary,
         "trials": trials,
     }
 
 
-def _copy_weights(name: str, folder: Path) -> Path:
+def _read_weights(name: str) -> dict[str, bytes]:
     from spotgrasp.perception.detector import resolve_weights
 
     source = resolve_weights(name)
-    for suffix in (".pt", ".json"):
-        shutil.copy2(source.with_suffix(suffix), folder / f"{name}{suffix}")
-    return folder / f"{name}.pt"
+    return {suffix: source.with_suffix(suffix).read_bytes() for suffix in (".pt", ".json")}
 
 
-def _sha256(path: Path) -> str:
-    return hashlib.sha256(path.read_bytes()).hexdigest()[:16]
+def _sha256(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()[:16]
 
 
 def _summary(trials: list[dict]) -> dict:
@@ -233,9 +273,11 @@ def dynamic_table(report: dict) -> str:
         f"{report['processor']}, {report['cpus']} CPUs (load {report['load_average_1min']}), "
         f"commit {report['commit']}, {report['date']}.",
         f"`spotgrasp bench --scenes {report['scenes']} --seed {report['seed']} "
-        f"--workers {report['workers']}{some}`: {report['scenes']} random scenes (bear 2.5-5 m "
+        f"{report['executor_options']}{some}`: {report['scenes']} random scenes (bear 2.5-5 m "
         "away in the wrist camera's view, random yaw, distractors), Spot's seed tracking error, "
-        "realistic depth, the shipped detectors. Grasp time: simulated, first detection to lift.\n",
+        "realistic depth, the shipped detectors. Grasp time: simulated, first detection to lift.",
+        f"{report['retried']} trials retried (raised or lost their worker, then ran again); "
+        f"{report['resumed']} taken from an earlier run's trials (--resume).\n",
         "| strategy | success | 95% interval | grasp time median (p25-p75) | vs sequential "
         "(scenes both solved) | median base error | failures |",
         "|---|---|---|---|---|---|---|",

@@ -9,9 +9,13 @@ from typing import Annotated
 import typer
 
 from spotgrasp.cli.common import (
+    AddressOption,
+    ExecutorOption,
     JsonOption,
     OutOption,
+    ResumeOption,
     UsageError,
+    executor_option,
     load_scene_option,
     progress_bar,
     run_command,
@@ -20,6 +24,7 @@ from spotgrasp.cli.run_commands import perceiver
 from spotgrasp.files import write_report, write_text
 
 app = typer.Typer(invoke_without_command=True)
+REPORT = "dynamic_grasp"  # the dynamic benchmark's files under --out: REPORT.json, .md, .png
 
 
 @app.callback()
@@ -31,11 +36,17 @@ def bench_dynamic_command(
     ] = "sequential,two-stage,continuous",
     seed: Annotated[int, typer.Option("--seed", min=0, help="Seed of the scene set.")] = 0,
     workers: Annotated[int, typer.Option("--workers", min=1, help="Worker processes.")] = 2,
+    executor: ExecutorOption = "local",
+    address: AddressOption = None,
+    resume: ResumeOption = False,
     out: OutOption = Path("bench/results"),
     json_output: JsonOption = False,
 ) -> None:
     """Without a subcommand: the dynamic-grasp benchmark, every strategy on the same random
-    scenes (bear 2.5-5 m away, seed tracking error, realistic depth). Subcommands measure parts."""
+    scenes (bear 2.5-5 m away, seed tracking error, realistic depth). Subcommands measure parts.
+
+    Each trial is appended to OUT/dynamic_grasp.trials.jsonl as it finishes; --resume
+    continues from them."""
     if ctx.invoked_subcommand is not None:
         return
 
@@ -48,6 +59,13 @@ def bench_dynamic_command(
             raise UsageError(
                 f"--strategies: expected some of {', '.join(STRATEGIES)}, got '{strategies}'"
             )
+        config = executor_option(executor, workers, address)
+        trials_file = out / f"{REPORT}.trials.jsonl"
+        if not resume and (trials_file.exists() or (out / f"{REPORT}.json").exists()):
+            raise UsageError(
+                f"--out: {out} holds a dynamic-grasp report; pass --resume to continue it from "
+                "its trials, or choose a new --out"
+            )
         from spotgrasp.bench_dynamic import bench_dynamic, dynamic_table, plot_dynamic
         from spotgrasp.provenance import machine_info
 
@@ -55,16 +73,18 @@ def bench_dynamic_command(
 
         def save(report: dict) -> dict:
             report = {**report, **measured_on, "saved": machine_info()["date"]}
-            plot_dynamic(report, out / "dynamic_grasp.png")
-            files = write_report(report, dynamic_table(report), out, "dynamic_grasp")
-            return {**report, "files": [str(f) for f in [*files, out / "dynamic_grasp.png"]]}
+            plot_dynamic(report, out / f"{REPORT}.png")
+            files = write_report(report, dynamic_table(report), out, REPORT)
+            written = [*files, out / f"{REPORT}.png", trials_file]
+            return {**report, "files": [str(f) for f in written]}
 
         with progress_bar(f"{scenes} scenes x {len(chosen)} strategies") as advance:
             report = bench_dynamic(
                 scenes=scenes,
                 strategies=chosen,
                 seed=seed,
-                workers=workers,
+                executor=config,
+                trials_file=trials_file,
                 progress=advance,
                 checkpoint=save,
             )

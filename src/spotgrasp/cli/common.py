@@ -29,6 +29,21 @@ GeneratorOption = Annotated[
     str, typer.Option("--generator", help="Grasp generator: pose_aware or spherical.")
 ]
 CameraOption = Annotated[str, typer.Option("--camera", help="wrist, spot_left, spot_right or all.")]
+ExecutorOption = Annotated[
+    str, typer.Option("--executor", help="local (worker processes) or ray (Ray tasks).")
+]
+AddressOption = Annotated[
+    str | None,
+    typer.Option(
+        "--address",
+        help="With --executor ray: the cluster to join, HEAD:6379 (default: RAY_ADDRESS, else "
+        "a new local cluster of --workers CPUs).",
+    ),
+]
+ResumeOption = Annotated[
+    bool,
+    typer.Option("--resume", help="Continue a run cut off part way, from the trials it wrote."),
+]
 
 
 class UsageError(Exception):
@@ -93,18 +108,30 @@ def _import_pybullet_quietly() -> None:
 def run_command(command, as_json: bool, render) -> None:
     """Run a command body with clean stdout; bad input exits 2 with one line."""
     from spotgrasp.config import ConfigError
+    from spotgrasp.executors import ExecutorError, ResumeMismatch
 
     logging.basicConfig(level=logging.INFO, format="%(message)s", stream=sys.stderr)
     _import_pybullet_quietly()
     with native_output_to_stderr() as out:
         try:
             result = command()
-        except (ConfigError, UsageError) as error:
+        except (ConfigError, UsageError, ExecutorError, ResumeMismatch) as error:
             raise fail(str(error)) from None
         if as_json:
             out.write(json.dumps(result) + "\n")
         else:
             out.write(render(result) + "\n")
+
+
+def executor_option(kind: str, workers: int, address: str | None):
+    """The executor the options name; bad combinations are usage errors."""
+    from spotgrasp.executors import ExecutorConfig, check_available
+
+    config = ExecutorConfig(kind=kind, workers=workers, address=address)
+    check_available(config)
+    if address is not None and kind != "ray":
+        raise UsageError("--address names a Ray cluster: add --executor ray")
+    return config
 
 
 def parse_goal(text: str | None):

@@ -1,0 +1,55 @@
+"""Cheap jobs for the executors' tests: each behaves as its plan says, counting its attempts in
+marker files (the only state two worker processes share)."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+PLANS = ("ok", "raise_once", "raise", "die_once", "die")
+
+
+def scripted(folder: str, job: tuple[str, str]) -> str:
+    """Job (name, plan): return the name, or raise or kill the worker as the plan says."""
+    name, plan = job
+    tries = Path(folder) / name
+    with tries.open("a") as marks:
+        marks.write("x")
+    first = tries.read_text() == "x"
+    if plan == "raise" or (plan == "raise_once" and first):
+        raise ValueError(f"{name} is broken")
+    if plan == "die" or (plan == "die_once" and first):
+        os._exit(3)
+    return name
+
+
+def fake_trial(_detectors: dict, job: tuple[int, int, str]) -> dict:
+    """A dynamic-grasp trial's record, made up from its scene and strategy in microseconds;
+    scene 1's two-stage trial raises every time."""
+    _seed, index, strategy = job
+    if (index, strategy) == (1, "two-stage"):
+        raise ValueError("two-stage cannot grasp scene 1")
+    success = (index + len(strategy)) % 3 != 0
+    return {
+        "scene": index,
+        "distance_m": 3.0,
+        "success": success,
+        "strategy": strategy,
+        "grasp_time_s": 5.0 + index if success else None,
+        "failure": None if success else "not_detected",
+        "base_error_m": 0.1,
+    }
+
+
+def slow_grasp_trial(_detectors: dict, job: tuple[int, int, str]) -> dict:
+    """Every trial a success in 99 s: tells which run measured a trial."""
+    _seed, index, strategy = job
+    return {
+        "scene": index,
+        "distance_m": 3.0,
+        "success": True,
+        "strategy": strategy,
+        "grasp_time_s": 99.0,
+        "failure": None,
+        "base_error_m": 0.1,
+    }
