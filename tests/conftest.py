@@ -2,12 +2,17 @@
 
 from __future__ import annotations
 
+import os
+import sys
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import pytest
 
 from spotgrasp.config import SceneConfig, parse_scene
+
+TESTS = Path(__file__).resolve().parent
 
 
 def _scene(
@@ -36,3 +41,18 @@ def _scene(
 def make_scene() -> Callable[..., SceneConfig]:
     """Build a scene: `make_scene([{name, class, x, y}], base_tracking=..., depth=...)`."""
     return _scene
+
+
+@pytest.fixture(scope="session")
+def ray_cluster():
+    """One local Ray cluster of 2 CPUs for the session; its workers import the test jobs."""
+    ray = pytest.importorskip("ray")
+    path = os.pathsep.join([str(TESTS), *sys.path])
+    ray.init(
+        num_cpus=2,
+        include_dashboard=False,
+        log_to_driver=False,
+        runtime_env={"env_vars": {"PYTHONPATH": path}},
+    )
+    yield
+    ray.shutdown()

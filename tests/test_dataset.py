@@ -10,19 +10,20 @@ import pytest
 import torch
 
 from spotgrasp.config import ConfigError
+from spotgrasp.executors import ExecutorConfig
 from spotgrasp.perception.data import (
     CLASSES,
     PROFILES,
     SPLITS,
     TARGET_CLASS,
     VocAnnotation,
-    VocDetection,
     VocObject,
     read_annotation,
     read_split,
     write_annotation,
 )
-from spotgrasp.perception.synth import generate_dataset
+from spotgrasp.perception.synth import GENERATION_LOG, generate_dataset
+from spotgrasp.perception.voc_dataset import VocDetection
 
 BOX_TOLERANCE_PX = 1.5  # boxes are measured at full resolution, masks stored at input size
 
@@ -70,11 +71,42 @@ def test_boxes_match_the_masks(wrist_dataset: Path) -> None:
     assert checked >= 5, "the dataset should hold several labelled objects"
 
 
-def test_same_seed_same_dataset(tmp_path: Path) -> None:
-    for name in ("a", "b"):
-        generate_dataset(tmp_path / name, "spot", 2, seed=9)
-    for xml in (tmp_path / "a" / "Annotations").glob("*.xml"):
-        assert xml.read_text() == (tmp_path / "b" / "Annotations" / xml.name).read_text()
+class CutOff(Exception):
+    """The generation is stopped part way, as a Ctrl-C or a lost machine would."""
+
+
+def dataset_files(root: Path) -> dict[str, bytes]:
+    """Every image, mask, annotation and split file (not the run's log or timing)."""
+    return {
+        str(path.relative_to(root)): path.read_bytes()
+        for path in sorted(root.rglob("*"))
+        if path.is_file() and path.name not in ("dataset.json", GENERATION_LOG)
+    }
+
+
+def test_same_seed_same_dataset_on_any_executor_and_when_resumed(tmp_path, ray_cluster) -> None:
+    """Two scenes (4 + 2 views): rendered in one worker, on Ray, and cut off after the first
+    scene then resumed, the files are the same, byte for byte."""
+    tiny = {"seed": 9, "size": (96, 128)}
+    generate_dataset(tmp_path / "one", "spot", 6, **tiny, executor=ExecutorConfig(workers=1))
+    generate_dataset(tmp_path / "ray", "spot", 6, **tiny, executor=ExecutorConfig("ray"))
+
+    def stop_after_a_scene(done: int, total: int) -> None:
+        if done == 4:
+            raise CutOff
+
+    with pytest.raises(CutOff):
+        generate_dataset(tmp_path / "cut", "spot", 6, **tiny, progress=stop_after_a_scene)
+    assert not (tmp_path / "cut" / "dataset.json").exists()
+    calls = []
+    summary = generate_dataset(
+        tmp_path / "cut", "spot", 6, **tiny, progress=lambda *call: calls.append(call)
+    )
+    assert calls == [(4, 6), (6, 6)] and summary["images"] == 6
+    one = dataset_files(tmp_path / "one")
+    assert len(one) == 3 * 6 + len(SPLITS)
+    assert dataset_files(tmp_path / "ray") == one
+    assert dataset_files(tmp_path / "cut") == one
 
 
 def test_splits_of_several_datasets_join(wrist_dataset: Path) -> None:

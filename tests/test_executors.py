@@ -5,9 +5,7 @@ a benchmark cut off part way resumes from the trials it wrote."""
 from __future__ import annotations
 
 import json
-import os
 import sys
-from pathlib import Path
 
 import pytest
 
@@ -22,24 +20,8 @@ from spotgrasp.executors import (
     run_jobs,
 )
 
-TESTS = Path(__file__).resolve().parent
 EXECUTORS = [ExecutorConfig("local", workers=2), ExecutorConfig("ray", workers=2)]
 STRATEGIES = ("two-stage", "continuous")
-
-
-@pytest.fixture(scope="module")
-def ray_cluster():
-    """One local Ray cluster of 2 CPUs for the module; its workers import the test jobs."""
-    ray = pytest.importorskip("ray")
-    path = os.pathsep.join([str(TESTS), *sys.path])
-    ray.init(
-        num_cpus=2,
-        include_dashboard=False,
-        log_to_driver=False,
-        runtime_env={"env_vars": {"PYTHONPATH": path}},
-    )
-    yield
-    ray.shutdown()
 
 
 @pytest.fixture(params=EXECUTORS, ids=lambda config: config.kind)

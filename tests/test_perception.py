@@ -13,7 +13,7 @@ import torch
 from torch.utils.data import DataLoader
 
 from spotgrasp.config import ConfigError
-from spotgrasp.perception.data import PROFILES, VocDetection, collate
+from spotgrasp.perception.data import PROFILES
 from spotgrasp.perception.detector import (
     Detector,
     ModelSpec,
@@ -35,6 +35,7 @@ from spotgrasp.perception.metrics import (
 from spotgrasp.perception.presets import train_transforms
 from spotgrasp.perception.synth import generate_dataset
 from spotgrasp.perception.train import CROP_SIZES, TrainConfig, train_detector
+from spotgrasp.perception.voc_dataset import VocDetection, collate
 from spotgrasp.sim.world import World
 
 SAMPLES = Path(__file__).resolve().parents[1] / "datasets"

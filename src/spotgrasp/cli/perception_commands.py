@@ -8,11 +8,14 @@ from typing import Annotated
 import typer
 
 from spotgrasp.cli.common import (
+    AddressOption,
+    ExecutorOption,
     JsonOption,
     RecordOption,
     SeedOption,
     SpawnOption,
     UsageError,
+    executor_option,
     load_scene_option,
     progress_bar,
     recorder_option,
@@ -304,33 +307,56 @@ def dataset_generate(
             "unlabelled procedural shapes, nearly all in view, fewer bears).",
         ),
     ] = "standard",
+    workers: Annotated[
+        int, typer.Option("--workers", min=1, help="Worker processes (scenes render in parallel).")
+    ] = 1,
+    executor: ExecutorOption = "local",
+    address: AddressOption = None,
+    resume: Annotated[
+        bool,
+        typer.Option(
+            "--resume", help="Finish a generation cut off part way, from the scenes it wrote."
+        ),
+    ] = False,
     json_output: JsonOption = False,
 ) -> None:
-    """Render labelled images (PASCAL VOC) with domain randomisation, deterministic from --seed."""
+    """Render labelled images (PASCAL VOC) with domain randomisation, deterministic from --seed
+    (the same images on any executor and number of workers)."""
 
     def command() -> dict:
         kind = _dataset_camera(camera)
         image_size = None if size is None else _image_size(size)
         if test_only and val_only:
             raise UsageError("--test-only and --val-only each take every image: pick one")
-        if out.exists() and any(out.iterdir()):
-            raise UsageError(f"--out: {out} is not empty; choose a new folder")
-        from spotgrasp.perception.synth import FRACTIONS, MIXES, generate_dataset
+        config = executor_option(executor, workers, address)
+        if resume and (out / "dataset.json").exists():
+            raise UsageError(f"--resume: {out} is a finished dataset; choose a new --out")
+        if not resume and out.exists() and any(out.iterdir()):
+            raise UsageError(
+                f"--out: {out} is not empty; choose a new folder, or --resume a generation "
+                "cut off there"
+            )
+        from spotgrasp.perception.synth import FRACTIONS, MIXES, DatasetError, generate_dataset
 
         if mix not in MIXES:
             raise UsageError(f"--mix: expected one of {', '.join(MIXES)}, got '{mix}'")
         fractions = (0.0, 0.0, 1.0) if test_only else (0.0, 1.0, 0.0) if val_only else FRACTIONS
         with progress_bar(f"render {kind}") as advance:
-            return generate_dataset(
-                out,
-                kind,
-                images,
-                seed=seed,
-                fractions=fractions,
-                size=image_size,
-                mix=mix,
-                progress=advance,
-            )
+            try:
+                return generate_dataset(
+                    out,
+                    kind,
+                    images,
+                    seed=seed,
+                    fractions=fractions,
+                    size=image_size,
+                    mix=mix,
+                    executor=config,
+                    progress=advance,
+                )
+            except DatasetError as error:
+                typer.echo(f"error: {error}", err=True)
+                raise typer.Exit(code=1) from None
 
     def render(summary: dict) -> str:
         return (

@@ -21,14 +21,13 @@ from spotgrasp.perception.data import (
     PROFILES,
     TARGET_CLASS,
     DatasetCamera,
-    VocDetection,
-    collate,
     dataset_info,
 )
 from spotgrasp.perception.detector import Detector, load_model, resolve_weights
 from spotgrasp.perception.engine import predict, voc_metrics
 from spotgrasp.perception.metrics import iou_matrix, match
 from spotgrasp.perception.presets import eval_transforms
+from spotgrasp.perception.voc_dataset import VocDetection, collate
 from spotgrasp.provenance import machine_info
 from spotgrasp.sim.cameras import CAMERAS
 from spotgrasp.stats import wilson_interval

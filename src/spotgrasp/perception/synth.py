@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import logging
+import math
 import tempfile
 import time
 from collections.abc import Callable
@@ -23,6 +24,7 @@ import pybullet_data
 from scipy.spatial.transform import Rotation
 
 from spotgrasp.config import LightConfig, parse_scene
+from spotgrasp.executors import ExecutorConfig, ResultLog, run_jobs
 from spotgrasp.files import write_text
 from spotgrasp.geometry import SE2
 from spotgrasp.perception.data import (
@@ -30,6 +32,7 @@ from spotgrasp.perception.data import (
     PROFILES,
     SPLITS,
     TARGET_CLASS,
+    CameraProfile,
     DatasetCamera,
     VocAnnotation,
     VocObject,
@@ -69,6 +72,8 @@ DIFFICULT_VISIBLE = 0.3  # visible box / projected 3D box area below this: heavi
 PROCEDURAL_TEXTURES = 24
 DATA_TEXTURES = ("checker_blue.png", "checker_grid.jpg", "tex256.png", "uvmap.png", "colors16.png")
 FRACTIONS = (0.9, 0.1, 0.0)  # train, val, test: held-out test sets come from other seeds
+GENERATION_LOG = "scenes.jsonl"  # the scenes finished, under the dataset folder
+ONE_WORKER = ExecutorConfig(workers=1)  # one process beside the caller, as generation was
 
 
 @dataclass(frozen=True)
@@ -94,11 +99,34 @@ MIXES: dict[str, SceneMix] = {
 }
 
 
+class DatasetError(RuntimeError):
+    """Scenes that could not be rendered (after their retry)."""
+
+
 @dataclass
 class _Thing:
     body: int
     kind: str  # bear | distractor | clutter
     label: str | None  # class name, None for clutter
+
+
+@dataclass(frozen=True)
+class _Settings:
+    """What every scene of a dataset reads: sent once to each job, on any machine."""
+
+    profile: CameraProfile
+    mix: SceneMix
+    seed: int
+    textures: tuple[tuple[str, bytes], ...]  # floor images: (file name, contents)
+
+
+@dataclass(frozen=True)
+class _Sample:
+    """One image's three VOC files, encoded in the worker and written by the run."""
+
+    jpeg: bytes
+    mask_png: bytes
+    annotation: VocAnnotation
 
 
 def generate_dataset(
@@ -110,43 +138,68 @@ def generate_dataset(
     fractions: tuple[float, float, float] = FRACTIONS,
     size: tuple[int, int] | None = None,
     mix: str = "standard",
+    executor: ExecutorConfig = ONE_WORKER,
     progress: Callable[[int, int], None] | None = None,
 ) -> dict:
     """Render `images` labelled images of `mix` scenes into a VOC folder; returns a JSON-able
     summary.
 
-    `size` (width, height) overrides the camera profile's input size, to reproduce a model
-    trained before its profile changed."""
+    Scenes render as independent jobs on `executor`; each finished one is logged to
+    `out/GENERATION_LOG`, so a generation cut off part way continues (called again with the
+    same settings) from the scenes it wrote. `size` (width, height) overrides the camera
+    profile's input size, to reproduce a model trained before its profile changed."""
     profile = PROFILES[camera] if size is None else replace(PROFILES[camera], input_size=size)
     for sub in ("JPEGImages", "Annotations", "SegmentationObject"):
         (out / sub).mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
-    ids: list[str] = []
-    renderer = ""
-    with tempfile.TemporaryDirectory() as tmp:
-        textures = _make_textures(Path(tmp), np.random.default_rng([seed, 1 << 20]))
-        scene_index = 0
-        while len(ids) < images:
-            rng = np.random.default_rng([seed, scene_index])
-            views = min(VIEWS_PER_SCENE, images - len(ids))
-            for image_id, used in _render_scene(
-                out, profile, MIXES[mix], rng, textures, seed, scene_index, views
-            ):
-                ids.append(image_id)
-                renderer = used
-                if progress is not None:
-                    progress(len(ids), images)
-            scene_index += 1
+    header = {
+        "camera": camera,
+        "images": images,
+        "seed": seed,
+        "size": profile.input_size,
+        "mix": mix,
+    }
+    with ResultLog(out / GENERATION_LOG, header) as scenes_log:
+        ids = [image_id for scene in scenes_log.earlier for image_id in scene["ids"]]
+        renderers = {scene["renderer"] for scene in scenes_log.earlier}
+        done = {scene["scene"] for scene in scenes_log.earlier}
+        jobs = [
+            (index, min(VIEWS_PER_SCENE, images - index * VIEWS_PER_SCENE))
+            for index in range(math.ceil(images / VIEWS_PER_SCENE))
+            if index not in done
+        ]
+        settings = _Settings(profile, MIXES[mix], seed, _make_textures(seed))
+        failed = []
+        if progress is not None:
+            progress(len(ids), images)
+        for result in run_jobs(_render_scene, jobs, shared=settings, config=executor):
+            if result.error is not None:
+                failed.append(f"scene {result.job[0]}: {result.error}")
+                continue
+            renderer, samples = result.value
+            for sample in samples:
+                _write_sample(out, sample)
+            scene_ids = [sample.annotation.image_id for sample in samples]
+            scenes_log.append({"scene": result.job[0], "ids": scene_ids, "renderer": renderer})
+            ids += scene_ids
+            renderers.add(renderer)
+            if progress is not None:
+                progress(len(ids), images)
+    if failed:
+        raise DatasetError(
+            f"{len(failed)} scenes failed twice ({'; '.join(failed)}); run again with the same "
+            "settings (--resume) to render only them"
+        )
     return finish_dataset(
         out,
         camera,
-        ids,
+        sorted(ids),  # scene by scene, view by view, in whatever order they finished
         seed=seed,
         fractions=fractions,
         size=profile.input_size,
         mix=mix,
         wall_time=time.perf_counter() - start,
-        renderer=renderer,
+        renderer=",".join(sorted(renderers)),
     )
 
 
@@ -195,8 +248,12 @@ def finish_dataset(
     return summary
 
 
-def _render_scene(out, profile, mix, rng, textures, seed, scene_index, views):
-    """Build one randomised World; yield (image id, renderer) for each view written."""
+def _render_scene(settings: _Settings, job: tuple[int, int]) -> tuple[str, list[_Sample]]:
+    """Build randomised World `scene_index` and render `views` views of it; the renderer used
+    and the samples (a job: it reads nothing but its arguments)."""
+    scene_index, views = job
+    profile, mix, seed = settings.profile, settings.mix, settings.seed
+    rng = np.random.default_rng([seed, scene_index])
     objects = []
     if rng.random() < mix.p_bear:
         objects.append(("bear", TARGET_CLASS))
@@ -215,7 +272,8 @@ def _render_scene(out, profile, mix, rng, textures, seed, scene_index, views):
             "floor": {"texture": None},
         }
     )
-    with World(scene, settle=False) as world:
+    samples = []
+    with World(scene, settle=False) as world, tempfile.TemporaryDirectory() as folder:
         things = [
             _Thing(world.objects[n], "bear" if c == TARGET_CLASS else "distractor", c)
             for n, c in objects
@@ -229,8 +287,16 @@ def _render_scene(out, profile, mix, rng, textures, seed, scene_index, views):
                 scale=float(rng.uniform(*CLUTTER_SCALE)),
             )
             things.append(_Thing(body, "clutter", None))
+        textures = settings.textures
         texture = textures[int(rng.integers(len(textures)))] if rng.random() < 0.85 else None
-        randomise.paint_floor(world, texture=texture, rgb=tuple(rng.uniform(0.35, 1.0, 3)))
+        if texture is not None:
+            name, data = texture
+            (Path(folder) / name).write_bytes(data)
+        randomise.paint_floor(
+            world,
+            texture=None if texture is None else Path(folder) / texture[0],
+            rgb=tuple(rng.uniform(0.35, 1.0, 3)),
+        )
         for view in range(views):
             sim_camera: CameraName = profile.cameras[int(rng.integers(len(profile.cameras)))]
             _pose_robot(world, sim_camera, rng)
@@ -243,8 +309,8 @@ def _render_scene(out, profile, mix, rng, textures, seed, scene_index, views):
             )
             image, seg = randomise.render_labelled(world, sim_camera, light)
             image_id = f"{seed:04d}_{scene_index:05d}_{view}"
-            _label_and_write(out, image_id, profile, sim_camera, world, things, image, seg, rng)
-            yield image_id, world.sim.renderer
+            samples.append(_label(image_id, profile, sim_camera, world, things, image, seg, rng))
+        return world.sim.renderer, samples
 
 
 def _scale(rng: np.random.Generator) -> float:
@@ -325,7 +391,7 @@ def _in_view(pose, lens, point: np.ndarray) -> bool:
     return -mu <= u <= lens.width + mu and -mv <= v <= lens.height + mv
 
 
-def _label_and_write(out, image_id, profile, sim_camera, world, things, image, seg, rng):
+def _label(image_id, profile, sim_camera, world, things, image, seg, rng) -> _Sample:
     """Boxes from the masks, sensor effects, and the three files of one VOC sample."""
     spec = CAMERAS[sim_camera]
     pose = randomise.camera_pose(world, sim_camera)
@@ -367,17 +433,24 @@ def _label_and_write(out, image_id, profile, sim_camera, world, things, image, s
         mask[small_seg == thing.body] = len(objects)
     small = _sensor_effects(small, rng)
     quality = int(rng.integers(*JPEG_QUALITY))
-    cv2.imwrite(
-        str(out / "JPEGImages" / f"{image_id}.jpg"),
+    _, jpeg = cv2.imencode(
+        ".jpg",
         small if small.ndim == 2 else cv2.cvtColor(small, cv2.COLOR_RGB2BGR),
         [cv2.IMWRITE_JPEG_QUALITY, quality],
     )
-    cv2.imwrite(str(out / "SegmentationObject" / f"{image_id}.png"), mask)
+    _, mask_png = cv2.imencode(".png", mask)
     ann = VocAnnotation(
         image_id, width, height, 1 if small.ndim == 2 else 3, tuple(objects), sim_camera
     )
-    write_annotation(out / "Annotations" / f"{image_id}.xml", ann)
-    return ann
+    return _Sample(jpeg.tobytes(), mask_png.tobytes(), ann)
+
+
+def _write_sample(out: Path, sample: _Sample) -> None:
+    """The sample's image, mask and (last: it marks the sample whole) annotation."""
+    image_id = sample.annotation.image_id
+    (out / "JPEGImages" / f"{image_id}.jpg").write_bytes(sample.jpeg)
+    (out / "SegmentationObject" / f"{image_id}.png").write_bytes(sample.mask_png)
+    write_annotation(out / "Annotations" / f"{image_id}.xml", sample.annotation)
 
 
 def _sensor_effects(image: np.ndarray, rng: np.random.Generator) -> np.ndarray:
@@ -396,10 +469,13 @@ def _sensor_effects(image: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     return np.clip(out, 0, 255).astype(np.uint8)
 
 
-def _make_textures(folder: Path, rng: np.random.Generator) -> list[Path]:
-    """Procedural floor textures (checkers, stripes, noise, tiles) plus pybullet_data's images."""
+def _make_textures(seed: int) -> tuple[tuple[str, bytes], ...]:
+    """pybullet_data's images plus procedural floor textures (checkers, stripes, noise, tiles),
+    as (file name, PNG or JPEG contents)."""
+    rng = np.random.default_rng([seed, 1 << 20])
     size = 256
-    paths = [Path(pybullet_data.getDataPath()) / name for name in DATA_TEXTURES]
+    data = Path(pybullet_data.getDataPath())
+    textures = [(name, (data / name).read_bytes()) for name in DATA_TEXTURES]
     yy, xx = np.mgrid[0:size, 0:size]
     for i in range(PROCEDURAL_TEXTURES):
         a, b = rng.uniform(0, 255, 3), rng.uniform(0, 255, 3)
@@ -416,7 +492,5 @@ def _make_textures(folder: Path, rng: np.random.Generator) -> list[Path]:
             t = (((xx % period) < 2) | ((yy % period) < 2)).astype(float)
         t = np.clip(t + rng.normal(0, 0.08, t.shape), 0, 1)[..., None]
         image = (a * (1 - t) + b * t).astype(np.uint8)
-        path = folder / f"texture_{i:02d}.png"
-        cv2.imwrite(str(path), image)
-        paths.append(path)
-    return paths
+        textures.append((f"texture_{i:02d}.png", cv2.imencode(".png", image)[1].tobytes()))
+    return tuple(textures)

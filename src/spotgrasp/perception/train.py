@@ -28,8 +28,6 @@ from spotgrasp.perception.data import (
     PROFILES,
     TARGET_CLASS,
     DatasetCamera,
-    VocDetection,
-    collate,
     dataset_info,
 )
 from spotgrasp.perception.detector import (
@@ -41,6 +39,7 @@ from spotgrasp.perception.detector import (
 )
 from spotgrasp.perception.engine import Progress, evaluate, train_one_epoch
 from spotgrasp.perception.presets import Preset, eval_transforms, train_transforms
+from spotgrasp.perception.voc_dataset import VocDetection, collate
 from spotgrasp.provenance import git_commit
 
 matplotlib.use("Agg")
