@@ -20,8 +20,10 @@ demo: install
 	$(BIN)/spotgrasp grasp-dynamic --scene configs/scene.yaml --strategy continuous --record runs/demo.rrd
 
 # The standard dynamic-grasp benchmark: 200 scenes x 3 strategies (about an hour on 2 cores).
+# --resume: a run cut off part way continues from bench/results/dynamic_grasp.trials.jsonl;
+# delete that file to measure afresh.
 bench: install
-	$(BIN)/spotgrasp bench --scenes 200 --seed 0 --workers 2 --out bench/results
+	$(BIN)/spotgrasp bench --scenes 200 --seed 0 --workers 2 --out bench/results --resume
 
 lint: install
 	$(BIN)/ruff check src tests

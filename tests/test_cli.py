@@ -155,6 +155,10 @@ def test_a_val_only_dataset_puts_every_image_in_val(tmp_path):
     result = spotgrasp("dataset", "generate", *args, "--val-only", "--json")
     assert result.returncode == 0, result.stderr
     assert json.loads(result.stdout)["splits"] == {"train": 0, "val": 2, "test": 0}
+    again = spotgrasp("dataset", "generate", *args, "--val-only")
+    assert again.returncode == 2 and "is not empty" in again.stderr
+    resumed = spotgrasp("dataset", "generate", *args, "--val-only", "--resume")
+    assert resumed.returncode == 2 and "is a finished dataset" in resumed.stderr
     args[1] = str(tmp_path / "both")
     both = spotgrasp("dataset", "generate", *args, "--val-only", "--test-only")
     assert both.returncode == 2 and "pick one" in both.stderr
@@ -236,9 +240,10 @@ def test_a_bench_scene_is_written_as_a_file_that_loads_as_the_same_scene(tmp_pat
     [
         (["--executor", "bogus"], "error: --executor: expected one of local, ray, got 'bogus'"),
         (["--address", "head:6379"], "error: --address names a Ray cluster: add --executor ray"),
+        (["--executor", "ray", "--address", "127.0.0.1:1"], "no Ray cluster answers at"),
         ([], "pass --resume to continue it"),
     ],
-    ids=["unknown-executor", "address-without-ray", "report-exists"],
+    ids=["unknown-executor", "address-without-ray", "no-cluster-there", "report-exists"],
 )
 def test_bench_executor_and_resume_misuse_exits_2_with_one_line(tmp_path, args, message):
     (tmp_path / "dynamic_grasp.json").write_text("{}")  # a finished report, not to be lost

@@ -119,3 +119,14 @@ def test_resume_keeps_the_trials_written_and_runs_only_the_rest(monkeypatch, tmp
         with ResultLog(trials_file, {"seed": 1, "detectors_sha256": resumed["detectors_sha256"]}):
             pass
     assert json.loads(trials_file.read_text().splitlines()[0])["header"]["seed"] == 0
+
+
+@pytest.mark.slow
+def test_a_real_trial_ends_the_same_on_ray_as_on_a_local_worker(ray_cluster):
+    """Scene 0 with the continuous strategy, whose servo reaches without OMPL there (planning
+    is not seeded yet): 20-60 s of CPU for each of the two runs."""
+    options = {"scenes": 1, "strategies": ("continuous",)}
+    local = bench_dynamic.bench_dynamic(**options, executor=ExecutorConfig(workers=1))
+    on_ray = bench_dynamic.bench_dynamic(**options, executor=EXECUTORS[1])
+    assert per_scene(on_ray) == per_scene(local)
+    assert local["trials"][0]["phases"] == on_ray["trials"][0]["phases"]

@@ -15,6 +15,7 @@ import json
 import logging
 import multiprocessing
 import os
+import socket
 from collections import deque
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
@@ -37,6 +38,7 @@ ONE_THREAD = {
     "OPENBLAS_NUM_THREADS": "1",
     "OPENCV_FOR_THREADS_NUM": "1",
 }
+CONNECT_TIMEOUT_S = 5.0  # to a cluster's head, before Ray's own retries (minutes) begin
 RAY_MISSING = "--executor ray: Ray is not installed (pip install 'spotgrasp[ray]')"
 
 
@@ -104,6 +106,15 @@ def check_available(config: ExecutorConfig) -> None:
         )
     if config.kind == "ray" and importlib.util.find_spec("ray") is None:
         raise ExecutorError(RAY_MISSING)
+    address = config.cluster()
+    host, _, port = (address or "").rpartition(":")
+    if host and port.isdigit() and "://" not in address:  # not "auto" nor a ray:// client
+        try:
+            socket.create_connection((host, int(port)), timeout=CONNECT_TIMEOUT_S).close()
+        except OSError as error:
+            raise ExecutorError(
+                f"--address: no Ray cluster answers at {address} ({error})"
+            ) from None
 
 
 def attempt(fn: Callable[[Any, Any], Any], shared: Any, job: Any) -> tuple[bool, Any]:
@@ -178,13 +189,10 @@ def _run_on_ray(
     started = not ray.is_initialized()
     if started:
         address = config.cluster()
-        try:
-            if address:
-                ray.init(address=address, log_to_driver=False)
-            else:
-                ray.init(num_cpus=config.workers, log_to_driver=False, include_dashboard=False)
-        except ConnectionError as error:
-            raise ExecutorError(f"--address: no Ray cluster at {address} ({error})") from None
+        if address:
+            ray.init(address=address, log_to_driver=False)
+        else:
+            ray.init(num_cpus=config.workers, log_to_driver=False, include_dashboard=False)
     task = ray.remote(num_cpus=1, max_retries=0)(attempt)
     shared_ref = ray.put(shared)
     running: dict[Any, tuple[Any, int]] = {}
