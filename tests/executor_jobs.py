@@ -53,3 +53,10 @@ def slow_grasp_trial(_detectors: dict, job: tuple[int, int, str]) -> dict:
         "failure": None,
         "base_error_m": 0.1,
     }
+
+
+def torch_threads(_shared: None, _job: int) -> int:
+    """How many threads torch would use in this worker (it reads OMP_NUM_THREADS on import)."""
+    import torch
+
+    return torch.get_num_threads()

@@ -61,6 +61,11 @@ def test_a_killed_worker_loses_no_job(executor, tmp_path):
     }
 
 
+def test_each_worker_runs_one_thread(executor):
+    results = run_jobs(executor_jobs.torch_threads, [0, 1], config=executor)
+    assert [r.value for r in results] == [1, 1]
+
+
 def test_ray_missing_is_one_clear_error(monkeypatch):
     monkeypatch.setitem(sys.modules, "ray", None)  # import ray raises ImportError
     with pytest.raises(ExecutorError, match=r"Ray is not installed \(pip install"):

@@ -35,7 +35,14 @@ def bench_dynamic_command(
         str, typer.Option("--strategies", help="Comma-separated strategies to compare.")
     ] = "sequential,two-stage,continuous",
     seed: Annotated[int, typer.Option("--seed", min=0, help="Seed of the scene set.")] = 0,
-    workers: Annotated[int, typer.Option("--workers", min=1, help="Worker processes.")] = 2,
+    workers: Annotated[
+        int,
+        typer.Option(
+            "--workers",
+            min=1,
+            help="Worker processes (with --executor ray and no cluster to join: its CPUs).",
+        ),
+    ] = 2,
     executor: ExecutorOption = "local",
     address: AddressOption = None,
     resume: ResumeOption = False,

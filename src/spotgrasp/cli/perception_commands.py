@@ -308,7 +308,12 @@ def dataset_generate(
         ),
     ] = "standard",
     workers: Annotated[
-        int, typer.Option("--workers", min=1, help="Worker processes (scenes render in parallel).")
+        int,
+        typer.Option(
+            "--workers",
+            min=1,
+            help="Worker processes (with --executor ray and no cluster to join: its CPUs).",
+        ),
     ] = 1,
     executor: ExecutorOption = "local",
     address: AddressOption = None,
