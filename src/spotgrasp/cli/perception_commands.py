@@ -1,4 +1,4 @@
-"""The detector's commands: detect, train-detector, export-detector and `dataset generate`."""
+"""The detector's commands: detect, train-detector and `dataset generate`."""
 
 from __future__ import annotations
 
@@ -8,11 +8,14 @@ from typing import Annotated
 import typer
 
 from spotgrasp.cli.common import (
+    AddressOption,
+    ExecutorOption,
     JsonOption,
     RecordOption,
     SeedOption,
     SpawnOption,
     UsageError,
+    executor_option,
     load_scene_option,
     progress_bar,
     recorder_option,
@@ -26,9 +29,6 @@ app.add_typer(dataset_app, name="dataset")
 DatasetCameraOption = Annotated[
     str, typer.Option("--camera", help="wrist (colour) or spot (grayscale front cameras).")
 ]
-
-
-DETECT_BACKENDS = ("torch", "onnx")
 
 
 def _dataset_camera(camera: str) -> str:
@@ -58,19 +58,8 @@ def detect(
     ] = None,
     model: Annotated[
         str | None,
-        typer.Option(
-            "--model",
-            help="wrist, spot, a .pt file, or with --backend onnx an exported .onnx file "
-            "(default: the camera's model).",
-        ),
+        typer.Option("--model", help="wrist, spot or a .pt file (default: the camera's model)."),
     ] = None,
-    backend: Annotated[
-        str,
-        typer.Option(
-            "--backend",
-            help="torch, or onnx: the --model .onnx file in onnxruntime (export-detector).",
-        ),
-    ] = "torch",
     score: Annotated[
         float | None,
         typer.Option(
@@ -104,18 +93,7 @@ def detect(
             raise UsageError("give exactly one of --scene FILE or --image FILE")
         if out is not None and out.exists():
             raise UsageError(f"--out: {out} exists; choose a new file name")
-        if backend not in DETECT_BACKENDS:
-            raise UsageError(
-                f"--backend: expected one of {', '.join(DETECT_BACKENDS)}, got '{backend}'"
-            )
         from spotgrasp.perception.detect import detect_in_image, detect_in_scene
-        from spotgrasp.perception.detector import ONNX_SUFFIX
-
-        if (backend == "onnx") != (model is not None and model.endswith(ONNX_SUFFIX)):
-            raise UsageError(
-                "--backend onnx runs an exported --model FILE.onnx (see export-detector), "
-                "--backend torch the others"
-            )
 
         with recorder_option(record, spawn) as recorder:
             if image is not None:
@@ -145,7 +123,7 @@ def detect(
     def render(result: dict) -> str:
         lines = [
             f"{result['camera']}: {len(result['detections'])} detections in "
-            f"{result['latency_ms']:.0f} ms ({result['model']} model, {result['backend']})"
+            f"{result['latency_ms']:.0f} ms ({result['model']} model)"
         ]
         lines += [
             f"  {d['label']} {d['score']:.2f} at {', '.join(f'{v:.0f}' for v in d['bbox_xyxy'])}"
@@ -296,54 +274,6 @@ def train_detector(
     run_command(command, json_output, render)
 
 
-@app.command("export-detector")
-def export_detector(
-    model: Annotated[str, typer.Option("--model", help="wrist, spot or a .pt file.")],
-    out: Annotated[
-        Path,
-        typer.Option(
-            "--out", dir_okay=False, help="The .onnx file; its labels file goes beside it."
-        ),
-    ],
-    force: Annotated[
-        bool, typer.Option("--force", help="Replace an earlier export at --out.")
-    ] = False,
-    json_output: JsonOption = False,
-) -> None:
-    """Export a trained detector as ONNX for a Jetson (jetson-inference's detectNet), checked
-    against PyTorch in onnxruntime on the camera's sample dataset before it is written."""
-
-    def command() -> dict:
-        from spotgrasp.perception.export import ExportCheckFailed, export_detector
-
-        try:
-            return export_detector(model, out, force=force)
-        except ExportCheckFailed as error:
-            typer.echo(f"error: the export failed its check: {error}", err=True)
-            raise typer.Exit(code=1) from None
-
-    def render(summary: dict) -> str:
-        check, shape = summary["check"], summary["input"]["shape"]
-        colour = "RGB, its luma read as the model's gray" if summary["grayscale"] else "RGB"
-        return "\n".join(
-            [
-                f"{summary['weights']} -> {summary['onnx']} ({summary['bytes'] / 1e6:.1f} MB, "
-                f"opset {summary['opset']}); labels {summary['labels']}",
-                f"input_0 {' x '.join(map(str, shape))} in [-1, 1] ({colour}); scores "
-                f"{' x '.join(map(str, summary['outputs']['scores']))}, boxes "
-                f"{' x '.join(map(str, summary['outputs']['boxes']))}",
-                f"checked on {check['images']} images of {check['dataset']}: the same "
-                f"{check['detections']} detections at score {check['score_threshold']:g}; "
-                f"outputs differ by <= {check['max_score_diff']:.1e} in score, "
-                f"{check['max_box_diff_px']:.1e} px in box; median {check['torch_ms']:.0f} ms "
-                f"PyTorch, {check['onnx_ms']:.0f} ms onnxruntime",
-                f"on a Jetson: {summary['detectnet']}",
-            ]
-        )
-
-    run_command(command, json_output, render)
-
-
 @dataset_app.command("generate")
 def dataset_generate(
     out: Annotated[Path, typer.Option("--out", file_okay=False, help="New dataset folder.")],
@@ -377,6 +307,14 @@ def dataset_generate(
             "unlabelled procedural shapes, nearly all in view, fewer bears).",
         ),
     ] = "standard",
+    workers: Annotated[
+        int,
+        typer.Option(
+            "--workers",
+            min=1,
+            help="Worker processes (with --executor ray and no cluster to join: its CPUs).",
+        ),
+    ] = 1,
     render_at: Annotated[
         str,
         typer.Option(
@@ -386,18 +324,33 @@ def dataset_generate(
             "robot renders it (scene key cameras.images), to compare the two.",
         ),
     ] = "sensor",
+    executor: ExecutorOption = "local",
+    address: AddressOption = None,
+    resume: Annotated[
+        bool,
+        typer.Option(
+            "--resume", help="Finish a generation cut off part way, from the scenes it wrote."
+        ),
+    ] = False,
     json_output: JsonOption = False,
 ) -> None:
-    """Render labelled images (PASCAL VOC) with domain randomisation, deterministic from --seed."""
+    """Render labelled images (PASCAL VOC) with domain randomisation, deterministic from --seed
+    (the same images on any executor and number of workers)."""
 
     def command() -> dict:
         kind = _dataset_camera(camera)
         image_size = None if size is None else _image_size(size)
         if test_only and val_only:
             raise UsageError("--test-only and --val-only each take every image: pick one")
-        if out.exists() and any(out.iterdir()):
-            raise UsageError(f"--out: {out} is not empty; choose a new folder")
-        from spotgrasp.perception.synth import FRACTIONS, MIXES, generate_dataset
+        config = executor_option(executor, workers, address)
+        if resume and (out / "dataset.json").exists():
+            raise UsageError(f"--resume: {out} is a finished dataset; choose a new --out")
+        if not resume and out.exists() and any(out.iterdir()):
+            raise UsageError(
+                f"--out: {out} is not empty; choose a new folder, or --resume a generation "
+                "cut off there"
+            )
+        from spotgrasp.perception.synth import FRACTIONS, MIXES, DatasetError, generate_dataset
 
         if mix not in MIXES:
             raise UsageError(f"--mix: expected one of {', '.join(MIXES)}, got '{mix}'")
@@ -405,17 +358,22 @@ def dataset_generate(
             raise UsageError(f"--render: expected sensor or consumer, got '{render_at}'")
         fractions = (0.0, 0.0, 1.0) if test_only else (0.0, 1.0, 0.0) if val_only else FRACTIONS
         with progress_bar(f"render {kind}") as advance:
-            return generate_dataset(
-                out,
-                kind,
-                images,
-                seed=seed,
-                fractions=fractions,
-                size=image_size,
-                mix=mix,
-                render=render_at,
-                progress=advance,
-            )
+            try:
+                return generate_dataset(
+                    out,
+                    kind,
+                    images,
+                    seed=seed,
+                    fractions=fractions,
+                    size=image_size,
+                    mix=mix,
+                    render=render_at,
+                    executor=config,
+                    progress=advance,
+                )
+            except DatasetError as error:
+                typer.echo(f"error: {error}", err=True)
+                raise typer.Exit(code=1) from None
 
     def render(summary: dict) -> str:
         return (
