@@ -86,10 +86,30 @@ def test_plan_goes_around_an_obstacle(scene, limits):
     try:
         assert free(LOOK) and free(FORWARD_LOW)
         assert not motion.segment_valid(LOOK, FORWARD_LOW, free, FINE)
-        path = motion.plan(LOOK, FORWARD_LOW, free, limits, 5.0)
+        path = motion.plan(LOOK, FORWARD_LOW, free, limits, seed=1)
         assert path is not None and path.planner == "RRTConnect"
         assert len(path.waypoints) > 2
         _fine_checks(path.waypoints, scene, limits)
+    finally:
+        scene.clear_object()
+
+
+def test_a_seed_replays_the_same_path_and_budget_bounds_the_search(scene, limits):
+    """Seeded and bounded by checked states, not wall time: one seed, one path, on any load;
+    another seed, another path; a budget too small to find one gives none."""
+    scene.set_arm((LOOK + FORWARD_LOW) / 2)
+    wrist = scene.link_position("spherical_wrist_2_link")
+    scene.set_object(centre=wrist, half_extents=np.full(3, 0.05), yaw=0.0, padding=0.02)
+    free = scene.collision_fn()
+    try:
+        first, again, other = (
+            motion.plan(LOOK, FORWARD_LOW, free, limits, seed=s) for s in (7, 7, 8)
+        )
+        assert first is not None and again is not None and other is not None
+        np.testing.assert_array_equal(first.waypoints, again.waypoints)
+        assert first.checks == again.checks <= motion.MAX_CHECKS
+        assert not np.array_equal(first.waypoints, other.waypoints)
+        assert motion.plan(LOOK, FORWARD_LOW, free, limits, seed=7, max_checks=50) is None
     finally:
         scene.clear_object()
 
@@ -102,7 +122,7 @@ def test_random_plans_are_valid_when_rechecked_finely(chain, scene, limits):
         goal = rng.uniform(limits.lower / 2, limits.upper / 2)
         if not free(goal):
             continue
-        path = motion.plan(LOOK, goal, free, limits, 2.0)
+        path = motion.plan(LOOK, goal, free, limits, seed=planned + 1)
         assert path is not None
         _fine_checks(path.waypoints, scene, limits)
         planned += 1
@@ -127,6 +147,6 @@ def test_unknown_planner_name_is_an_error(scene, limits):
     scene.set_object(centre=wrist, half_extents=np.full(3, 0.05), yaw=0.0, padding=0.02)
     try:
         with pytest.raises(KeyError):
-            motion.plan(LOOK, FORWARD_LOW, scene.collision_fn(), limits, 1.0, planner="nope")
+            motion.plan(LOOK, FORWARD_LOW, scene.collision_fn(), limits, seed=1, planner="nope")
     finally:
         scene.clear_object()

@@ -57,7 +57,7 @@ def bench_planning(count: int = 200, seed: int = 0, planner: str = "RRTConnect")
             ik_time = time.perf_counter() - began
             if not solutions:
                 continue  # not reachable: not a planning problem
-            path = motion.plan(start, solutions[0], free, limits, 1.0, planner=planner)
+            path = motion.plan(start, solutions[0], free, limits, seed=tried, planner=planner)
             if path is not None:
                 motion.time_parametrise(path.waypoints, limits)
             total = time.perf_counter() - began

@@ -28,6 +28,7 @@ from pydantic_core import PydanticCustomError
 ARM_DOF = 7  # Kinova Gen3 joints joint_1..joint_7 (FACTS.md §1)
 MAX_OBJECT_SCALE = 3.0  # x nominal size; beyond it nothing fits a 0.085 m gripper (FACTS.md §3)
 MAX_TIMESTEP = 0.01  # s; coarser physics steps make finger contacts jitter and grasps slip
+MAX_COMPUTE_SCALE = 10.0  # x the profile's latencies: beyond it a 5 Hz look loop is meaningless
 MIN_BODY_CLEARANCE = 0.8  # m, object to Spot's body centre: the body is 1.1 x 0.5 m (FACTS.md §2)
 DEFAULT_CAMERA_RATE = 5.0  # Hz: the report's localiser ran at about this rate
 MIN_OBJECT_SPACING = 0.35  # m between objects: two 0.24 m bears (FACTS.md §3) do not touch
@@ -169,8 +170,19 @@ class SimConfig(ConfigModel):
     renderer: Literal["auto", "egl", "tiny"] = "auto"
 
 
+class ComputeConfig(ConfigModel):
+    """What the robot's computers charge on the simulated clock (tasks/compute.py): `onboard`
+    (the robot's own computers' latencies, fixed numbers), `none` (nothing charged, for
+    comparison) or `measured` (the wall time each computation took here); `scale` multiplies
+    every charge, for the sensitivity sweep."""
+
+    profile: Literal["onboard", "none", "measured"] = "onboard"
+    scale: Number = Field(1.0, ge=0.0, le=MAX_COMPUTE_SCALE)
+
+
 class SceneConfig(ConfigModel):
-    """A whole scene: robot, objects, the target to grasp, noise, cameras, looks, physics."""
+    """A whole scene: robot, objects, the target to grasp, noise, cameras, looks, physics and
+    what computing costs."""
 
     name: str
     seed: Integer = Field(0, ge=0)
@@ -182,6 +194,7 @@ class SceneConfig(ConfigModel):
     floor: FloorConfig = FloorConfig()
     light: LightConfig = LightConfig()
     sim: SimConfig = SimConfig()
+    compute: ComputeConfig = ComputeConfig()
 
     @field_validator("objects")
     @classmethod

@@ -23,7 +23,7 @@ from spotgrasp.sim.robot import ArmTrajectory
 LIFT = 0.20  # m straight up after closing: 2x the 0.10 m success height (DESIGN §1)
 TILT_PENALTY = 0.5  # rad of joint travel worth one radian of tilt: prefer top-down
 FEASIBLE_ENOUGH = 3  # stop once this many candidates are feasible: choose among them
-PLAN_TIME = 1.0  # s for OMPL's transit search
+MIN_SEARCH_SHARE = 0.05  # of OMPL's check budget: what a later candidate's search has at least
 # m from joint_2's axis to the tool frame: the 0.9026 m shoulder-flange reach (FACTS §1) plus
 # the tool frame's 0.14 m; farther pre-grasps are rejected before IK.
 REACH = 0.9026 + 0.14
@@ -38,7 +38,8 @@ class GraspPlan:
     approach: ArmTrajectory  # pre-grasp -> grasp, a straight tool line
     lift: ArmTrajectory  # grasp -> LIFT above, a straight tool line
     joint_waypoints: int  # OMPL transit waypoints + line states
-    planning_time_s: float
+    planning_time_s: float  # wall time
+    plan_checks: int  # states the transit searches checked (a failed one: its whole budget)
     candidates: list[GraspCandidate] = field(default_factory=list)
     ee_path: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
 
@@ -47,6 +48,7 @@ class GraspPlan:
 class PlanFailure:
     reason: str  # unreachable | planning_failed
     planning_time_s: float
+    plan_checks: int
     candidates: list[GraspCandidate] = field(default_factory=list)
 
 
@@ -82,16 +84,21 @@ class GraspPlanner:
         base: SE2,
         q_now: np.ndarray,
         generator: str = "pose_aware",
-        time_limit: float = PLAN_TIME,
     ) -> GraspPlan | PlanFailure:
+        """The first feasible candidate (least arm motion first) that OMPL finds a transit
+        to; the searches share one check budget, seeded from the planner's seed."""
         started = time.perf_counter()
         candidates, feasible = self.feasible(estimate, base=base, q_now=q_now, generator=generator)
         free = self.scene.collision_fn()
         if not feasible:
-            return PlanFailure("unreachable", time.perf_counter() - started, candidates)
+            return PlanFailure("unreachable", time.perf_counter() - started, 0, candidates)
+        checks = 0
         for candidate, approach, lift in feasible:
-            left = time_limit - (time.perf_counter() - started)
-            path = motion.plan(q_now, approach[0], free, self.limits, max(left, 0.05))
+            budget = max(motion.MAX_CHECKS - checks, int(MIN_SEARCH_SHARE * motion.MAX_CHECKS))
+            path = motion.plan(
+                q_now, approach[0], free, self.limits, seed=self.ompl_seed(), max_checks=budget
+            )
+            checks += budget if path is None else path.checks
             if path is None:
                 continue
             transit = motion.time_parametrise(path.waypoints, self.limits)
@@ -103,10 +110,15 @@ class GraspPlanner:
                 lift=motion.time_parametrise_line(lift, self.limits, speed=slow),
                 joint_waypoints=len(path.waypoints) + len(approach) + len(lift) - 2,
                 planning_time_s=time.perf_counter() - started,
+                plan_checks=checks,
                 candidates=candidates,
                 ee_path=self._ee_path(base, [transit.positions, approach, lift]),
             )
-        return PlanFailure("planning_failed", time.perf_counter() - started, candidates)
+        return PlanFailure("planning_failed", time.perf_counter() - started, checks, candidates)
+
+    def ompl_seed(self) -> int:
+        """A seed for one OMPL search, drawn from the planner's (the scene's) seed."""
+        return int(self.rng.integers(1, 2**31))
 
     def prepare(self, estimate: ObjectEstimate, base: SE2):
         """Put the planning scene where Spot and the object are believed to be; returns the

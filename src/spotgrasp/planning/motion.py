@@ -1,7 +1,10 @@
 """Joint-space motion planning with OMPL 2, behind `plan()`; OMPL types never leave this module.
 
-`plan(start, goal, is_valid, limits, time)` returns a collision-free `JointPath` or None. The
-planner is chosen by name from `PLANNERS` (RRTConnect by default, as the report's MoveIt used).
+`plan(start, goal, is_valid, limits, seed=...)` returns a collision-free `JointPath` or None.
+The planner is chosen by name from `PLANNERS` (RRTConnect by default, as the report's MoveIt
+used). A search is seeded and bounded by the states it checks, not by wall time, so that one
+seed gives one path on any machine load; the states it checked are what it costs the robot
+(tasks/compute.py).
 Edges are checked every `RESOLUTION` rad, the path is simplified by OMPL's shortcutting, and
 `time_parametrise` turns it into a timed trajectory within the velocity and acceleration limits.
 """
@@ -26,7 +29,10 @@ from spotgrasp.sim.robot import ArmTrajectory
 # again at FINE_RESOLUTION before it is returned, as tests/test_motion.py checks it.
 RESOLUTION = 0.02
 FINE_RESOLUTION = RESOLUTION / 10  # the planned path's final check
-SIMPLIFY_FRACTION = 0.5  # share of the time left after solving that shortcutting may use
+# States a search may check, simplification included: at 40-80 us a check (FACTS §4) about the
+# 1 s that searches had when they were bounded by wall time.
+MAX_CHECKS = 15_000
+SIMPLIFY_FRACTION = 0.5  # share of the checks left after solving that shortcutting may use
 SAMPLE_DT = 0.02  # s between trajectory samples (50 Hz, the sim's arm controller interpolates)
 
 PLANNERS: dict[str, Callable[[ob.SpaceInformation], ob.Planner]] = {
@@ -47,8 +53,9 @@ class JointPath:
     """Waypoints (N x 7) joined by straight joint-space segments, each checked collision-free."""
 
     waypoints: np.ndarray
-    planning_time_s: float
+    planning_time_s: float  # wall time
     planner: str
+    checks: int  # states checked, the end states' included
 
 
 def _state(si: ob.SpaceInformation, q: np.ndarray) -> ob.State:
@@ -57,24 +64,52 @@ def _state(si: ob.SpaceInformation, q: np.ndarray) -> ob.State:
     return state
 
 
+class _Counted:
+    """A validity function that counts its calls: the search's budget and its cost."""
+
+    def __init__(self, is_valid: StateValidity):
+        self.is_valid = is_valid
+        self.calls = 0
+
+    def __call__(self, q: np.ndarray) -> bool:
+        self.calls += 1
+        return self.is_valid(q)
+
+    def until(self, calls: int) -> ob.PlannerTerminationCondition:
+        """OMPL's stop condition: `calls` states checked (deterministic, unlike a timeout)."""
+        return ob.PlannerTerminationCondition(lambda: self.calls >= calls)
+
+
+def _seed_ompl(seed: int) -> None:
+    """Seed OMPL's random numbers. OMPL 2.0.1 reseeds even after its first draw, but logs an
+    error saying it may not (checked: two searches with one seed give one path)."""
+    ou.setLogLevel(ou.LOG_NONE)
+    ou.RNG.setSeed(seed)
+    ou.setLogLevel(ou.LOG_WARN)
+
+
 def plan(
     start: np.ndarray,
     goal: np.ndarray,
     is_valid: StateValidity,
     limits: Limits,
-    time_limit: float = 1.0,
     *,
+    seed: int,
+    max_checks: int = MAX_CHECKS,
     planner: str = "RRTConnect",
 ) -> JointPath | None:
-    """A collision-free joint path from start to goal, or None (invalid ends, no path in time)."""
+    """A collision-free joint path from start to goal, or None (invalid ends, or no path within
+    `max_checks` checked states). `seed` (>= 1) fixes OMPL's random numbers."""
     started = time.perf_counter()
     start, goal = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
-    if not (is_valid(start) and is_valid(goal)):
+    counted = _Counted(is_valid)
+    if not (counted(start) and counted(goal)):
         return None
     dof = len(start)
-    if segment_valid(start, goal, is_valid, RESOLUTION):  # the common case: a straight move
-        return JointPath(np.stack([start, goal]), time.perf_counter() - started, "direct")
-    ou.setLogLevel(ou.LOG_WARN)
+    if segment_valid(start, goal, counted, RESOLUTION):  # the common case: a straight move
+        elapsed = time.perf_counter() - started
+        return JointPath(np.stack([start, goal]), elapsed, "direct", counted.calls)
+    _seed_ompl(seed)
     space = ob.RealVectorStateSpace(dof)
     bounds = ob.RealVectorBounds(dof)
     for i in range(dof):
@@ -82,16 +117,16 @@ def plan(
         bounds.setHigh(i, float(limits.upper[i]))
     space.setBounds(bounds)
     setup = og.SimpleSetup(space)
-    setup.setStateValidityChecker(lambda s: is_valid(np.array([s[i] for i in range(dof)])))
+    setup.setStateValidityChecker(lambda s: counted(np.array([s[i] for i in range(dof)])))
     si = setup.getSpaceInformation()
     si.setStateValidityCheckingResolution(RESOLUTION / space.getMaximumExtent())
     setup.setPlanner(PLANNERS[planner](si))
     setup.setStartAndGoalStates(_state(si, start), _state(si, goal))
-    while (left := time_limit - (time.perf_counter() - started)) > 0:
-        if not (setup.solve(left) and setup.haveExactSolutionPath()):
+    while counted.calls < max_checks:
+        if not (setup.solve(counted.until(max_checks)) and setup.haveExactSolutionPath()):
             return None
-        left = time_limit - (time.perf_counter() - started)
-        setup.simplifySolution(max(left * SIMPLIFY_FRACTION, 0.0))
+        left = max_checks - counted.calls
+        setup.simplifySolution(counted.until(counted.calls + int(left * SIMPLIFY_FRACTION)))
         path = setup.getSolutionPath()
         waypoints = np.array(
             [[path.getState(k)[i] for i in range(dof)] for k in range(path.getStateCount())]
@@ -99,8 +134,8 @@ def plan(
         waypoints[0], waypoints[-1] = start, goal
         # Edges checked every RESOLUTION can clip a padding between two checks (1 path in ~12
         # around tests/test_motion.py's box): re-check finely, and search again if one did.
-        if path_valid(waypoints, is_valid, FINE_RESOLUTION):
-            return JointPath(waypoints, time.perf_counter() - started, planner)
+        if path_valid(waypoints, counted, FINE_RESOLUTION):
+            return JointPath(waypoints, time.perf_counter() - started, planner, counted.calls)
         setup.clear()
     return None
 

@@ -10,6 +10,10 @@ Spot has slowed and the tool is at the pre-grasp (and the way down is within rea
 Spot is), Spot is told to stop, and the tool goes straight down, closes until the fingers stop,
 and lifts: one motion, no re-plan.
 Spot is also stopped, wherever its goal is, before the object would come under its body.
+Compute costs time (tasks/compute.py): a look's frames are exposed now and fused when their
+result is due (one look in flight: the detector runs one at a time), a grasp choice, a base goal
+or a planned way is adopted after its cost, and servo and base commands arrive after theirs;
+meanwhile the loop goes on (Spot walking, the arm servoing, looks fused) but decides nothing.
 If Spot stands still and the arm gets no nearer the pre-grasp, the way there is planned with
 OMPL; if Spot stands with the grasp out of reach (a large tracking error), it is sent a short
 corrective walk, on which the arm gazes; a missed grasp opens, rises back to the pre-grasp and
@@ -20,15 +24,17 @@ from __future__ import annotations
 
 import logging
 import math
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import partial
 
 import numpy as np
 
 from spotgrasp.geometry import SE2, Pose, wrap_angle
 from spotgrasp.planning import ik, motion, servo
 from spotgrasp.planning.base import STANDOFF, base_goal, reachable_goal, walk_time
-from spotgrasp.planning.grasp_plan import LIFT, PLAN_TIME, REACH, body_matrix
+from spotgrasp.planning.grasp_plan import LIFT, REACH, body_matrix
 from spotgrasp.planning.grasps import GraspCandidate, ObjectEstimate, top_part_yaw
 from spotgrasp.sim.base_controller import NEAR_DISTANCE, BaseStatus
 from spotgrasp.sim.kinematics import ArmChain
@@ -41,7 +47,7 @@ from spotgrasp.sim.robot import (
 from spotgrasp.tasks.dynamic_grasp import DynamicGrasp, DynamicGraspResult
 from spotgrasp.tasks.execution import FingerWatch
 from spotgrasp.tasks.outcome import HOLD_SUCCESS, LiftWatch
-from spotgrasp.tasks.perceive import DetectingPerceiver
+from spotgrasp.tasks.perceive import DetectingPerceiver, Look
 from spotgrasp.tasks.static_grasp import CLOSE_TIME, GRIP_FORCE, HOLD_MAX, MISSED_OPENING
 
 log = logging.getLogger(__name__)
@@ -97,6 +103,8 @@ class ContinuousGrasp:
         self.task = task
         self.world = task.world
         self.robot = task.world.robot
+        self.executor = task.executor
+        self.compute = task.executor.compute
         self.track = task.track
         self.look_tool = ik.forward(task.chain, np.asarray(LOOK_POSE))
         rate = task.world.scene.cameras.wrist or 5.0
@@ -112,6 +120,8 @@ class ContinuousGrasp:
         self.regrasped_at: SE2 | None = None  # where the grasp was last chosen for a descent
         self.planned_for: Grasp | None = None  # the grasp whose way the planner was asked for
         self.turn_seen: float | None = None  # the top part's axis if the last look saw it turned
+        self.next_look = math.inf  # when the next look may be exposed (the loop sets it)
+        self.in_flight: Look | None = None  # a look exposed, its result not yet due
 
     # --- the loop -----------------------------------------------------------------------
     def run(self) -> DynamicGraspResult:
@@ -122,9 +132,7 @@ class ContinuousGrasp:
         if isinstance(estimate, str):  # beyond the depth range: walk at it, look on the way
             goal = base_goal(self.robot.base_pose(), self.track.position[:2])
         else:
-            goal = reachable_goal(
-                task.planner, estimate, self.robot.base_pose(), self.robot.arm_positions()
-            )
+            goal = self._reachable_goal(estimate)
             if goal is None or not self._choose_grasp(estimate, goal):
                 return task.finish("unreachable")
         self._send(goal)
@@ -134,29 +142,21 @@ class ContinuousGrasp:
     def _send(self, goal: SE2) -> None:
         self.task.goal = goal
         self.task.recorder.log_base_goal(goal.to_pose(0.0))
-        self.robot.command_base_goal(goal)
+        self.executor.send("spot", partial(self.robot.command_base_goal, goal))
+
+    def _stop(self) -> None:
+        self.executor.send(
+            "spot", partial(self.robot.command_base_velocity, (0.0, 0.0, 0.0), math.inf)
+        )
 
     def _loop(self) -> DynamicGraspResult:
-        task, robot = self.task, self.robot
+        task = self.task
         deadline = task.first_seen + TIMEOUT
-        next_look = self.world.time + self.look_period
+        self.next_look = self.world.time + self.look_period
         stuck_since: float | None = None
         blocked_since: float | None = None  # at the pre-grasp, the way down out of reach
         while self.world.time < deadline:
-            if self.world.time >= next_look:  # looks missed during a grasp are not caught up
-                next_look = self.world.time + self.look_period
-                self._look()
-            self.correcting = self.correcting and self._walking()
-            reachable = not self.correcting and self._pre_grasp_reachable()
-            if reachable:
-                self._servo(self.grasp.pre_grasp)
-            elif not self.correcting and self._time_to_reach():
-                self._servo(self.grasp.pre_grasp, seen_from=task.goal)
-            else:
-                self._servo(None)
-            task.executor.step()
-            if self._must_stop():
-                robot.command_base_velocity((0.0, 0.0, 0.0), math.inf)
+            reachable = self._tick()
             if reachable and self._ready_to_descend():
                 stuck_since = None
                 if not self._descent_reachable():  # give Spot time to settle, then act
@@ -189,9 +189,40 @@ class ContinuousGrasp:
                     return task.finish(failure, attempts=max(self.attempts, 1))
         return task.finish("timeout", attempts=max(self.attempts, 1))
 
+    def _tick(self, *, decide: bool = True) -> bool:
+        """One physics step of the loop: looks exposed and fused (and, if `decide`, acted on),
+        the arm servoed, Spot stopped where it must; whether the pre-grasp is within reach."""
+        self._perceive(decide=decide)
+        self.correcting = self.correcting and self._walking()
+        reachable = not self.correcting and self._pre_grasp_reachable()
+        if reachable:
+            self._servo(self.grasp.pre_grasp)
+        elif not self.correcting and self._time_to_reach():
+            self._servo(self.grasp.pre_grasp, seen_from=self.task.goal)
+        else:
+            self._servo(None)
+        self.executor.step()
+        if self._must_stop():
+            self._stop()
+        return reachable
+
+    def _compute(self, started: float, result: str) -> None:
+        """Spot CORE computes a `result` begun at wall time `started`: the loop goes on for its
+        cost, deciding nothing new, before the caller adopts it."""
+        self._busy(self.compute.cost(result, started))
+
+    def _busy(self, seconds: float) -> None:
+        end = self.world.time + seconds
+        while self.world.time < end:
+            self._tick(decide=False)
+
     def _walking(self) -> bool:
-        """Spot is on its way to a goal (not at it, not under a velocity command)."""
-        return self.robot.base_status() not in (BaseStatus.AT, BaseStatus.IDLE)
+        """Spot is on its way to a goal (not at it, not under a velocity command), or a command
+        to it is on its way."""
+        return self.executor.in_flight("spot") or self.robot.base_status() not in (
+            BaseStatus.AT,
+            BaseStatus.IDLE,
+        )
 
     def _still(self) -> bool:
         return bool(np.linalg.norm(self.robot.base_velocity_odom()[:2]) < STILL_SPEED)
@@ -214,8 +245,8 @@ class ContinuousGrasp:
         come under its body (its legs would push it away: bench scene 175 drifted 0.3 m aside
         and 0.5 m past its goal and pushed the bear 17 cm). A walk that is not forwards (a
         corrective walk back, a turn) is left alone, and so is a goal still beside Spot:
-        walking past it is not overshooting."""
-        if not self._walking():
+        walking past it is not overshooting. Not while a command to Spot is on its way."""
+        if self.executor.in_flight("spot") or not self._walking():
             return False
         base = self.robot.base_pose()
         velocity = self.robot.base_velocity_odom()[:2]
@@ -233,20 +264,34 @@ class ContinuousGrasp:
         return reached and ahead - braking <= STANDOFF
 
     # --- perception and choices -----------------------------------------------------------
-    def _look(self) -> None:
-        """One look with the wrist camera (and the front ones once near); corrections follow.
+    def _perceive(self, *, decide: bool) -> None:
+        """Every camera period, with no look in flight, expose the wrist camera (and the front
+        ones once near); fuse a look once its result is due, and act on it if `decide`. Looks
+        missed during a grasp are not caught up."""
+        if self.in_flight is None and self.world.time >= self.next_look:
+            self.next_look = self.world.time + self.look_period
+            cameras = ("wrist", "spot_left", "spot_right") if self._near() else ("wrist",)
+            self.in_flight = self.task.perceiver(cameras).expose(self.world, self.track)
+        look = self.in_flight
+        if look is not None and self.world.time >= look.ready_at:
+            self.in_flight = None
+            self._look(look, decide=decide)
+
+    def _look(self, look: Look, *, decide: bool) -> None:
+        """A look's result: fused, then corrections follow (if `decide`).
         Spot's goal moves only when the estimate moved and the grasp no longer works from it:
         re-choosing the goal from every new estimate made Spot hunt between near-equal goals
         and never settle. The top part seen turned re-chooses the grasp only: the front
         cameras, near, see the part to grasp better than the wrist did from afar."""
-        cameras = ("wrist", "spot_left", "spot_right") if self._near() else ("wrist",)
-        look = self.task.perceiver(cameras)
-        estimate = look.estimate(self.track, seen=look.observe(self.world, self.track))
+        seen = DetectingPerceiver.fuse(look, self.track)
+        estimate = DetectingPerceiver.estimate(self.track, seen=seen)
         if isinstance(estimate, str):
             return
         self.task.recorder.log_estimate(
             self.world.scene.target, position=estimate.position, covariance=estimate.covariance
         )
+        if not decide:
+            return
         moved = self.grasp is None or (
             np.linalg.norm(estimate.position - self.grasp.chosen_at) >= REPLAN_MOVE
         )
@@ -256,9 +301,7 @@ class ContinuousGrasp:
         if self._choose_grasp(estimate, self.task.goal if walking else self.robot.base_pose()):
             return
         if walking and moved:  # the grasp no longer works from Spot's goal: move the goal
-            goal = reachable_goal(
-                self.task.planner, estimate, self.robot.base_pose(), self.robot.arm_positions()
-            )
+            goal = self._reachable_goal(estimate)
             old = self.task.goal
             if goal is not None and np.hypot(goal.x - old.x, goal.y - old.y) > REGOAL_MOVE:
                 self._send(goal)
@@ -276,12 +319,23 @@ class ContinuousGrasp:
         self.turn_seen = yaw
         return previous is not None and _axis_turn(yaw, previous) < REPLAN_TURN
 
+    def _reachable_goal(self, estimate: ObjectEstimate) -> SE2 | None:
+        """Where Spot can grasp from (planning/base.py), after its cost."""
+        started = time.perf_counter()
+        goal = reachable_goal(
+            self.task.planner, estimate, self.robot.base_pose(), self.robot.arm_positions()
+        )
+        self._compute(started, "base_goal")
+        return goal
+
     def _choose_grasp(self, estimate: ObjectEstimate, base: SE2) -> bool:
-        """The grasp as seen from `base` (where Spot will stand), least arm motion first;
-        whether there is one (if not, the last one is kept)."""
+        """The grasp as seen from `base` (where Spot will stand), least arm motion first,
+        adopted after its cost; whether there is one (if not, the last one is kept)."""
+        started = time.perf_counter()
         _, feasible = self.task.planner.feasible(
             estimate, base=base, q_now=self.robot.arm_positions(), generator=self.task.generator
         )
+        self._compute(started, "grasp_choice")
         if not feasible:
             return False
         untried = [
@@ -390,6 +444,17 @@ class ContinuousGrasp:
         if self.planned_for is self.grasp:
             return False
         self.planned_for = self.grasp
+        started = time.perf_counter()
+        way = self._plan_way()
+        self._busy(self.compute.plan(started, checks=way[1]))
+        if way[0] is None:
+            return False
+        log.info("continuous: the servo is blocked; following a planned way")
+        self.q_goal = way[0][-1]
+        return self.executor.track(motion.time_parametrise(way[0], self.task.limits))
+
+    def _plan_way(self) -> tuple[np.ndarray | None, int]:
+        """`_plan_the_way`'s search: the planned waypoints or None, and the states checked."""
         chain, limits, planner = self.task.chain, self.task.limits, self.task.planner
         q, base = self.robot.arm_positions(), self.robot.base_pose()
         planner.scene.set_base(base)
@@ -397,7 +462,7 @@ class ContinuousGrasp:
         depth = planner.scene.penetration_fn()
         start_depth = depth(q)
         if start_depth is not None and start_depth > ESCAPE_DEPTH:
-            return False
+            return None, 0
 
         def free_or_out(x: np.ndarray) -> bool:
             d = depth(x)
@@ -417,13 +482,13 @@ class ContinuousGrasp:
         # where the servo was pulling, unless its solver stalled short of the pre-grasp: a way
         # there, where the arm already stood, changed nothing (bench scenes 52 and 73)
         goals = [self.q_goal] if _tool_at(chain, self.q_goal, body) and free(self.q_goal) else []
+        checks = 0
         for goal in [*goals, *solved][:PLANNED_GOALS]:
-            path = motion.plan(q, goal, free_or_out, limits, PLAN_TIME)
+            path = motion.plan(q, goal, free_or_out, limits, seed=planner.ompl_seed())
             if path is not None:
-                log.info("continuous: the servo is blocked; following a planned way")
-                self.q_goal = goal
-                return self.task.executor.track(motion.time_parametrise(path.waypoints, limits))
-        return False
+                return path.waypoints, checks + path.checks
+            checks += motion.MAX_CHECKS
+        return None, checks
 
     def _correct_base(self) -> str | None:
         """Spot stopped where it cannot grasp: a short walk from here; or why not. The arm
@@ -436,9 +501,7 @@ class ContinuousGrasp:
             return estimate
         if self.corrections > MAX_CORRECTIONS:
             return "unreachable"
-        goal = reachable_goal(
-            self.task.planner, estimate, self.robot.base_pose(), self.robot.arm_positions()
-        )
+        goal = self._reachable_goal(estimate)
         if goal is None:
             return "unreachable"
         log.info("continuous: grasp out of reach where Spot stopped; corrective walk")
@@ -457,6 +520,7 @@ class ContinuousGrasp:
         and the step goes no deeper (out of it)."""
         if self.world.sim.steps % SERVO_EVERY:
             return
+        started = time.perf_counter()
         base = self.robot.base_pose()
         chain = self.task.chain
         mode = "gaze" if target is None else "grasp"
@@ -479,7 +543,8 @@ class ContinuousGrasp:
         blocked = depth(q_next)
         if blocked is not None and ((now := depth(q)) is None or blocked > now):
             q_next, qd = q, np.zeros_like(q)
-        self.robot.servo_arm(q_next, qd)
+        after = self.compute.cost("servo_ik", started)
+        self.executor.send("arm", partial(self.robot.servo_arm, q_next, qd), after=after)
 
     def _move_tool(
         self, start: Pose, end: Pose, speed: float, watch: LiftWatch | None = None
@@ -505,7 +570,7 @@ class ContinuousGrasp:
         task, robot = self.task, self.robot
         self.attempts += 1
         task.clock.enter("grasp")
-        robot.command_base_velocity((0.0, 0.0, 0.0), float("inf"))
+        self._stop()
         grasp = self.grasp
         robot.open_gripper()
         self._move_tool(grasp.pre_grasp, grasp.pose, DESCEND_SPEED)

@@ -9,13 +9,15 @@ Description: three strategies over the same robot and perception, chosen by name
 - `continuous`: closed loop at the camera rate, grasping as Spot arrives (tasks/continuous.py).
 Randomisations: those of the scene; with `noise.base_tracking: seed` Spot misses its goals as
 in the report's Table 5.4, worse while the arm moves.
-Success conditions: by physics only (tasks/outcome.py). grasp_time_s runs from the first
-detection to the end of the lift, on the simulated clock; `phases` splits it.
+Success conditions: by physics only (tasks/outcome.py). grasp_time_s runs from the exposure
+of the first frame the target was detected in to the end of the lift, on the simulated clock,
+which charges every look, plan and command its latency (tasks/compute.py); `phases` splits it.
 """
 
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -97,6 +99,8 @@ class DynamicGraspResult:
     base_error_m: float | None  # where Spot stopped vs the goal it was sent to (odometry)
     attempts: int
     generator: str
+    compute_profile: str  # what compute cost on the clock (tasks/compute.py)
+    compute_scale: float
     recording: str | None = None
 
     def to_json(self) -> dict:
@@ -113,6 +117,8 @@ class DynamicGraspResult:
             "base_error_m": None if self.base_error_m is None else round(self.base_error_m, 4),
             "attempts": self.attempts,
             "grasp_generator": self.generator,
+            "compute_profile": self.compute_profile,
+            "compute_scale": self.compute_scale,
         }
 
 
@@ -151,7 +157,11 @@ class DynamicGrasp:
         self, cameras: Sequence[CameraName], *, search: bool = False
     ) -> DetectingPerceiver:
         return DetectingPerceiver(
-            self.detect, recorder=self.recorder, cameras=cameras, search=search
+            self.detect,
+            recorder=self.recorder,
+            cameras=cameras,
+            search=search,
+            executor=self.executor,
         )
 
     def first_look(self) -> ObjectEstimate | str:
@@ -168,9 +178,10 @@ class DynamicGrasp:
                 self.world.robot.arm_positions(), pose, atol=0.01
             ):
                 self.executor.move_arm_to(pose)
+            exposed_at = self.world.time
             estimate = look.estimate(track, seen=look.observe(self.world, track))
             if track.initialised and self.first_seen is None:
-                self.first_seen = self.world.time
+                self.first_seen = exposed_at
             if not isinstance(estimate, str):
                 self.recorder.log_estimate(
                     self.world.scene.target, position=track.position, covariance=track.covariance
@@ -196,13 +207,28 @@ class DynamicGrasp:
         robot = self.world.robot
         self.goal = goal
         self.recorder.log_base_goal(goal.to_pose(0.0))
-        robot.command_base_goal(goal)
+        self.executor.command("spot", lambda: robot.command_base_goal(goal))
         end = self.world.time + WALK_TIMEOUT
         while self.world.time < end:
             self.executor.step()
-            if robot.base_status() == BaseStatus.AT and robot.arm_done():
+            arm_done = robot.arm_done() and not self.executor.in_flight("arm")
+            if robot.base_status() == BaseStatus.AT and arm_done:
                 return True
         return False
+
+    def reachable_goal(self, estimate: ObjectEstimate) -> SE2 | None:
+        """Where Spot can grasp from (planning/base.py), usable after its cost: Spot stands."""
+        robot = self.world.robot
+        started = time.perf_counter()
+        goal = reachable_goal(
+            self.planner,
+            estimate,
+            robot.base_pose(),
+            robot.arm_positions(),
+            generator=self.generator,
+        )
+        self.executor.think(self.executor.compute.cost("base_goal", started))
+        return goal
 
     def base_error(self) -> float | None:
         if self.goal is None:
@@ -230,6 +256,8 @@ class DynamicGrasp:
             base_error_m=self.base_error(),
             attempts=attempts,
             generator=self.generator,
+            compute_profile=self.executor.compute.profile,
+            compute_scale=self.executor.compute.scale,
             recording=str(self.recorder.path) if self.recorder.path else None,
         )
 
@@ -264,15 +292,8 @@ def run_sequential(task: DynamicGrasp) -> DynamicGraspResult:
     estimate = task.look_from_nearer(task.first_look())
     if isinstance(estimate, str):
         return task.finish(estimate)
-    robot = task.world.robot
     for _ in range(1 + MAX_CORRECTIONS):
-        goal = reachable_goal(
-            task.planner,
-            estimate,
-            robot.base_pose(),
-            robot.arm_positions(),
-            generator=task.generator,
-        )
+        goal = task.reachable_goal(estimate)
         if goal is None:
             return task.finish("unreachable")
         task.clock.enter("walk")
@@ -301,7 +322,8 @@ def run_two_stage(task: DynamicGrasp) -> DynamicGraspResult:
     if hover is None:
         return task.finish("unreachable")
     task.clock.enter("walk")
-    robot.command_arm(hover)  # both start together and are timed to arrive together
+    # both are sent together, timed to arrive together
+    task.executor.send("arm", lambda: robot.command_arm(hover))
     if not task.walk(goal):
         return task.finish("base_timeout")
     return task.finish_static(task.grasp_from_here(FRONT_CAMERAS))
@@ -312,7 +334,19 @@ def _hover_trajectory(
 ) -> ArmTrajectory | None:
     """The first stage's arm motion: tool pointing down HOVER above the object (above its top:
     the report's point was on the object's surface), planned
-    as if Spot will stand exactly at `goal`, stretched to last as long as the walk."""
+    as if Spot will stand exactly at `goal`, stretched to last as long as the walk; usable after
+    its cost (Spot stands)."""
+    started = time.perf_counter()
+    hover = _plan_hover(task, estimate, start, goal)
+    checks = motion.MAX_CHECKS if hover is None else hover[1]
+    task.executor.think(task.executor.compute.plan(started, checks=checks))
+    return None if hover is None else hover[0]
+
+
+def _plan_hover(
+    task: DynamicGrasp, estimate: ObjectEstimate, start: SE2, goal: SE2
+) -> tuple[ArmTrajectory, int] | None:
+    """The hover trajectory and the states its search checked, or None."""
     point = np.array([*estimate.position[:2], object_top(estimate) + HOVER])
     down = Pose.from_matrix(np.diag([1.0, -1.0, -1.0, 1.0]))  # tool z pointing at the floor
     ray = math.atan2(point[1] - goal.y, point[0] - goal.x)
@@ -334,13 +368,13 @@ def _hover_trajectory(
             break
     if not solutions:
         return None
-    path = motion.plan(q_now, solutions[0], free, task.limits, 1.0)
+    path = motion.plan(q_now, solutions[0], free, task.limits, seed=task.planner.ompl_seed())
     if path is None:
         return None
     trajectory = motion.time_parametrise(path.waypoints, task.limits)
     duration = walk_time(start, goal, DEFAULT_BASE_LIMITS)
     stretch = max(duration / max(trajectory.duration, 1e-6), 1.0)
-    return ArmTrajectory(trajectory.times * stretch, trajectory.positions)
+    return ArmTrajectory(trajectory.times * stretch, trajectory.positions), path.checks
 
 
 def run_dynamic_grasp(

@@ -1,8 +1,10 @@
 """Running the robot through time: every physics step goes through here, so that the run's
-poses are logged at one rate and tasks share one way to follow arm trajectories."""
+poses are logged at one rate, commands reach the robot after their latency (tasks/compute.py)
+and tasks share one way to follow arm trajectories and to wait for a computation."""
 
 from __future__ import annotations
 
+from collections import deque
 from collections.abc import Callable
 
 import numpy as np
@@ -10,6 +12,7 @@ import numpy as np
 from spotgrasp.record import Recorder
 from spotgrasp.sim.robot import ArmTrajectory
 from spotgrasp.sim.world import World
+from spotgrasp.tasks.compute import ComputeClock, Link
 from spotgrasp.tasks.outcome import LiftWatch
 from spotgrasp.tasks.run_log import RunLogger
 
@@ -40,19 +43,53 @@ class FingerWatch:
 
 
 class Executor:
-    """Steps one world, logging the robot and objects; follows and waits for arm motions."""
+    """Steps one world, logging the robot and objects; delivers commands after their latency;
+    follows and waits for arm motions."""
 
     def __init__(self, world: World, recorder: Recorder):
         self.world = world
         self.recorder = recorder
         self.run_log = RunLogger(world, recorder)
+        self.compute = ComputeClock(world.scene.compute)
+        self._in_flight: dict[Link, deque[tuple[float, Callable[[], None]]]] = {
+            "spot": deque(),
+            "arm": deque(),
+        }
+
+    def send(self, link: Link, command: Callable[[], None], *, after: float = 0.0) -> None:
+        """Apply `command` to the robot once it arrives over `link`: `after` seconds of
+        computing, then the link's latency. Commands on one link arrive in order."""
+        arrives = self.world.time + after + self.compute.command(link)
+        queue = self._in_flight[link]
+        if arrives <= self.world.time and not queue:
+            command()
+        else:
+            queue.append((max(arrives, queue[-1][0] if queue else arrives), command))
+
+    def in_flight(self, link: Link) -> bool:
+        """A command sent over `link` has not arrived yet."""
+        return bool(self._in_flight[link])
+
+    def command(self, link: Link, command: Callable[[], None]) -> None:
+        """Send and wait until it arrives (a stop-and-go strategy: the robot meanwhile does
+        what it was last told)."""
+        self.send(link, command)
+        while self.in_flight(link):
+            self.step()
 
     def step(self, watch: LiftWatch | None = None) -> None:
+        for queue in self._in_flight.values():
+            while queue and queue[0][0] <= self.world.time:
+                queue.popleft()[1]()
         if self.world.sim.steps % LOG_EVERY == 0:
             self.run_log.log_step()
         self.world.step()
         if watch is not None:
             watch.update()
+
+    def think(self, seconds: float) -> None:
+        """A computation's result is usable `seconds` from now: physics runs on meanwhile."""
+        self.wait(seconds)
 
     def wait(
         self,
@@ -76,7 +113,7 @@ class Executor:
     ) -> bool:
         """Follow a trajectory; False if the arm falls far behind (it is blocked)."""
         robot = self.world.robot
-        robot.command_arm(trajectory)
+        self.command("arm", lambda: robot.command_arm(trajectory))
         started = self.world.time
         while self.world.time - started < trajectory.duration:
             self.step(watch)
@@ -88,5 +125,6 @@ class Executor:
 
     def move_arm_to(self, q: np.ndarray | tuple[float, ...]) -> None:
         """A smooth joint move (no planning: between known free poses), then settle."""
-        trajectory = self.world.robot.move_arm_to(q)
-        self.wait(trajectory.duration + SETTLE)
+        moves: list[ArmTrajectory] = []
+        self.command("arm", lambda: moves.append(self.world.robot.move_arm_to(q)))
+        self.wait(moves[0].duration + SETTLE)

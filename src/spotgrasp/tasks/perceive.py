@@ -2,18 +2,24 @@
 grasp asks where its target is.
 
 The perceiver sees what the robot sees: rendered frames, their intrinsics and the poses the
-robot's kinematics give. The scene tells it only which class to look for.
+robot's kinematics give. The scene tells it only which class to look for. A look's frames are
+exposed at one instant and its result is usable only after the compute profile's latency
+(tasks/compute.py): a perceiver charged on an executor waits for it, physics running on; the
+closed loop exposes now and fuses when the result is due.
 """
 
 from __future__ import annotations
 
+import time
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from spotgrasp.perception.data import profile_of
-from spotgrasp.perception.detector import Detector
+from spotgrasp.perception.detector import SEARCH_GRID, Detector
 from spotgrasp.perception.fusion import ObjectTrack, best_measurement
-from spotgrasp.perception.localise import LocaliserConfig
+from spotgrasp.perception.localise import LocaliserConfig, Measurement
 from spotgrasp.perception.types import BoxSource, DetectFn, Detection
 from spotgrasp.planning.grasps import MIN_POINTS, ObjectEstimate
 from spotgrasp.record import Recorder
@@ -21,7 +27,11 @@ from spotgrasp.sim.cameras import CAMERA_NAMES, CameraFrame, CameraName
 from spotgrasp.sim.world import World
 from spotgrasp.tasks.run_log import log_frame
 
+if TYPE_CHECKING:
+    from spotgrasp.tasks.execution import Executor
+
 TRAINED = "trained detectors (weights/wrist.pt, weights/spot.pt)"
+SEARCH_PASSES = 1 + SEARCH_GRID**2  # detector passes a searching look makes per frame
 
 
 class TrainedDetectors:
@@ -45,11 +55,23 @@ def trained_boxes() -> BoxSource:
     return BoxSource(TRAINED, lambda _world: detectors)
 
 
+@dataclass(frozen=True)
+class Look:
+    """Frames exposed together, what was measured in them, and when that is usable."""
+
+    exposed_at: float  # s, simulated
+    ready_at: float
+    seen: bool  # a camera detected the target's class
+    measurements: tuple[Measurement, ...]  # one per camera that localised it, in odom
+
+
 class DetectingPerceiver:
     """Detect the target's class in every camera, localise each box and fuse the views into one
     estimate with the object's depth points; or say why not ("not_detected", "no_depth").
     A searching perceiver asks its detector to look harder (the first look at a scene); one
-    with `masks` captures segmentation masks too, for oracle boxes (perception/oracle.py)."""
+    with `masks` captures segmentation masks too, for oracle boxes (perception/oracle.py).
+    Charged on an `executor`, a look takes its latency; otherwise it is free (the commands that
+    perceive without running a grasp)."""
 
     def __init__(
         self,
@@ -60,8 +82,10 @@ class DetectingPerceiver:
         localiser: LocaliserConfig | None = None,
         search: bool = False,
         masks: bool = False,
+        executor: Executor | None = None,
     ):
         self.detect = detect
+        self.executor = executor
         self.search = search
         self.masks = masks
         self.recorder = recorder
@@ -72,10 +96,31 @@ class DetectingPerceiver:
         track = ObjectTrack(world.scene.target_object.object_class, None)
         return self.estimate(track, seen=self.observe(world, track))
 
+    def charged_on(self, executor: Executor) -> DetectingPerceiver:
+        """The same perceiver, its looks taking their latency on `executor`'s clock."""
+        return DetectingPerceiver(
+            self.detect,
+            recorder=self.recorder,
+            cameras=self.cameras,
+            localiser=self.localiser,
+            search=self.search,
+            masks=self.masks,
+            executor=executor,
+        )
+
     def observe(self, world: World, track: ObjectTrack) -> bool:
-        """Look once with every camera and fuse what is found into `track`; whether any camera
-        detected the target's class at all."""
-        seen = False
+        """Look once with every camera and, once the result is due, fuse what was found into
+        `track`; whether any camera detected the target's class at all."""
+        look = self.expose(world, track)
+        if self.executor is not None:
+            self.executor.think(look.ready_at - world.time)
+        return self.fuse(look, track)
+
+    def expose(self, world: World, track: ObjectTrack) -> Look:
+        """Expose every camera now and measure the target in each frame (boxes are matched to
+        `track` as it is now); the result is due after the look's latency."""
+        started = time.perf_counter()
+        seen, measurements = False, []
         for camera in self.cameras:
             frame = world.capture(camera, segmentation=self.masks)
             detections = self.detect(frame, search=self.search)
@@ -83,8 +128,21 @@ class DetectingPerceiver:
             seen |= any(d.label == track.label for d in detections)
             measurement = best_measurement(frame, detections, track, self.localiser)
             if measurement is not None:
-                track.update(measurement)
-        return seen
+                measurements.append(measurement)
+        latency = 0.0
+        if self.executor is not None:
+            frames = len(self.cameras)
+            passes = frames * (SEARCH_PASSES if self.search else 1)
+            latency = self.executor.compute.look(started, frames=frames, passes=passes)
+        return Look(world.time, world.time + latency, seen, tuple(measurements))
+
+    @staticmethod
+    def fuse(look: Look, track: ObjectTrack) -> bool:
+        """Fuse a look's measurements into `track` (each dated by its frame's exposure);
+        whether the look saw the target's class."""
+        for measurement in look.measurements:
+            track.update(measurement)
+        return look.seen
 
     @staticmethod
     def estimate(track: ObjectTrack, *, seen: bool) -> ObjectEstimate | str:

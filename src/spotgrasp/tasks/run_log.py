@@ -42,6 +42,8 @@ class RunLogger:
                 "seed": world.scene.seed,
                 "renderer": world.sim.renderer,
                 "timestep_s": world.sim.timestep,
+                "compute_profile": world.scene.compute.profile,
+                "compute_scale": world.scene.compute.scale,
                 "spotgrasp": __version__,
             }
         )

@@ -9,11 +9,14 @@ there >= 1 s, held by the fingers' friction.
 Recoveries (the report's flowchart): a failed perception is retried (re-detect); a missed or
 slipped grasp re-perceives (the object may have moved) and re-plans; a failed plan re-plans with
 new IK seeds; all within `max_attempts`. "unreachable" ends the run: Spot does not walk here.
+Compute is charged on the clock (tasks/compute.py): Spot stands and the arm holds while a look
+or a plan is computed, and commands reach the arm after their latency.
 """
 
 from __future__ import annotations
 
 import logging
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 
@@ -30,6 +33,7 @@ from spotgrasp.sim.robot import LOOK_CLOSE_POSE, LOOK_NEAR_POSE, LOOK_POSE, ArmT
 from spotgrasp.sim.world import World
 from spotgrasp.tasks.execution import Executor, FingerWatch
 from spotgrasp.tasks.outcome import HOLD_SUCCESS, LiftWatch
+from spotgrasp.tasks.perceive import DetectingPerceiver
 
 log = logging.getLogger(__name__)
 
@@ -71,6 +75,8 @@ class StaticGraspResult:
     attempts: int
     generator: str
     planning_time_s: float | None  # wall time of the last plan
+    compute_profile: str  # what compute cost on the clock (tasks/compute.py)
+    compute_scale: float
     recording: str | None = None
 
     def to_json(self) -> dict:
@@ -84,6 +90,8 @@ class StaticGraspResult:
             "attempts": self.attempts,
             "grasp_generator": self.generator,
             "planning_time_s": self.planning_time_s,
+            "compute_profile": self.compute_profile,
+            "compute_scale": self.compute_scale,
         }
 
 
@@ -102,9 +110,11 @@ class StaticGrasp:
         grip_force: float = GRIP_FORCE,
     ):
         self.world = world
-        self.perceiver = perceiver
         self.recorder = recorder
         self.executor = executor or Executor(world, recorder)
+        if isinstance(perceiver, DetectingPerceiver):  # stand-ins in tests are free
+            perceiver = perceiver.charged_on(self.executor)
+        self.perceiver = perceiver
         self.generator = generator
         self.max_attempts = max_attempts
         self.grip_force = grip_force
@@ -125,20 +135,15 @@ class StaticGrasp:
         attempts = 0
         while attempts < self.max_attempts:
             attempts += 1
-            estimate = self._look_around()
+            estimate, exposed_at = self._look_around()
             if isinstance(estimate, str):
                 failure = estimate
                 break
-            first_seen = self.world.time if first_seen is None else first_seen
+            first_seen = exposed_at if first_seen is None else first_seen
             self.recorder.log_estimate(
                 self.target, position=estimate.position, covariance=estimate.covariance
             )
-            plan = self.planner.plan(
-                estimate,
-                base=self.world.robot.base_pose(),
-                q_now=self.world.robot.arm_positions(),
-                generator=self.generator,
-            )
+            plan = self._plan(estimate)
             planning_time = plan.planning_time_s
             if isinstance(plan, PlanFailure):
                 failure = plan.reason
@@ -154,16 +159,31 @@ class StaticGrasp:
                 break
         return self._result(False, failure, first_seen, height, attempts, planning_time)
 
-    def _look_around(self) -> ObjectEstimate | str:
+    def _look_around(self) -> tuple[ObjectEstimate | str, float]:
         """Perceive from where the arm is, then from each LOOK_AROUND pose until the target
-        is found; or why not, from the last look."""
+        is found; or why not, from the last look. With when the last look's frames were
+        exposed."""
+        exposed_at = self.world.time
         estimate = self.perceiver(self.world)
         for pose in LOOK_AROUND:
             if not isinstance(estimate, str):
                 break
             self.executor.move_arm_to(pose)
+            exposed_at = self.world.time
             estimate = self.perceiver(self.world)
-        return estimate
+        return estimate, exposed_at
+
+    def _plan(self, estimate: ObjectEstimate) -> GraspPlan | PlanFailure:
+        """A grasp plan from where Spot stands, usable after its cost (the arm holding)."""
+        started = time.perf_counter()
+        plan = self.planner.plan(
+            estimate,
+            base=self.world.robot.base_pose(),
+            q_now=self.world.robot.arm_positions(),
+            generator=self.generator,
+        )
+        self.executor.think(self.executor.compute.plan(started, checks=plan.plan_checks))
+        return plan
 
     def _result(self, success, failure, first_seen, height, attempts, planning_time):
         elapsed = None if first_seen is None or not success else self._lifted_at - first_seen
@@ -175,6 +195,8 @@ class StaticGrasp:
             attempts,
             self.generator,
             planning_time,
+            self.executor.compute.profile,
+            self.executor.compute.scale,
             str(self.recorder.path) if self.recorder.path else None,
         )
 
@@ -224,12 +246,7 @@ class StaticGrasp:
             self.target, position=estimate.position, covariance=estimate.covariance
         )
         start = plan.transit.positions[0]
-        refined = self.planner.plan(
-            estimate,
-            base=self.world.robot.base_pose(),
-            q_now=self.world.robot.arm_positions(),
-            generator=self.generator,
-        )
+        refined = self._plan(estimate)
         if isinstance(refined, PlanFailure) or not self.executor.track(refined.transit):
             return plan
         self.recorder.log_grasp(refined.candidate.pose)
