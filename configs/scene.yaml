@@ -51,3 +51,14 @@ light:                       # the renderer's one directional light
 sim:
   timestep: 0.004166666666666667  # physics step in s (1/240), > 0 and <= 0.01
   renderer: auto             # auto (EGL when it loads, else TinyRenderer) | egl | tiny
+
+compute:                     # what the robot's computers cost on the simulated clock: a camera
+                             # frame's detections, a grasp choice, a base goal, an OMPL plan are
+                             # usable only after their latency, commands reach Spot and the arm
+                             # after theirs, and physics runs on meanwhile (tasks/compute.py
+                             # names each latency and its source)
+  profile: onboard           # onboard: the robot's own computers (Jetson detecting at 24 FPS,
+                             #   Spot CORE planning), fixed numbers: a seed replays
+                             # none: nothing charged (for comparison)
+                             # measured: the wall time each computation takes on this machine
+  scale: 1.0                 # multiplies every latency, >= 0 and <= 10 (the sensitivity sweep)

@@ -47,6 +47,23 @@ def test_scene_typo_exits_2_naming_the_key(tmp_path):
 
 
 @pytest.mark.parametrize(
+    ("compute", "message"),
+    [
+        ({"profile": "fast"}, "compute.profile: must be one of"),
+        ({"profile": "onboard", "scael": 2.0}, "compute.scael: unknown key"),
+    ],
+)
+def test_bad_compute_profile_exits_2_naming_the_path(tmp_path, compute, message):
+    data = {**yaml.safe_load(DEFAULT_SCENE.read_text()), "compute": compute}
+    bad = tmp_path / "compute.yaml"
+    bad.write_text(yaml.safe_dump(data))
+    result = spotgrasp("grasp-dynamic", "--scene", str(bad), "--strategy", "continuous")
+    assert result.returncode == 2
+    assert message in result.stderr
+    assert len(result.stderr.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize(
     ("args", "message"),
     [
         (["--scene", "no/such/scene.yaml"], "no/such/scene.yaml"),

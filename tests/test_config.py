@@ -120,6 +120,11 @@ def test_typo_key_in_object_names_its_path(tmp_path: Path) -> None:
         ("sim.timestep", 0.1, "sim.timestep: must be <= 0.01"),
         ("sim.renderer", "opengl", "sim.renderer: must be one of 'auto', 'egl', 'tiny'"),
         ("robot.base.yaw", float("nan"), "robot.base.yaw: must be a finite number"),
+        ("compute.profile", "fast", "compute.profile: must be one of 'onboard', 'none', 'meas"),
+        ("compute.profil", "none", "compute.profil: unknown key"),
+        ("compute.scale", -1.0, "compute.scale: must be >= 0"),
+        ("compute.scale", "2x", "compute.scale: must be a number"),
+        ("compute", "onboard", "compute: must be a mapping"),
     ],
 )
 def test_bad_value_gives_one_line_error_naming_the_path(path: str, value: Any, message: str):

@@ -16,7 +16,6 @@ commands. The scene's `compute` key picks the profile:
 from __future__ import annotations
 
 import logging
-import time
 from dataclasses import dataclass, fields
 from typing import Literal
 
@@ -32,34 +31,37 @@ class Latencies:
     """Seconds each result costs. Each field says where its number comes from."""
 
     # One detector pass over one camera frame: the report's detector ran at 24 FPS on the
-    # Jetson (§5.1). Ours measures ~30 ms a wrist and ~55 ms a Spot frame on one core of this
-    # machine's CPU (README, `bench detection`); the Jetson runs it on its GPU, as the report's.
+    # Jetson (§5.1), on its GPU. Ours takes ~28 ms a wrist and ~54 ms a Spot frame on one core
+    # of this machine's CPU (README, `bench detection`; 36-60 ms of CPU time when measured for
+    # this under others' load): the report's on-robot rate is the one to charge.
     detection: float = 1.0 / 24.0
-    # Localising one frame's box and fusing it (depth points, the 36-yaw shape fit): ~12 ms
-    # measured here (`profile: measured`, median of a continuous run on configs/scene.yaml),
-    # x2 for the Jetson's ARM cores against this x86 server core (an estimate).
-    localisation: float = 0.025
-    # One ROS message between the Jetson and Spot CORE (estimate: a local Ethernet hop with
-    # serialisation, a few ms).
+    # Localising one frame's box (depth points, the 36-yaw shape fit near): a median 42 ms of
+    # CPU time per frame here (`profile: measured` on configs/scene.yaml, continuous and
+    # sequential, 25 frames; p90 180 ms). The Jetson's ARM cores are taken as fast as this
+    # x86 core: an estimate, and optimistic (the sweep's 2x covers a slower one).
+    localisation: float = 0.04
+    # One ROS message between the Jetson and Spot CORE with a look's result (estimate: a local
+    # Ethernet hop with serialisation, a few ms).
     hop: float = 0.005
-    # Choosing a grasp (candidates, IK searches, straight approach and lift): ~25 ms measured
-    # here; Spot CORE's Intel i5 is taken as fast as this core (an estimate).
-    grasp_choice: float = 0.025
-    # Finding a base goal from which a grasp is feasible (`reachable_goal`, up to 5 stand-offs,
-    # each a grasp search): ~30 ms measured here, on Spot CORE as here (an estimate).
-    base_goal: float = 0.03
-    # One 60 Hz servo tick's IK and collision checks: ~1.5 ms measured here (as here).
-    servo_ik: float = 0.0015
-    # One collision check of the arm in the planning scene, what OMPL's search is charged per
-    # state it checks: 40-80 us measured here (FACTS §4), on Spot CORE as here (an estimate).
+    # Choosing a grasp (candidates, IK searches, straight approach and lift for up to three):
+    # a median 200 ms of CPU time here (4 choices, as above); Spot CORE's Intel i5 is taken as
+    # fast as this core (an estimate).
+    grasp_choice: float = 0.2
+    # A base goal from which a grasp is feasible (`reachable_goal`: stand-offs tried until
+    # one candidate works): 37 ms of CPU time here (as above), Spot CORE as this core.
+    base_goal: float = 0.04
+    # One 60 Hz servo tick's IK and collision checks: a median 1.6 ms (p90 2.3 ms) of CPU time
+    # here (400 ticks, as above), Spot CORE as this core.
+    servo_ik: float = 0.002
+    # One collision check of the arm in the planning scene, charged per state an OMPL search
+    # checks: 40-80 us measured here (FACTS §4), Spot CORE as this core.
     collision_check: float = 60e-6
-    # A command from Spot CORE reaching Spot's locomotion (gRPC RobotCommand on the payload
-    # network; estimate: a typical round trip of a few tens of ms).
+    # A command from Spot CORE reaching Spot's locomotion: a gRPC RobotCommand over the payload
+    # network (estimate: a typical local gRPC round trip, a few tens of ms).
     spot_command: float = 0.05
-    # A command from Spot CORE reaching the Kinova (ROS, then the Kortex API over Ethernet;
-    # estimate: about 10 ms).
+    # A command from Spot CORE reaching the Kinova: a ROS message, then the Kortex API over
+    # Ethernet (estimate: about 10 ms).
     arm_command: float = 0.01
-
 
 ONBOARD = Latencies()
 FREE = Latencies(**{f.name: 0.0 for f in fields(Latencies)})
@@ -73,31 +75,31 @@ class ComputeClock:
         self.scale = config.scale
         self.latencies = FREE if config.profile == "none" else ONBOARD
 
-    def cost(self, result: str, started: float, *, count: float = 1.0) -> float:
-        """Seconds that `count` results of kind `result` (a `Latencies` field) cost, begun at
-        wall time `started` (time.perf_counter()): onboard's latency, or the wall time."""
+    def cost(self, result: str, *, wall: float, count: float = 1.0) -> float:
+        """Seconds that `count` results of kind `result` (a `Latencies` field) cost, which took
+        `wall` seconds here: onboard's latency, or the wall time."""
         if self.profile == "measured":
-            seconds = (time.perf_counter() - started) * self.scale
+            seconds = wall * self.scale
         else:
             seconds = getattr(self.latencies, result) * count * self.scale
         log.debug("compute: %s x%g costs %.1f ms", result, count, 1e3 * seconds)
         return seconds
 
-    def look(self, started: float, *, frames: int, passes: int) -> float:
-        """One look: `passes` detector passes over `frames` frames, each localised and fused,
-        then one message to Spot CORE."""
+    def look(self, *, wall: float, frames: int, passes: int) -> float:
+        """One look: `passes` detector passes over `frames` frames, each localised and fused
+        (`wall` seconds here), then one message to Spot CORE."""
         if self.profile == "measured":
-            return self.cost("detection", started) + self.command("hop")
+            return self.cost("detection", wall=wall) + self.command("hop")
         latencies = self.latencies
         seconds = passes * latencies.detection + frames * latencies.localisation + latencies.hop
         return seconds * self.scale
 
-    def plan(self, started: float, *, checks: int) -> float:
-        """A grasp choice and an OMPL search that checked `checks` states."""
+    def plan(self, *, wall: float, checks: int) -> float:
+        """A grasp choice and OMPL searches that checked `checks` states (`wall` seconds)."""
         if self.profile == "measured":
-            return self.cost("grasp_choice", started)
-        return self.cost("grasp_choice", started) + self.cost(
-            "collision_check", started, count=checks
+            return self.cost("grasp_choice", wall=wall)
+        return self.cost("grasp_choice", wall=wall) + self.cost(
+            "collision_check", wall=wall, count=checks
         )
 
     def command(self, link: Link | Literal["hop"]) -> float:

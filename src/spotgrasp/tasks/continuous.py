@@ -209,7 +209,7 @@ class ContinuousGrasp:
     def _compute(self, started: float, result: str) -> None:
         """Spot CORE computes a `result` begun at wall time `started`: the loop goes on for its
         cost, deciding nothing new, before the caller adopts it."""
-        self._busy(self.compute.cost(result, started))
+        self._busy(self.compute.cost(result, wall=time.perf_counter() - started))
 
     def _busy(self, seconds: float) -> None:
         end = self.world.time + seconds
@@ -446,7 +446,7 @@ class ContinuousGrasp:
         self.planned_for = self.grasp
         started = time.perf_counter()
         way = self._plan_way()
-        self._busy(self.compute.plan(started, checks=way[1]))
+        self._busy(self.compute.plan(wall=time.perf_counter() - started, checks=way[1]))
         if way[0] is None:
             return False
         log.info("continuous: the servo is blocked; following a planned way")
@@ -543,7 +543,7 @@ class ContinuousGrasp:
         blocked = depth(q_next)
         if blocked is not None and ((now := depth(q)) is None or blocked > now):
             q_next, qd = q, np.zeros_like(q)
-        after = self.compute.cost("servo_ik", started)
+        after = self.compute.cost("servo_ik", wall=time.perf_counter() - started)
         self.executor.send("arm", partial(self.robot.servo_arm, q_next, qd), after=after)
 
     def _move_tool(

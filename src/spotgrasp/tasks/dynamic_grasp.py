@@ -227,7 +227,9 @@ class DynamicGrasp:
             robot.arm_positions(),
             generator=self.generator,
         )
-        self.executor.think(self.executor.compute.cost("base_goal", started))
+        self.executor.think(
+            self.executor.compute.cost("base_goal", wall=time.perf_counter() - started)
+        )
         return goal
 
     def base_error(self) -> float | None:
@@ -339,7 +341,9 @@ def _hover_trajectory(
     started = time.perf_counter()
     hover = _plan_hover(task, estimate, start, goal)
     checks = motion.MAX_CHECKS if hover is None else hover[1]
-    task.executor.think(task.executor.compute.plan(started, checks=checks))
+    task.executor.think(
+        task.executor.compute.plan(wall=time.perf_counter() - started, checks=checks)
+    )
     return None if hover is None else hover[0]
 
 

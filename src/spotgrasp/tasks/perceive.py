@@ -119,21 +119,22 @@ class DetectingPerceiver:
     def expose(self, world: World, track: ObjectTrack) -> Look:
         """Expose every camera now and measure the target in each frame (boxes are matched to
         `track` as it is now); the result is due after the look's latency."""
-        started = time.perf_counter()
-        seen, measurements = False, []
+        seen, measurements, spent = False, [], 0.0
         for camera in self.cameras:
-            frame = world.capture(camera, segmentation=self.masks)
+            frame = world.capture(camera, segmentation=self.masks)  # the camera's, not ours
+            started = time.perf_counter()
             detections = self.detect(frame, search=self.search)
+            measurement = best_measurement(frame, detections, track, self.localiser)
+            spent += time.perf_counter() - started
             log_frame(self.recorder, frame, detections)
             seen |= any(d.label == track.label for d in detections)
-            measurement = best_measurement(frame, detections, track, self.localiser)
             if measurement is not None:
                 measurements.append(measurement)
         latency = 0.0
         if self.executor is not None:
             frames = len(self.cameras)
             passes = frames * (SEARCH_PASSES if self.search else 1)
-            latency = self.executor.compute.look(started, frames=frames, passes=passes)
+            latency = self.executor.compute.look(wall=spent, frames=frames, passes=passes)
         return Look(world.time, world.time + latency, seen, tuple(measurements))
 
     @staticmethod

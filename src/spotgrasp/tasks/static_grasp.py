@@ -182,7 +182,9 @@ class StaticGrasp:
             q_now=self.world.robot.arm_positions(),
             generator=self.generator,
         )
-        self.executor.think(self.executor.compute.plan(started, checks=plan.plan_checks))
+        self.executor.think(
+            self.executor.compute.plan(wall=time.perf_counter() - started, checks=plan.plan_checks)
+        )
         return plan
 
     def _result(self, success, failure, first_seen, height, attempts, planning_time):

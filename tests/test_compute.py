@@ -1,0 +1,127 @@
+"""Compute on the simulated clock (tasks/compute.py): a result is usable only after its latency,
+commands arrive after theirs, physics runs on meanwhile, and `none` charges nothing."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from spotgrasp.geometry import SE2
+from spotgrasp.perception.fusion import ObjectTrack
+from spotgrasp.perception.oracle import oracle_detector
+from spotgrasp.record import Recorder
+from spotgrasp.sim.world import World
+from spotgrasp.tasks.compute import ONBOARD
+from spotgrasp.tasks.continuous import ContinuousGrasp
+from spotgrasp.tasks.dynamic_grasp import DynamicGrasp
+from spotgrasp.tasks.execution import Executor
+from spotgrasp.tasks.perceive import DetectingPerceiver, TrainedDetectors
+
+WRIST_LOOK = ONBOARD.detection + ONBOARD.localisation + ONBOARD.hop  # one frame, one pass
+
+
+def _scene(make_scene, profile: str, scale: float = 1.0, x: float = 3.0):
+    bear = [{"name": "bear", "class": "teddy_bear", "x": x, "y": 0.0}]
+    return make_scene(bear, compute={"profile": profile, "scale": scale})
+
+
+def _wrist(world: World, executor: Executor) -> DetectingPerceiver:
+    return DetectingPerceiver(
+        oracle_detector(world),
+        recorder=Recorder.disabled(),
+        cameras=("wrist",),
+        masks=True,
+        executor=executor,
+    )
+
+
+def test_a_look_is_usable_no_earlier_than_its_frames_time_plus_latency(make_scene):
+    with World(_scene(make_scene, "onboard")) as world:
+        executor = Executor(world, Recorder.disabled())
+        perceiver, track = _wrist(world, executor), ObjectTrack("teddy_bear")
+        exposed = world.time
+        look = perceiver.expose(world, track)
+        assert look.exposed_at == exposed and look.seen and look.measurements
+        assert all(m.time == exposed for m in look.measurements)  # dated by the exposure
+        assert look.ready_at - exposed == pytest.approx(WRIST_LOOK)
+        exposed = world.time
+        assert perceiver.observe(world, track) and track.initialised
+        assert world.time >= exposed + WRIST_LOOK  # the stop-and-go look waited for it
+
+
+def test_commands_arrive_after_their_latency_in_order(make_scene):
+    with World(_scene(make_scene, "onboard")) as world:
+        executor = Executor(world, Recorder.disabled())
+        arrived: list[tuple[str, float]] = []
+        sent = world.time
+        executor.send("spot", lambda: arrived.append(("goal", world.time)))
+        executor.send("spot", lambda: arrived.append(("stop", world.time)))
+        executor.send("arm", lambda: arrived.append(("arm", world.time)), after=0.02)
+        while executor.in_flight("spot") or executor.in_flight("arm"):
+            executor.step()
+        times = dict(arrived)
+        assert [name for name, _ in arrived] == ["arm", "goal", "stop"]
+        assert times["goal"] >= sent + ONBOARD.spot_command
+        assert times["arm"] >= sent + 0.02 + ONBOARD.arm_command
+
+
+def test_profile_none_charges_nothing_and_scale_multiplies(make_scene):
+    with World(_scene(make_scene, "none")) as world:
+        executor = Executor(world, Recorder.disabled())
+        compute = executor.compute
+        assert compute.cost("grasp_choice", wall=5.0) == 0.0
+        assert compute.plan(wall=5.0, checks=10_000) == 0.0
+        assert compute.command("spot") == compute.command("arm") == 0.0
+        look = _wrist(world, executor).expose(world, ObjectTrack("teddy_bear"))
+        assert look.ready_at == look.exposed_at
+        arrived = []
+        executor.send("spot", lambda: arrived.append(world.time))
+        assert arrived == [world.time]  # applied at once, before the next step
+    with World(_scene(make_scene, "onboard", scale=2.0), settle=False) as world:
+        compute = Executor(world, Recorder.disabled()).compute
+        assert compute.cost("grasp_choice", wall=5.0) == pytest.approx(2 * ONBOARD.grasp_choice)
+        assert compute.plan(wall=0.0, checks=1000) == pytest.approx(
+            2 * (ONBOARD.grasp_choice + 1000 * ONBOARD.collision_check)
+        )
+    with World(_scene(make_scene, "measured"), settle=False) as world:
+        assert Executor(world, Recorder.disabled()).compute.cost("base_goal", wall=0.3) == 0.3
+
+
+def test_walking_the_loop_uses_each_look_only_after_its_latency(make_scene):
+    """Spot walks at its cruising speed; every look the closed loop fuses is of frames exposed
+    at least a look's latency earlier, Spot walked on meanwhile, and the estimate stays where
+    the bear is (each frame localised from the camera pose at its exposure: with the pose at
+    use, a 0.26 s look at 1 m/s would put the bear 26 cm off)."""
+    scale = 3.0
+    latency = scale * WRIST_LOOK  # the least a look costs: the wrist camera alone
+    with World(_scene(make_scene, "onboard", scale=scale, x=3.5)) as world:
+        task = DynamicGrasp(
+            world, TrainedDetectors(), recorder=Recorder.disabled(), strategy="continuous"
+        )
+        loop = ContinuousGrasp(task)
+        assert not isinstance(task.first_look(), str)
+        standing = task.track.position
+        walked: dict[float, float] = {}  # Spot's distance from its start at each step
+        uses = []  # (time, look, Spot's distance then, the estimate after fusing it)
+        fuse = loop._look
+
+        def use(look, *, decide):
+            fuse(look, decide=decide)
+            uses.append((world.time, look, walked[world.time], task.track.position))
+
+        loop._look = use
+        loop._send(SE2(2.7, 0.0, 0.0))
+        loop.next_look = world.time
+        end = world.time + 3.0
+        while world.time < end:
+            base = world.robot.base_pose()
+            walked[world.time] = float(np.hypot(base.x, base.y))
+            loop._tick(decide=False)
+        task.close()
+    assert len(uses) >= 5
+    for used_at, look, _, estimate in uses:
+        assert used_at >= look.exposed_at + latency - 1e-9
+        assert all(m.time <= used_at - latency + 1e-9 for m in look.measurements)
+        assert np.linalg.norm(estimate[:2] - standing[:2]) < 0.05
+    moved = [distance - walked[look.exposed_at] for _, look, distance, _ in uses]
+    assert max(moved) > 0.2  # Spot walked on between exposure and use (~1 m/s x >= 0.26 s)
