@@ -2,6 +2,8 @@
 # 4.3 m ahead, to the right. Spot stops, the grasp is chosen again from where it stands, and the
 # servo's straight pull in joint space towards the new pre-grasp is blocked 11-22 cm short of it;
 # walking again changes nothing. `continuous` plans the arm's way there with OMPL instead.
+# Since then it no longer stalls (no OMPL search, with compute charged or not):
+# configs/regression_planned_way.yaml is the stall that OMPL plans round now.
 name: regression_blocked_arm
 seed: 646605056
 robot:

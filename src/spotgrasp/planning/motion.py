@@ -11,6 +11,7 @@ Edges are checked every `RESOLUTION` rad, the path is simplified by OMPL's short
 
 from __future__ import annotations
 
+import logging
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -34,6 +35,8 @@ FINE_RESOLUTION = RESOLUTION / 10  # the planned path's final check
 MAX_CHECKS = 15_000
 SIMPLIFY_FRACTION = 0.5  # share of the checks left after solving that shortcutting may use
 SAMPLE_DT = 0.02  # s between trajectory samples (50 Hz, the sim's arm controller interpolates)
+
+log = logging.getLogger(__name__)
 
 PLANNERS: dict[str, Callable[[ob.SpaceInformation], ob.Planner]] = {
     "RRTConnect": og.RRTConnect,
@@ -124,7 +127,7 @@ def plan(
     setup.setStartAndGoalStates(_state(si, start), _state(si, goal))
     while counted.calls < max_checks:
         if not (setup.solve(counted.until(max_checks)) and setup.haveExactSolutionPath()):
-            return None
+            break
         left = max_checks - counted.calls
         setup.simplifySolution(counted.until(counted.calls + int(left * SIMPLIFY_FRACTION)))
         path = setup.getSolutionPath()
@@ -135,8 +138,10 @@ def plan(
         # Edges checked every RESOLUTION can clip a padding between two checks (1 path in ~12
         # around tests/test_motion.py's box): re-check finely, and search again if one did.
         if path_valid(waypoints, counted, FINE_RESOLUTION):
+            log.debug("OMPL %s (seed %d): a path, %d states checked", planner, seed, counted.calls)
             return JointPath(waypoints, time.perf_counter() - started, planner, counted.calls)
         setup.clear()
+    log.debug("OMPL %s (seed %d): no path in %d checked states", planner, seed, counted.calls)
     return None
 
 

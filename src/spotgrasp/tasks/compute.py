@@ -63,6 +63,7 @@ class Latencies:
     # Ethernet (estimate: about 10 ms).
     arm_command: float = 0.01
 
+
 ONBOARD = Latencies()
 FREE = Latencies(**{f.name: 0.0 for f in fields(Latencies)})
 
