@@ -8,7 +8,8 @@ commands. The scene's `compute` key picks the profile:
 - `onboard` (default): the fixed latencies below, so a seed replays on any machine load;
 - `none`: nothing charged (the clock of the runs before this model, for comparison);
 - `measured`: the wall time each computation took on this machine (commands, which cross no
-  computation here, keep onboard's latencies); it varies with the host's load.
+  computation here, keep onboard's latencies); it varies with the host's load, and the first
+  look of a run also pays for loading the detector.
 
 `scale` multiplies every charge (the sensitivity sweep's 2x onboard).
 """

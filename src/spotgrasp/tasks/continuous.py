@@ -572,9 +572,9 @@ class ContinuousGrasp:
         task.clock.enter("grasp")
         self._stop()
         grasp = self.grasp
-        robot.open_gripper()
+        self.executor.send("arm", robot.open_gripper)
         self._move_tool(grasp.pre_grasp, grasp.pose, DESCEND_SPEED)
-        robot.close_gripper(GRIP_FORCE)
+        self.executor.send("arm", partial(robot.close_gripper, GRIP_FORCE))
         self._hold_at(grasp.pose, CLOSE_TIME, until=FingerWatch(self.world).stopped)
         task.clock.enter("lift")
         watch = LiftWatch.start(self.world, self.world.scene.target)
@@ -594,7 +594,7 @@ class ContinuousGrasp:
             )
         if robot.gripper_opening() >= MISSED_OPENING:  # holding something, but not high enough
             return task.finish(watch.failure(), lift_height=watch.height(), attempts=self.attempts)
-        robot.open_gripper()
+        self.executor.send("arm", robot.open_gripper)
         self._hold_at(lifted, CLOSE_TIME, until=FingerWatch(self.world).stopped)
         self.missed.append(grasp.pose.position)
         self.track.disturb(PUSHED)

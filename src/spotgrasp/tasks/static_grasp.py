@@ -19,6 +19,7 @@ import logging
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, replace
+from functools import partial
 
 import numpy as np
 
@@ -207,7 +208,7 @@ class StaticGrasp:
         """Reach, close, lift and hold: the failure reason (None on success), the lift height,
         and whether the robot, by its own sensing, sees a reason to try again."""
         robot = self.world.robot
-        robot.open_gripper()
+        self.executor.command("arm", robot.open_gripper)
         if not self.executor.track(plan.transit):
             self._back_off(plan)
             return "collision", 0.0, True
@@ -215,7 +216,7 @@ class StaticGrasp:
         if not self.executor.track(plan.approach):
             self._back_off(plan)
             return "collision", 0.0, True
-        robot.close_gripper(self.grip_force)
+        self.executor.command("arm", partial(robot.close_gripper, self.grip_force))
         self.executor.wait(CLOSE_TIME, until=FingerWatch(self.world).stopped)
         watch = LiftWatch.start(self.world, self.target)
         self.executor.track(plan.lift, watch=watch, check_collision=False)
@@ -259,7 +260,7 @@ class StaticGrasp:
 
     def _back_off(self, plan: GraspPlan) -> None:
         """Open and return to the start of the transit, so a retry starts from a known pose."""
-        self.world.robot.open_gripper()
+        self.executor.command("arm", self.world.robot.open_gripper)
         self.executor.wait(CLOSE_TIME, until=FingerWatch(self.world).stopped)
         self.executor.move_arm_to(plan.transit.positions[0])
 
