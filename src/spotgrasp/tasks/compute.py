@@ -1,0 +1,111 @@
+"""What the robot's computers charge on the simulated clock (DESIGN §6: nothing is free).
+
+On the real robot (the report, §3.3-3.4) a Jetson Xavier NX detects and localises, Spot CORE
+chooses grasps, plans and commands, and ROS carries messages between them, to Spot and to the
+Kinova. A result is usable only after its latency, and physics runs on meanwhile under the last
+commands. The scene's `compute` key picks the profile:
+
+- `onboard` (default): the fixed latencies below, so a seed replays on any machine load;
+- `none`: nothing charged (the clock of the runs before this model, for comparison);
+- `measured`: the wall time each computation took on this machine (commands, which cross no
+  computation here, keep onboard's latencies); it varies with the host's load, and the first
+  look of a run also pays for loading the detector.
+
+`scale` multiplies every charge (the sensitivity sweep's 2x onboard).
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, fields
+from typing import Literal
+
+from spotgrasp.config import ComputeConfig
+
+log = logging.getLogger(__name__)
+
+Link = Literal["spot", "arm"]
+
+
+@dataclass(frozen=True)
+class Latencies:
+    """Seconds each result costs. Each field says where its number comes from."""
+
+    # One detector pass over one camera frame: the report's detector ran at 24 FPS on the
+    # Jetson (§5.1), on its GPU. Ours takes ~28 ms a wrist and ~54 ms a Spot frame on one core
+    # of this machine's CPU (README, `bench detection`; 36-60 ms of CPU time when measured for
+    # this under others' load): the report's on-robot rate is the one to charge.
+    detection: float = 1.0 / 24.0
+    # Localising one frame's box (depth points, the 36-yaw shape fit near): a median 42 ms of
+    # CPU time per frame here (`profile: measured` on configs/scene.yaml, continuous and
+    # sequential, 25 frames; p90 180 ms). The Jetson's ARM cores are taken as fast as this
+    # x86 core: an estimate, and optimistic (the sweep's 2x covers a slower one).
+    localisation: float = 0.04
+    # One ROS message between the Jetson and Spot CORE with a look's result (estimate: a local
+    # Ethernet hop with serialisation, a few ms).
+    hop: float = 0.005
+    # Choosing a grasp (candidates, IK searches, straight approach and lift for up to three):
+    # a median 200 ms of CPU time here (4 choices, as above); Spot CORE's Intel i5 is taken as
+    # fast as this core (an estimate).
+    grasp_choice: float = 0.2
+    # A base goal from which a grasp is feasible (`reachable_goal`: stand-offs tried until
+    # one candidate works): 37 ms of CPU time here (as above), Spot CORE as this core.
+    base_goal: float = 0.04
+    # One 60 Hz servo tick's IK and collision checks: a median 1.6 ms (p90 2.3 ms) of CPU time
+    # here (400 ticks, as above), Spot CORE as this core.
+    servo_ik: float = 0.002
+    # One collision check of the arm in the planning scene, charged per state an OMPL search
+    # checks: 40-80 us measured here (FACTS §4), Spot CORE as this core.
+    collision_check: float = 60e-6
+    # A command from Spot CORE reaching Spot's locomotion: a gRPC RobotCommand over the payload
+    # network (estimate: a typical local gRPC round trip, a few tens of ms).
+    spot_command: float = 0.05
+    # A command from Spot CORE reaching the Kinova: a ROS message, then the Kortex API over
+    # Ethernet (estimate: about 10 ms).
+    arm_command: float = 0.01
+
+
+ONBOARD = Latencies()
+FREE = Latencies(**{f.name: 0.0 for f in fields(Latencies)})
+
+
+class ComputeClock:
+    """Turns computations into simulated seconds under the scene's compute profile."""
+
+    def __init__(self, config: ComputeConfig):
+        self.profile = config.profile
+        self.scale = config.scale
+        self.latencies = FREE if config.profile == "none" else ONBOARD
+
+    def cost(self, result: str, *, wall: float, count: float = 1.0) -> float:
+        """Seconds that `count` results of kind `result` (a `Latencies` field) cost, which took
+        `wall` seconds here: onboard's latency, or the wall time."""
+        if self.profile == "measured":
+            seconds = wall * self.scale
+        else:
+            seconds = getattr(self.latencies, result) * count * self.scale
+        log.debug("compute: %s x%g costs %.1f ms", result, count, 1e3 * seconds)
+        return seconds
+
+    def look(self, *, wall: float, frames: int, passes: int) -> float:
+        """One look: `passes` detector passes over `frames` frames, each localised and fused
+        (`wall` seconds here), then one message to Spot CORE."""
+        if self.profile == "measured":
+            return self.cost("detection", wall=wall) + self.command("hop")
+        latencies = self.latencies
+        seconds = passes * latencies.detection + frames * latencies.localisation + latencies.hop
+        return seconds * self.scale
+
+    def plan(self, *, wall: float, checks: int) -> float:
+        """A grasp choice and OMPL searches that checked `checks` states (`wall` seconds)."""
+        if self.profile == "measured":
+            return self.cost("grasp_choice", wall=wall)
+        return self.cost("grasp_choice", wall=wall) + self.cost(
+            "collision_check", wall=wall, count=checks
+        )
+
+    def command(self, link: Link | Literal["hop"]) -> float:
+        """Seconds a message takes to reach Spot or the arm (or to cross the ROS hop)."""
+        name = "hop" if link == "hop" else f"{link}_command"
+        latencies = FREE if self.profile == "none" else ONBOARD
+        return getattr(latencies, name) * self.scale
