@@ -31,6 +31,10 @@ noise:
                              # (drawn from the seed, calibrated on the report's Table 5.4)
   depth: realistic           # none | realistic: depth images get the real cameras' noise and holes
                              # (default of both: none)
+  sway: 1.0                  # >= 0: scale on the body's estimated sway while walking (roll,
+                             # pitch, heave at the gait's rates; docs/robot.md); 0 = none
+  tracking_scale: 1.0        # >= 0: scale on the tracking error's means and spreads (with
+                             # base_tracking: seed); 0 = Spot stops exactly where sent
 
 cameras:                     # render rate per camera in Hz (image and depth together); 0 = off
   wrist: 5.0                 # the arm's RGB-D camera

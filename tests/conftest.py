@@ -16,6 +16,7 @@ def _scene(
     target: str = "bear",
     base_tracking: str = "none",
     depth: str = "none",
+    sway: float = 1.0,
     seed: int = 0,
     **extra: Any,
 ) -> SceneConfig:
@@ -26,7 +27,7 @@ def _scene(
             "seed": seed,
             "objects": objects,
             "target": target,
-            "noise": {"base_tracking": base_tracking, "depth": depth},
+            "noise": {"base_tracking": base_tracking, "depth": depth, "sway": sway},
             **extra,
         }
     )
@@ -34,5 +35,5 @@ def _scene(
 
 @pytest.fixture(scope="session")
 def make_scene() -> Callable[..., SceneConfig]:
-    """Build a scene: `make_scene([{name, class, x, y}], base_tracking=..., depth=...)`."""
+    """Build a scene: `make_scene([{name, class, x, y}], base_tracking=..., sway=...)`."""
     return _scene

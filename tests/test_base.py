@@ -14,6 +14,7 @@ from spotgrasp.sim.base_controller import (
     BaseController,
     BaseLimits,
     BaseStatus,
+    ErrorRow,
 )
 from spotgrasp.sim.robot import LOOK_POSE
 from spotgrasp.sim.world import World
@@ -169,3 +170,100 @@ def test_the_arm_moving_once_spot_is_there_does_not_make_it_creep():
     for _ in range(2000):
         controller.update(there, 1 / 240, arm_moving=True, arm_reach_y=-0.4)
     assert controller.target == there
+
+
+DT = 1 / 60  # s: coarser than the simulator's 1/240 s step, so that 400 walks take seconds
+
+
+def drive(
+    controller: BaseController,
+    pose: SE2,
+    seconds: float,
+    *,
+    reach: float | None = None,
+    until_still: bool = False,
+):
+    """Step the pure-numpy controller, integrating its body-frame velocity as the simulator does;
+    `reach` (the tool's body-frame y) keeps the arm moving. Returns the pose and its velocity."""
+    velocity = np.zeros(3)
+    for step in range(int(round(seconds / DT))):
+        velocity = controller.update(
+            pose, DT, arm_moving=reach is not None, arm_reach_y=reach or 0.0
+        )
+        c, s = math.cos(pose.yaw), math.sin(pose.yaw)
+        pose = SE2(
+            pose.x + (c * velocity[0] - s * velocity[1]) * DT,
+            pose.y + (s * velocity[0] + c * velocity[1]) * DT,
+            pose.yaw + velocity[2] * DT,
+        )
+        if until_still and step > 10 and np.abs(velocity).max() < 1e-4:
+            break
+    return pose, velocity
+
+
+def ordered_walk(kind: str, length: float, seed: int, reach: float | None) -> SE2:
+    """One walk of `length` m straight ahead from the origin, ordered as a goal or as 1 m/s
+    for length / 1 m/s (the slew ramps cancel out: a perfect Spot stops `length` ahead)."""
+    controller = BaseController(LIMITS, "seed", np.random.default_rng(seed))
+    start = SE2(0.0, 0.0, 0.0)
+    if kind == "goal":
+        controller.command_goal(SE2(length, 0.0, 0.0), start)
+    else:
+        controller.command_velocity((1.0, 0.0, 0.0), length / 1.0, start)
+    end, _ = drive(controller, start, length + 4.0, reach=reach, until_still=True)
+    return end
+
+
+@pytest.mark.parametrize(
+    ("reach", "row"), [(None, STILL_ARM), (-0.2, MOVING_ARM)], ids=["still", "arm_right"]
+)
+def test_velocity_and_goal_walks_of_one_length_miss_alike(reach, row: ErrorRow):
+    """No way of ordering a walk escapes Table 5.4: 100 walks ordered as velocities and 100
+    ordered as goals, of the same lengths (1.5-4 m) and the same draws, end with means within
+    5 cm and spreads within 30% of each other and of the table (the old controller dropped a
+    velocity walk's error: it stopped exactly)."""
+    lengths = np.random.default_rng(0).uniform(1.5, 4.0, 100)
+    errors = {}
+    for kind in ("goal", "velocity"):
+        ends = [ordered_walk(kind, length, i, reach) for i, length in enumerate(lengths)]
+        errors[kind] = np.array(
+            [(end.y, end.x - length) for end, length in zip(ends, lengths, strict=True)]
+        )
+    goal, velocity = errors["goal"], errors["velocity"]
+    assert np.abs(goal.mean(axis=0) - velocity.mean(axis=0)).max() < 0.05
+    ratio = velocity.std(axis=0, ddof=1) / goal.std(axis=0, ddof=1)
+    assert np.all(np.abs(ratio - 1.0) < 0.3)
+    for walks in (goal, velocity):
+        assert walks[:, 0].mean() == pytest.approx(row.lateral_mean, abs=0.05)
+        assert walks[:, 1].mean() == pytest.approx(row.longitudinal_mean, abs=0.05)
+        assert walks[:, 0].std(ddof=1) == pytest.approx(row.lateral_std, rel=0.3)
+        assert walks[:, 1].std(ddof=1) == pytest.approx(row.longitudinal_std, rel=0.3)
+
+
+def stop_errors(noise: str, walks: int) -> np.ndarray:
+    """Walks ordered as 3 m goals, stopped at full speed halfway: where Spot ends, relative to
+    where braking at its limit from the moment of the stop would have put it (lateral, along)."""
+    errors = []
+    for seed in range(walks):
+        controller = BaseController(LIMITS, noise, np.random.default_rng(seed))
+        start = SE2(0.0, 0.0, 0.0)
+        controller.command_goal(SE2(3.0, 0.0, 0.0), start)
+        pose, velocity = drive(controller, start, 1.6)  # about halfway, near 1 m/s
+        controller.stop(pose)
+        braking = float(velocity[:2] @ velocity[:2]) / (2.0 * LIMITS.linear_accel)
+        heading = math.atan2(velocity[1], velocity[0]) + pose.yaw
+        exact = SE2(pose.x + braking * math.cos(heading), pose.y + braking * math.sin(heading), 0)
+        end, _ = drive(controller, pose, 4.0, until_still=True)
+        local = SE2(end.x, end.y, 0.0).relative_to(SE2(exact.x, exact.y, heading))
+        errors.append((local.y, local.x))
+    return np.array(errors)
+
+
+def test_a_stop_from_speed_carries_what_the_walk_had_left_of_its_error():
+    """Stopped halfway, Spot does not brake exactly: the half of the walk's error it had not yet
+    shown comes out as it comes to stand (about half Table 5.4's spread, here 1.6 m walked
+    so the full length share); without tracking noise the stop is exact."""
+    noisy = stop_errors("seed", 60)
+    assert noisy[:, 1].std(ddof=1) > 0.3 * STILL_ARM.longitudinal_std
+    assert noisy[:, 0].std(ddof=1) > 0.3 * STILL_ARM.lateral_std
+    assert np.abs(stop_errors("none", 3)).max() < 0.01  # braking in 1/60 s steps: 8 mm short

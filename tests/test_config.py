@@ -98,6 +98,9 @@ def test_typo_key_in_object_names_its_path(tmp_path: Path) -> None:
     ("path", "value", "message"),
     [
         ("noise.depth", "loud", "noise.depth: must be one of 'none', 'realistic' (got 'loud')"),
+        ("noise.swya", 1.0, "noise.swya: unknown key"),
+        ("noise.sway", -0.5, "noise.sway: must be >= 0"),
+        ("noise.tracking_scale", "big", "noise.tracking_scale: must be a number"),
         ("objects.0.class", "cat", "objects[0].class: must be one of 'teddy_bear', 'duck'"),
         ("robot.arm", [0.0, 1.0, 2.0], "robot.arm: expected 'look', 'home' or 7 joint angles"),
         ("robot.arm", "lok", "robot.arm: expected 'look', 'home' or 7 joint angles"),

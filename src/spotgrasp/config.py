@@ -123,10 +123,13 @@ class SceneObject(ConfigModel):
 
 
 class NoiseConfig(ConfigModel):
-    """Which real-world errors to simulate (DESIGN.md §3.2)."""
+    """Which real-world errors to simulate (DESIGN.md §3.2), and scales on the estimates in
+    them for a sensitivity sweep (docs/robot.md)."""
 
     base_tracking: Literal["none", "seed"] = "none"  # seed: Spot misses goals as in Table 5.4
     depth: Literal["none", "realistic"] = "none"
+    sway: Number = Field(1.0, ge=0.0)  # x the gait's estimated sway amplitude; 0 = none
+    tracking_scale: Number = Field(1.0, ge=0.0)  # x Table 5.4's means and spreads (with seed)
 
 
 class CameraRates(ConfigModel):

@@ -8,7 +8,7 @@
   <material name="grey"><color rgba="0.6 0.62 0.65 1"/></material>
   <material name="pad"><color rgba="0.05 0.05 0.05 1"/></material>
   <material name="lens"><color rgba="0.1 0.1 0.4 1"/></material>
-  <!-- Virtual planar joints: Spot is driven as an SE(2) black box (FACTS §2). -->
+  <!-- Virtual planar joints: Spot is driven as an SE(2) black box (docs/robot.md). -->
   <link name="odom">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
@@ -46,10 +46,55 @@
   </joint>
   <joint name="base_yaw" type="continuous">
     <parent link="base_y_link"/>
-    <child link="body"/>
+    <child link="base_yaw_link"/>
     <origin xyz="0 0 0.46" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
     <limit effort="5000" velocity="3.0"/>
+  </joint>
+  <!-- Virtual sway joints: the gait's heave, pitch and roll of the body while walking,
+       driven kinematically (sim/gait.py). Order yaw, heave, pitch, roll: the body's
+       orientation is Rz(yaw) Ry(pitch) Rx(roll), URDF's fixed-axis rpy. -->
+  <link name="base_yaw_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0.1"/>
+      <inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.001"/>
+    </inertial>
+  </link>
+  <link name="base_heave_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0.1"/>
+      <inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.001"/>
+    </inertial>
+  </link>
+  <link name="base_pitch_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0.1"/>
+      <inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.001"/>
+    </inertial>
+  </link>
+  <joint name="base_heave" type="prismatic">
+    <parent link="base_yaw_link"/>
+    <child link="base_heave_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-0.1" upper="0.1" effort="5000" velocity="1.0"/>
+  </joint>
+  <joint name="base_pitch" type="revolute">
+    <parent link="base_heave_link"/>
+    <child link="base_pitch_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 1 0"/>
+    <limit lower="-0.3" upper="0.3" effort="5000" velocity="1.0"/>
+  </joint>
+  <joint name="base_roll" type="revolute">
+    <parent link="base_pitch_link"/>
+    <child link="body"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="1 0 0"/>
+    <limit lower="-0.3" upper="0.3" effort="5000" velocity="1.0"/>
   </joint>
   <link name="body">
     <inertial>

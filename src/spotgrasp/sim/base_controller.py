@@ -1,20 +1,33 @@
-"""Spot as a black box: SE(2) trajectory goals in the odom frame, velocity limits, slew limits,
-and the way the real robot missed its goals (FACTS.md §2 and §5). Pure numpy, no pybullet.
+"""Spot as a black box: SE(2) trajectory goals and body-frame velocity commands, velocity and
+slew limits, and the way the real robot missed where it was sent (docs/robot.md). Pure numpy.
 
-The tracking-error model `seed` is calibrated on the report's Table 5.4: each walk (from standing
-still to standing still) draws one standard-normal triple, and Spot walks to the commanded goal
-displaced by mean + spread * draw, in the frame of the walk (longitudinal along start -> goal,
-lateral to its left). The displacement blends from the "without arm motion" row to the "with arm
-motion" row by the fraction of the walk during which the arm moved, and its lateral bias points to
-the side the arm reaches to, in proportion to how far aside it reaches (up to SIDE_REACH). The
-error builds up on the way: once Spot is near where it is headed, the arm moving does not make it
-creep on. Odometry stays true: Spot knows where it ended up.
+One error model covers every way of moving Spot. A *walk* runs from standing still to standing
+still and draws one standard-normal triple when it starts. Spot's intention is a *reference*:
+the body a perfect Spot would have under the commands (a goal approached, a velocity held, a
+stop), within the limits. The real body is pulled onto the reference displaced by the walk's
+error, in proportion to the share of the walk's planned length that the reference has covered;
+so every walk ends displaced from where a perfect Spot would have stood by the same error,
+however it was commanded:
+
+- the error is mean + spread * draw from Table 5.4, in the frame of the walk (longitudinal along
+  start -> end, lateral to its left), blended from the "without arm motion" row to the "with
+  arm motion" row by the fraction of the walk during which the arm moved, its lateral bias
+  pointing to the side the arm reaches to, in proportion to how far aside (up to SIDE_REACH);
+- it is scaled by min(1, length / FULL_ERROR_DISTANCE) and by `scale` (a sensitivity knob);
+- a new command mid-walk (a stop, a new goal) changes the walk's planned end, never its draw:
+  what the walk had not yet shown of its error comes out as Spot comes to stand. That is the
+  stop error. It is not drawn separately because Table 5.4's walks ended in stops too: an
+  extra stop error would count the stop twice, and a walk ended by a stop would miss by more
+  than one ordered as a goal.
+
+Once Spot is near where it is headed, the arm moving no longer changes the error (it does not
+make Spot creep on). Odometry stays true: Spot knows where it ended up.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from enum import Enum
 from typing import Literal
 
@@ -26,7 +39,7 @@ TrackingNoise = Literal["none", "seed"]
 
 
 class BaseStatus(str, Enum):
-    """Spot's trajectory-command feedback (FACTS §2)."""
+    """Spot's trajectory-command feedback (docs/robot.md)."""
 
     IDLE = "idle"
     GOING = "going_to_goal"
@@ -36,7 +49,7 @@ class BaseStatus(str, Enum):
 
 @dataclass(frozen=True)
 class BaseLimits:
-    """Velocity and slew limits in Spot's body frame (FACTS §2, typical practice)."""
+    """Velocity and slew limits in Spot's body frame (docs/robot.md, typical practice)."""
 
     forward: float = 1.0
     sideways: float = 0.5
@@ -56,27 +69,36 @@ class ErrorRow:
     heading_std: float
 
 
-# Table 5.4 (FACTS §5); heading correct to +-0.05 rad, read as 2 sigma.
+# Table 5.4 (docs/robot.md); heading correct to +-0.05 rad, read as 2 sigma.
 STILL_ARM = ErrorRow(-0.035, 0.103, 0.083, 0.256, 0.025)
 MOVING_ARM = ErrorRow(-0.189, 0.264, 0.195, 0.227, 0.025)
-# The report's trials walked a few metres; shorter walks miss proportionally less (estimate).
+# Estimate (no source, swept): the report's trials walked a few metres; a walk shorter than
+# this misses in proportion to its length.
 FULL_ERROR_DISTANCE = 1.5
+# Estimate (no source, swept): the tool this far (m) to one side of the body, on average while
+# the arm moved, drifts Spot by Table 5.4's full lateral bias; nearer the centre line, less.
+SIDE_REACH = 0.1
 NEAR_DISTANCE, NEAR_HEADING = 0.15, 0.15
 AT_DISTANCE, AT_HEADING, AT_SPEED = 0.01, 0.01, 0.02
 POSITION_GAIN, HEADING_GAIN = 2.0, 2.0  # 1/s: proportional approach, capped by the limits
-SIDE_REACH = 0.1  # m: the tool this far to one side on average drifts Spot by the full bias
+PLAN_STEP = 0.02  # s: the step of the look-ahead that finds where a velocity command ends
 
 
 @dataclass
 class Walk:
-    """One walk from standing still: where it started and its error draw."""
+    """One walk from standing still: where it started, its error draw, and its reference."""
 
     start: SE2
     draw: np.ndarray  # standard normals: lateral, longitudinal, heading
+    reference: SE2  # where a perfect Spot would be now
+    end: SE2  # where the reference comes to stand under the current command
+    planned: float = 0.0  # m the reference will have walked at `end`
+    covered: float = 0.0  # m the reference has walked
+    error: np.ndarray = field(default_factory=lambda: np.zeros(3))  # odom x, y, yaw at the end
     steps: int = 0
     arm_steps: int = 0
     reach_sum: float = 0.0  # tool's body-frame y summed over the steps the arm moved
-    arrived: bool = False  # came near its displaced goal: the error is settled
+    arrived: bool = False  # came near its displaced end: the error is settled
 
     @property
     def reach_side(self) -> float:
@@ -88,47 +110,69 @@ class Walk:
             return 0.0
         return float(np.clip(self.reach_sum / self.arm_steps / SIDE_REACH, -1.0, 1.0))
 
+    @property
+    def shown(self) -> float:
+        """The share of the walk's error that the body shows now: the share walked."""
+        return min(self.covered / self.planned, 1.0) if self.planned > 1e-9 else 1.0
+
 
 class BaseController:
-    """Turns SE(2) goals into body-frame velocities that respect Spot's limits."""
+    """Turns goals and velocity commands into body-frame velocities within Spot's limits."""
 
-    def __init__(self, limits: BaseLimits, noise: TrackingNoise, rng: np.random.Generator):
+    def __init__(
+        self,
+        limits: BaseLimits,
+        noise: TrackingNoise,
+        rng: np.random.Generator,
+        *,
+        scale: float = 1.0,
+    ):
         self.limits = limits
         self.noise = noise
+        self.scale = scale  # on Table 5.4's means and spreads
         self._rng = rng
         self.goal: SE2 | None = None
         self.walk: Walk | None = None
-        self.velocity = np.zeros(3)  # body frame: forward, left, yaw rate
-        self._target: SE2 | None = None
+        self.velocity = np.zeros(3)  # the body's, in its frame: forward, left, yaw rate
+        self._reference_velocity = np.zeros(3)
         self._velocity_command: tuple[np.ndarray, float] | None = None
 
+    # --- commands -------------------------------------------------------------------------
     def command_goal(self, goal: SE2, pose: SE2) -> None:
-        """A trajectory goal in the odom frame; a new walk starts if Spot is standing still.
-        The status reports the new goal at once, not from the next step."""
-        if self.walk is None or self._standing_still():
-            self.walk = Walk(start=pose, draw=self._rng.standard_normal(3))
-        self.walk.arrived = False
-        self.goal = goal
-        self._target = self._displaced_goal(goal, self.walk)
-        self._velocity_command = None
+        """A trajectory goal in the odom frame. The status reports it at once."""
+        self._begin(pose)
+        self.goal, self._velocity_command = goal, None
+        self._replan()
 
-    def command_velocity(self, velocity: tuple[float, float, float], duration: float) -> None:
-        """A body-frame velocity (forward, left, yaw rate) held for `duration` seconds."""
-        self.goal, self.walk, self._target = None, None, None
+    def command_velocity(
+        self, velocity: tuple[float, float, float], duration: float, pose: SE2
+    ) -> None:
+        """A body-frame velocity (forward, left, yaw rate) held for `duration` seconds, then a
+        stop; the same walk goes on if Spot is moving."""
+        self._begin(pose)
+        self.goal = None
         self._velocity_command = (np.asarray(velocity, dtype=float), duration)
+        self._replan()
 
-    def stop(self) -> None:
-        self.command_velocity((0.0, 0.0, 0.0), math.inf)
+    def stop(self, pose: SE2) -> None:
+        self.command_velocity((0.0, 0.0, 0.0), math.inf, pose)
 
+    # --- feedback -------------------------------------------------------------------------
     @property
     def target(self) -> SE2 | None:
-        """Where Spot is actually heading: the goal displaced by the tracking error."""
-        return self._target
+        """Where Spot will actually stand: the walk's planned end displaced by its error."""
+        walk = self.walk
+        if walk is None:
+            return None
+        end, error = walk.end, walk.error
+        return SE2(end.x + error[0], end.y + error[1], wrap_angle(end.yaw + error[2]))
 
     def status(self, pose: SE2) -> BaseStatus:
-        if self._target is None:
+        """Trajectory feedback: idle unless a goal was the last command."""
+        target = self.target
+        if self.goal is None or target is None:
             return BaseStatus.IDLE
-        offset = pose.relative_to(self._target)
+        offset = pose.relative_to(target)
         distance, heading = math.hypot(offset.x, offset.y), abs(offset.yaw)
         if distance < AT_DISTANCE and heading < AT_HEADING and self._standing_still():
             return BaseStatus.AT
@@ -136,23 +180,91 @@ class BaseController:
             return BaseStatus.NEAR
         return BaseStatus.GOING
 
+    # --- one step -------------------------------------------------------------------------
     def update(self, pose: SE2, dt: float, *, arm_moving: bool, arm_reach_y: float) -> np.ndarray:
         """Advance one step; returns the body-frame velocity to apply."""
-        if self._velocity_command is not None:
-            wanted, remaining = self._velocity_command
-            if remaining <= 0.0:
-                wanted = np.zeros(3)
-            self._velocity_command = (wanted, remaining - dt)
-        elif self.goal is not None and self.walk is not None:
-            if not self.walk.arrived:  # the error builds up on the way, not once there
-                self._track_arm(arm_moving, arm_reach_y)
-                self._target = self._displaced_goal(self.goal, self.walk)
-                self.walk.arrived = self.status(pose) is not BaseStatus.GOING
-            wanted = self._approach(pose, self._target)
-        else:
-            wanted = np.zeros(3)
-        self.velocity = self._slew(self._clip(wanted), dt)
+        walk = self.walk
+        if walk is None:
+            self.velocity = self._slew(np.zeros(3), self.velocity, dt)
+            return self.velocity
+        wanted = self._reference_wanted(walk.reference, dt)
+        self._reference_velocity = self._slew(self._clip(wanted), self._reference_velocity, dt)
+        walk.reference = _integrate(walk.reference, self._reference_velocity, dt)
+        walk.covered += math.hypot(*self._reference_velocity[:2]) * dt
+        if self._velocity_command is not None and math.isinf(self._velocity_command[1]):
+            self._replan()  # held until further notice: it may stop at any moment
+        if not walk.arrived:  # the error builds up on the way, not once there
+            self._track_arm(arm_moving, arm_reach_y)
+            self._update_error()
+            walk.arrived = self._reference_done() or (
+                self.goal is not None and self.status(pose) is not BaseStatus.GOING
+            )
+        # Spot walks as it means to, and its error pulls it aside onto the displaced reference
+        ref_v = self._reference_velocity
+        turn = walk.reference.yaw - pose.yaw
+        c, s = math.cos(turn), math.sin(turn)
+        intended = np.array([c * ref_v[0] - s * ref_v[1], s * ref_v[0] + c * ref_v[1], ref_v[2]])
+        wanted = intended + self._approach(pose, self._displaced_reference())
+        self.velocity = self._slew(self._clip(wanted), self.velocity, dt)
         return self.velocity
+
+    # --- the walk -------------------------------------------------------------------------
+    def _begin(self, pose: SE2) -> None:
+        """A command to a standing Spot starts a new walk, with a new draw."""
+        if self.walk is None or self._standing_still():
+            self.walk = Walk(
+                start=pose, draw=self._rng.standard_normal(3), reference=pose, end=pose
+            )
+            self._reference_velocity = np.zeros(3)
+        self.walk.arrived = False
+
+    def _replan(self) -> None:
+        """Where the reference will stand under the current command, and how far it walks."""
+        walk = self.walk
+        if self.goal is not None:
+            ahead = math.hypot(self.goal.x - walk.reference.x, self.goal.y - walk.reference.y)
+            walk.end, walk.planned = self.goal, walk.covered + ahead
+        else:
+            wanted, duration = self._velocity_command
+            hold = duration if math.isfinite(duration) else 0.0
+            walk.end, ahead = self._coast(wanted, hold)
+            walk.planned = walk.covered + ahead
+        self._update_error()
+
+    def _coast(self, wanted: np.ndarray, hold: float) -> tuple[SE2, float]:
+        """Look ahead: the reference holding `wanted` for `hold` seconds, then stopping."""
+        pose, velocity = self.walk.reference, self._reference_velocity.copy()
+        path, t = 0.0, 0.0
+        while True:
+            command = self._clip(wanted) if t < hold else np.zeros(3)
+            velocity = self._slew(command, velocity, PLAN_STEP)
+            if t >= hold and _still(velocity):
+                return pose, path
+            pose = _integrate(pose, velocity, PLAN_STEP)
+            path += math.hypot(*velocity[:2]) * PLAN_STEP
+            t += PLAN_STEP
+
+    def _reference_wanted(self, reference: SE2, dt: float) -> np.ndarray:
+        if self.goal is not None:
+            return self._approach(reference, self.goal)
+        if self._velocity_command is None:
+            return np.zeros(3)
+        wanted, remaining = self._velocity_command
+        self._velocity_command = (wanted, remaining - dt)
+        return wanted if remaining > 0.0 else np.zeros(3)
+
+    def _reference_done(self) -> bool:
+        """The reference stands at the end of a velocity command (a goal is approached
+        asymptotically, so its walk ends when the body arrives)."""
+        command = self._velocity_command
+        spent = command is not None and (command[1] <= 0.0 or not np.any(command[0]))
+        return spent and _still(self._reference_velocity)
+
+    def _displaced_reference(self) -> SE2:
+        walk = self.walk
+        share = 1.0 if self._reference_done() else walk.shown
+        ref, error = walk.reference, share * walk.error
+        return SE2(ref.x + error[0], ref.y + error[1], wrap_angle(ref.yaw + error[2]))
 
     def _track_arm(self, arm_moving: bool, arm_reach_y: float) -> None:
         walk = self.walk
@@ -161,24 +273,24 @@ class BaseController:
             walk.arm_steps += 1
             walk.reach_sum += arm_reach_y
 
-    def _displaced_goal(self, goal: SE2, walk: Walk) -> SE2:
+    def _update_error(self) -> None:
+        """The walk's error at its end, in the odom frame, for its draw, arm and length."""
+        walk = self.walk
         if self.noise == "none":
-            return goal
+            walk.error = np.zeros(3)
+            return
         arm_fraction = walk.arm_steps / max(walk.steps, 1)
-        error = _blend(STILL_ARM, MOVING_ARM, arm_fraction, walk.reach_side, walk.draw)
-        length = math.hypot(goal.x - walk.start.x, goal.y - walk.start.y)
+        error = self.scale * _blend(STILL_ARM, MOVING_ARM, arm_fraction, walk.reach_side, walk.draw)
+        start, end = walk.start, walk.end
+        length = math.hypot(end.x - start.x, end.y - start.y)
         error *= min(1.0, length / FULL_ERROR_DISTANCE)
-        direction = (
-            math.atan2(goal.y - walk.start.y, goal.x - walk.start.x) if length > 1e-6 else goal.yaw
-        )
+        direction = math.atan2(end.y - start.y, end.x - start.x) if length > 1e-6 else end.yaw
         c, s = math.cos(direction), math.sin(direction)
         lateral, longitudinal, heading = error
-        return SE2(
-            goal.x + c * longitudinal - s * lateral,
-            goal.y + s * longitudinal + c * lateral,
-            wrap_angle(goal.yaw + heading),
-        )
+        along, aside = c * longitudinal - s * lateral, s * longitudinal + c * lateral
+        walk.error = np.array([along, aside, heading])
 
+    # --- motion within the limits ---------------------------------------------------------
     def _approach(self, pose: SE2, target: SE2) -> np.ndarray:
         """Proportional approach, slowed so that it can stop within the slew limits."""
         local = target.relative_to(pose)
@@ -194,28 +306,34 @@ class BaseController:
     def _clip(self, velocity: np.ndarray) -> np.ndarray:
         """Scale the linear part into the forward/sideways ellipse; clip the turn rate."""
         lim = self.limits
-        ratio = math.hypot(velocity[0] / lim.forward, velocity[1] / lim.sideways)
-        linear = velocity[:2] / ratio if ratio > 1.0 else velocity[:2]
-        return np.array([linear[0], linear[1], np.clip(velocity[2], -lim.turn, lim.turn)])
+        forward, left, turn = (float(v) for v in velocity)
+        ratio = max(math.hypot(forward / lim.forward, left / lim.sideways), 1.0)
+        return np.array([forward / ratio, left / ratio, min(max(turn, -lim.turn), lim.turn)])
 
-    def _slew(self, wanted: np.ndarray, dt: float) -> np.ndarray:
-        step = (
-            np.array(
-                [self.limits.linear_accel, self.limits.linear_accel, self.limits.angular_accel]
-            )
-            * dt
-        )
-        linear_change = wanted[:2] - self.velocity[:2]
-        norm = np.linalg.norm(linear_change)
-        if norm > step[0]:
-            linear_change *= step[0] / norm
-        turn_change = np.clip(wanted[2] - self.velocity[2], -step[2], step[2])
-        return np.array([*(self.velocity[:2] + linear_change), self.velocity[2] + turn_change])
+    def _slew(self, wanted: np.ndarray, current: np.ndarray, dt: float) -> np.ndarray:
+        """Towards `wanted` within the acceleration limits (scalar maths: it runs every step)."""
+        linear_step, turn_step = self.limits.linear_accel * dt, self.limits.angular_accel * dt
+        dx, dy = float(wanted[0] - current[0]), float(wanted[1] - current[1])
+        shrink = min(1.0, linear_step / max(math.hypot(dx, dy), 1e-12))
+        turn = min(max(float(wanted[2] - current[2]), -turn_step), turn_step)
+        return np.array([current[0] + dx * shrink, current[1] + dy * shrink, current[2] + turn])
 
     def _standing_still(self) -> bool:
-        return bool(
-            np.linalg.norm(self.velocity[:2]) < AT_SPEED and abs(self.velocity[2]) < AT_SPEED
-        )
+        return _still(self.velocity) and _still(self._reference_velocity)
+
+
+def _still(velocity: np.ndarray) -> bool:
+    return bool(math.hypot(velocity[0], velocity[1]) < AT_SPEED and abs(velocity[2]) < AT_SPEED)
+
+
+def _integrate(pose: SE2, velocity: np.ndarray, dt: float) -> SE2:
+    """One explicit Euler step of a body-frame velocity, as the simulator takes it."""
+    c, s = math.cos(pose.yaw), math.sin(pose.yaw)
+    return SE2(
+        pose.x + (c * velocity[0] - s * velocity[1]) * dt,
+        pose.y + (s * velocity[0] + c * velocity[1]) * dt,
+        wrap_angle(pose.yaw + velocity[2] * dt),
+    )
 
 
 def _blend(

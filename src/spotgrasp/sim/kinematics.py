@@ -28,7 +28,7 @@ class ArmChain:
     mount: np.ndarray  # 4x4
     origins: np.ndarray  # 7x4x4
     tool: np.ndarray  # 4x4
-    body_height: float  # m, body frame above the odom floor while standing (FACTS §2)
+    body_height: float  # m, body frame above the odom floor while standing (docs/robot.md)
 
 
 def _origin(joint: ET.Element) -> np.ndarray:
@@ -57,5 +57,10 @@ def load_arm_chain(urdf: Path = URDF_PATH) -> ArmChain:
     for joint in path[last + 1 :]:
         tool = tool @ _origin(joint)
     origins = np.stack([_origin(j) for j in path[first : last + 1]])
-    height = float(_origin(joints[BODY_LINK])[2, 3])
+    standing = np.eye(4)  # the body in odom with every virtual joint at zero: Spot standing
+    link = BODY_LINK
+    while link in joints:
+        standing = _origin(joints[link]) @ standing
+        link = joints[link].find("parent").get("link")
+    height = float(standing[2, 3])
     return ArmChain(mount=mount, origins=origins, tool=tool, body_height=height)

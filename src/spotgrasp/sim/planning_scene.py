@@ -14,15 +14,17 @@ from collections.abc import Callable, Iterable
 import numpy as np
 import pybullet
 
-from spotgrasp.geometry import SE2
+from spotgrasp.geometry import SE2, Pose
 from spotgrasp.sim.client import Sim
 from spotgrasp.sim.robot import (
     ARM_JOINTS,
     BASE_JOINTS,
     BASE_LINKS,
+    BODY_LINK,
     FINGER_JOINTS,
     FINGER_OPEN,
     HOME_POSE,
+    SWAY_JOINTS,
     URDF_PATH,
 )
 
@@ -49,6 +51,9 @@ class PlanningScene:
         self.links = {info[12].decode(): info[0] for info in infos}
         self._arm = [joint[name] for name in ARM_JOINTS]
         self._base = [joint[name] for name in BASE_JOINTS]
+        self._sway = [joint[name] for name in SWAY_JOINTS]
+        body = client.getLinkState(self.robot, self.links[BODY_LINK], computeForwardKinematics=True)
+        self._standing_height = body[4][2]  # every joint at zero: Spot standing at the origin
         for name in FINGER_JOINTS:
             client.resetJointState(self.robot, joint[name], FINGER_OPEN)
         half = [50.0, 50.0, FLOOR_THICKNESS / 2]
@@ -74,10 +79,17 @@ class PlanningScene:
     def __exit__(self, *exc: object) -> None:
         self.close()
 
-    def set_base(self, base: SE2) -> None:
-        """Where odometry says Spot's body is."""
-        for index, value in zip(self._base, (base.x, base.y, base.yaw), strict=True):
-            self.sim.client.resetJointState(self.robot, index, value)
+    def set_base(self, base: SE2 | Pose) -> None:
+        """Where odometry says Spot's body is: a stance (SE(2), standing level) or the whole
+        6-DoF body pose (as it sways)."""
+        if isinstance(base, SE2):
+            planar, sway = (base.x, base.y, base.yaw), (0.0, 0.0, 0.0)
+        else:
+            roll, pitch, yaw = base.rotation.as_euler("xyz")  # Rz(yaw) Ry(pitch) Rx(roll)
+            x, y, z = base.position
+            planar, sway = (x, y, yaw), (z - self._standing_height, pitch, roll)
+        for index, value in zip(self._base + self._sway, planar + sway, strict=True):
+            self.sim.client.resetJointState(self.robot, index, float(value))
 
     def set_object(
         self, *, centre: np.ndarray, half_extents: np.ndarray, yaw: float, padding: float

@@ -1,9 +1,12 @@
 """The simulated robot: Spot's black-box base, the Kinova Gen3 arm and the parallel gripper.
 
-One multibody from our own URDF (assets/spot_kinova.urdf, written from FACTS.md). The base rides
-three virtual planar joints driven by `BaseController`; the arm tracks joint trajectories with
-the Kinova's velocity and torque limits; the fingers close under a force limit. Odometry is the
-true body pose, as the report found Spot's to be.
+One multibody from our own URDF (assets/spot_kinova.urdf, numbers in docs/robot.md). The base
+rides three virtual planar joints driven by `BaseController`, and three virtual sway joints
+(heave, pitch, roll) between them and the body, driven by the gait (sim/gait.py): while Spot
+walks, the body and everything on it (arm, cameras, gripper) sway. The arm tracks joint
+trajectories with the Kinova's velocity and torque limits; the fingers close under a force
+limit. Odometry is the true body pose, as the report found Spot's to be: `base_pose()` its
+planar part (what goals are given in), `body_pose()` the whole 6-DoF odom -> body transform.
 """
 
 from __future__ import annotations
@@ -19,13 +22,24 @@ import pybullet
 from spotgrasp.geometry import SE2, Pose
 from spotgrasp.sim.base_controller import BaseController, BaseLimits, BaseStatus, TrackingNoise
 from spotgrasp.sim.client import Sim
+from spotgrasp.sim.gait import Gait
 
 URDF_PATH = Path(str(resources.files("spotgrasp") / "assets" / "spot_kinova.urdf"))
 ARM_JOINTS = tuple(f"joint_{i}" for i in range(1, 8))
 FINGER_JOINTS = ("left_finger_joint", "right_finger_joint")
 BASE_JOINTS = ("base_x", "base_y", "base_yaw")
+SWAY_JOINTS = ("base_heave", "base_pitch", "base_roll")  # in the order of `Sway.as_array()`
 BODY_LINK, TOOL_LINK = "body", "tool_frame"
-BASE_LINKS = ("odom", "base_x_link", "base_y_link", BODY_LINK)  # the planar chain and the body
+# the virtual chain (planar and sway) and the body
+BASE_LINKS = (
+    "odom",
+    "base_x_link",
+    "base_y_link",
+    "base_yaw_link",
+    "base_heave_link",
+    "base_pitch_link",
+    BODY_LINK,
+)
 
 HOME_POSE = (0.0, 0.26, math.pi, -2.27, 0.0, 0.96, math.pi / 2)  # FACTS §1
 # Folded arm, wrist camera pitched 27 deg down: it sees the floor from 1.54 m to 5.4 m ahead of
@@ -46,7 +60,7 @@ ARM_POSES = {"home": HOME_POSE, "look": LOOK_POSE}
 # Spot's footprint from its centre (FACTS §2): the hull's nose at 0.445 m, the legs 0.5 m wide
 BODY_HALF_LENGTH, BODY_HALF_WIDTH = 0.445, 0.25
 
-BASE_MOTOR_FORCE = 1e5  # N: the base follows its commanded velocity exactly (black box)
+BASE_MOTOR_FORCE = 1e5  # N (N m): the base and its sway follow their commands exactly
 ARM_MOVING_SPEED = 0.05  # rad/s: faster than this, the arm's motion disturbs Spot's walk
 ARM_TIMING_SPEED = 0.5  # fraction of the joint velocity limit a `move_arm_to` plans with
 MAX_GRIP_FORCE, MIN_GRIP_FORCE = 235.0, 20.0  # N, 2F-85 class (FACTS §1)
@@ -123,6 +137,8 @@ class SimRobot:
         tracking_noise: TrackingNoise,
         rng: np.random.Generator,
         limits: BaseLimits = DEFAULT_BASE_LIMITS,
+        tracking_scale: float = 1.0,
+        sway: float = 1.0,
     ):
         self.sim = sim
         client = sim.client
@@ -136,9 +152,11 @@ class SimRobot:
         self._arm = [self._joint[name] for name in ARM_JOINTS]
         self._fingers = [self._joint[name] for name in FINGER_JOINTS]
         self._base = [self._joint[name] for name in BASE_JOINTS]
+        self._sway = [self._joint[name] for name in SWAY_JOINTS]
         self.arm_limits = _joint_limits([infos[j] for j in self._arm])
         self.base_links = tuple(self.links[name] for name in BASE_LINKS)
-        self.base_controller = BaseController(limits, tracking_noise, rng)
+        self.base_controller = BaseController(limits, tracking_noise, rng, scale=tracking_scale)
+        self.gait = Gait(sway)
         self._arm_trajectory: ArmTrajectory | None = None
         self._arm_trajectory_start = 0.0
         self._grip_force = MAX_GRIP_FORCE
@@ -158,6 +176,8 @@ class SimRobot:
         client = self.sim.client
         for joint, value in zip(self._base, (base.x, base.y, base.yaw), strict=True):
             client.resetJointState(self.body, joint, value)
+        for joint in self._sway:
+            client.resetJointState(self.body, joint, 0.0)
         for joint, value in zip(self._arm, arm, strict=True):
             client.resetJointState(self.body, joint, float(value))
         self._arm_trajectory = None
@@ -166,9 +186,14 @@ class SimRobot:
 
     # --- base ---------------------------------------------------------------------------------
     def base_pose(self) -> SE2:
-        """Odometry: the body's true pose in the odom frame."""
+        """Odometry, planar: the body's true position on the floor and heading (odom frame)."""
         x, y, yaw = (s[0] for s in self.sim.client.getJointStates(self.body, self._base))
         return SE2(x, y, yaw)
+
+    def body_pose(self) -> Pose:
+        """Odometry, whole: the body's true 6-DoF pose in the odom frame (Spot's odom_T_body),
+        sway included. What the arm's base frame is, for a servo on the move."""
+        return self.link_pose(BODY_LINK)
 
     def base_velocity_odom(self) -> np.ndarray:
         """Measured (vx, vy, yaw rate) in the odom frame."""
@@ -178,7 +203,7 @@ class SimRobot:
         self.base_controller.command_goal(goal, self.base_pose())
 
     def command_base_velocity(self, velocity: tuple[float, float, float], duration: float) -> None:
-        self.base_controller.command_velocity(velocity, duration)
+        self.base_controller.command_velocity(velocity, duration, self.base_pose())
 
     def base_status(self) -> BaseStatus:
         return self.base_controller.status(self.base_pose())
@@ -268,11 +293,23 @@ class SimRobot:
         forward, left, turn = self.base_controller.update(
             pose, dt, arm_moving=arm_moving, arm_reach_y=reach_y
         )
-        self.sim.client.setJointMotorControlArray(
+        client = self.sim.client
+        client.setJointMotorControlArray(
             self.body,
             self._base,
             pybullet.VELOCITY_CONTROL,
             targetVelocities=[c * forward - s * left, s * forward + c * left, turn],
+            forces=[BASE_MOTOR_FORCE] * 3,
+        )
+        lim = self.base_controller.limits
+        effort = max(math.hypot(forward / lim.forward, left / lim.sideways), abs(turn) / lim.turn)
+        sway = self.gait.update(effort, dt).as_array()
+        now = np.array([s[0] for s in client.getJointStates(self.body, self._sway)])
+        client.setJointMotorControlArray(  # stiff: at the gait's sway after this step
+            self.body,
+            self._sway,
+            pybullet.VELOCITY_CONTROL,
+            targetVelocities=list((sway - now) / dt),
             forces=[BASE_MOTOR_FORCE] * 3,
         )
 

@@ -49,6 +49,8 @@ class World:
             arm=arm,
             tracking_noise=scene.noise.base_tracking,
             rng=np.random.default_rng(self.rng.integers(2**63)),
+            tracking_scale=scene.noise.tracking_scale,
+            sway=scene.noise.sway,
         )
         # Spot's legs are scenery: the black-box base glides, so its feet must not drag. The arm
         # and gripper still collide with the floor.
