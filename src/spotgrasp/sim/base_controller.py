@@ -187,10 +187,15 @@ class BaseController:
         if walk is None:
             self.velocity = self._slew(np.zeros(3), self.velocity, dt)
             return self.velocity
-        wanted = self._reference_wanted(walk.reference, dt)
-        self._reference_velocity = self._slew(self._clip(wanted), self._reference_velocity, dt)
-        walk.reference = _integrate(walk.reference, self._reference_velocity, dt)
-        walk.covered += math.hypot(*self._reference_velocity[:2]) * dt
+        # Spot's intention runs at a pace that keeps the displaced motion within the limits:
+        # a walk that overshoots takes longer at full speed, rather than walking faster
+        pace = 1.0 / max(self._ratio(self._displaced_velocity(pose)), 1.0)
+        displaced = self._displaced_reference()  # now, where the body is now
+        step = pace * dt
+        wanted = self._reference_wanted(walk.reference, step)
+        self._reference_velocity = self._slew(self._clip(wanted), self._reference_velocity, step)
+        walk.reference = _integrate(walk.reference, self._reference_velocity, step)
+        walk.covered += math.hypot(*self._reference_velocity[:2]) * step
         if self._velocity_command is not None and math.isinf(self._velocity_command[1]):
             self._replan()  # held until further notice: it may stop at any moment
         if not walk.arrived:  # the error builds up on the way, not once there
@@ -199,14 +204,23 @@ class BaseController:
             walk.arrived = self._reference_done() or (
                 self.goal is not None and self.status(pose) is not BaseStatus.GOING
             )
-        # Spot walks as it means to, and its error pulls it aside onto the displaced reference
-        ref_v = self._reference_velocity
-        turn = walk.reference.yaw - pose.yaw
-        c, s = math.cos(turn), math.sin(turn)
-        intended = np.array([c * ref_v[0] - s * ref_v[1], s * ref_v[0] + c * ref_v[1], ref_v[2]])
-        wanted = intended + self._approach(pose, self._displaced_reference())
-        self.velocity = self._slew(self._clip(wanted), self.velocity, dt)
+        # Spot walks as it means to, off by its error (drifting aside, going on or stopping
+        # short), and is pulled onto the displaced reference where a new plan moved it
+        intended = pace * self._displaced_velocity(pose)
+        pull = self._clip(self._approach(pose, displaced))
+        self.velocity = self._slew(intended + pull, self.velocity, dt)
         return self.velocity
+
+    def _displaced_velocity(self, pose: SE2) -> np.ndarray:
+        """The displaced reference's velocity in the body frame: the reference's own, plus the
+        walk's error spread over its planned length."""
+        walk, ref_v = self.walk, self._reference_velocity
+        c, s = math.cos(walk.reference.yaw), math.sin(walk.reference.yaw)
+        odom = np.array([c * ref_v[0] - s * ref_v[1], s * ref_v[0] + c * ref_v[1], ref_v[2]])
+        if not self._reference_done():
+            odom += walk.error * math.hypot(ref_v[0], ref_v[1]) / max(walk.planned, 1e-9)
+        c, s = math.cos(pose.yaw), math.sin(pose.yaw)
+        return np.array([c * odom[0] + s * odom[1], -s * odom[0] + c * odom[1], odom[2]])
 
     # --- the walk -------------------------------------------------------------------------
     def _begin(self, pose: SE2) -> None:
@@ -302,6 +316,12 @@ class BaseController:
         turn_brake = math.sqrt(2.0 * self.limits.angular_accel * 0.5 * abs(local.yaw))
         turn = math.copysign(min(HEADING_GAIN * abs(local.yaw), turn_brake), local.yaw)
         return np.array([linear[0], linear[1], turn])
+
+    def _ratio(self, velocity: np.ndarray) -> float:
+        """How far a body-frame velocity is out of the limits (1 on them)."""
+        lim = self.limits
+        linear = math.hypot(velocity[0] / lim.forward, velocity[1] / lim.sideways)
+        return max(linear, abs(velocity[2]) / lim.turn)
 
     def _clip(self, velocity: np.ndarray) -> np.ndarray:
         """Scale the linear part into the forward/sideways ellipse; clip the turn rate."""
