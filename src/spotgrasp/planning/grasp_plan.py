@@ -50,9 +50,11 @@ class PlanFailure:
     candidates: list[GraspCandidate] = field(default_factory=list)
 
 
-def body_matrix(chain: ArmChain, base: SE2, pose: Pose) -> np.ndarray:
-    """An odom pose expressed in Spot's body frame (the arm chain's root)."""
-    return (base.to_pose(chain.body_height).inverse() @ pose).matrix
+def body_matrix(chain: ArmChain, body: SE2 | Pose, pose: Pose) -> np.ndarray:
+    """An odom pose expressed in Spot's body frame (the arm chain's root). `body` is a stance
+    (SE(2): Spot standing there, level) or odometry's whole body pose (6-DoF: as it sways)."""
+    odom_body = body.to_pose(chain.body_height) if isinstance(body, SE2) else body
+    return (odom_body.inverse() @ pose).matrix
 
 
 class GraspPlanner:

@@ -5,9 +5,10 @@ One error model covers every way of moving Spot. A *walk* runs from standing sti
 still and draws one standard-normal triple when it starts. Spot's intention is a *reference*:
 the body a perfect Spot would have under the commands (a goal approached, a velocity held, a
 stop), within the limits. The real body is pulled onto the reference displaced by the walk's
-error, in proportion to the share of the walk's planned length that the reference has covered;
-so every walk ends displaced from where a perfect Spot would have stood by the same error,
-however it was commanded:
+error, in proportion to the share of the walk's planned length that the reference has covered
+(and the reference slows where the displaced motion would break the limits: an overshooting
+walk takes longer, it does not walk faster); so every walk ends displaced from where a perfect
+Spot would have stood by the same error, however it was commanded:
 
 - the error is mean + spread * draw from Table 5.4, in the frame of the walk (longitudinal along
   start -> end, lateral to its left), blended from the "without arm motion" row to the "with

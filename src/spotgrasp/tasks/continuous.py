@@ -199,7 +199,7 @@ class ContinuousGrasp:
     def _approaching(self) -> bool:
         """The arm is still closing on the pre-grasp: Spot standing is not yet stuck (a grasp
         chosen as Spot stops may need a large arm motion)."""
-        body = body_matrix(self.task.chain, self.robot.base_pose(), self.grasp.pre_grasp)
+        body = body_matrix(self.task.chain, self.robot.body_pose(), self.grasp.pre_grasp)
         position, angle = servo.tool_error(self.task.chain, self.robot.arm_positions(), body)
         error = position + 0.1 * angle
         if error < self.nearest - PROGRESS:
@@ -326,19 +326,19 @@ class ContinuousGrasp:
     def _pre_grasp_reachable(self) -> bool:
         if self.grasp is None:
             return False
-        body = body_matrix(self.task.chain, self.robot.base_pose(), self.grasp.pre_grasp)
+        body = body_matrix(self.task.chain, self.robot.body_pose(), self.grasp.pre_grasp)
         return np.linalg.norm(body[:3, 3] - self.task.planner.shoulder) < REACH - REACH_MARGIN
 
     def _ready_to_descend(self) -> bool:
         speed = np.linalg.norm(self.robot.base_velocity_odom()[:2])
-        body = body_matrix(self.task.chain, self.robot.base_pose(), self.grasp.pre_grasp)
+        body = body_matrix(self.task.chain, self.robot.body_pose(), self.grasp.pre_grasp)
         return speed < SLOW_BASE and _tool_at(self.task.chain, self.robot.arm_positions(), body)
 
     def _descent_reachable(self) -> bool:
         """The arm can follow the straight line down to the grasp from where Spot is: it was
         checked from where Spot was to stop, and a pre-grasp within reach may still leave the
         grasp, lower and farther, a few cm beyond it (the fingers then close on air)."""
-        chain, base, grasp = self.task.chain, self.robot.base_pose(), self.grasp
+        chain, base, grasp = self.task.chain, self.robot.body_pose(), self.grasp
         q = self.robot.arm_positions()
         for share in np.linspace(0.0, 1.0, DESCENT_CHECKS + 1)[1:]:
             position = grasp.pre_grasp.position + share * (
@@ -391,7 +391,7 @@ class ContinuousGrasp:
             return False
         self.planned_for = self.grasp
         chain, limits, planner = self.task.chain, self.task.limits, self.task.planner
-        q, base = self.robot.arm_positions(), self.robot.base_pose()
+        q, base = self.robot.arm_positions(), self.robot.body_pose()
         planner.scene.set_base(base)
         free = planner.scene.collision_fn()
         depth = planner.scene.penetration_fn()
@@ -452,29 +452,30 @@ class ContinuousGrasp:
         self, target: Pose | None, *, seen_from: SE2 | None = None, touching: bool = False
     ) -> None:
         """One servo tick every SERVO_EVERY steps: towards `target` (odom) as seen from where
-        Spot is (or from `seen_from`), or gazing at the object when None. A state the planning
-        scene finds in collision is not commanded, unless the arm is already in that collision
-        and the step goes no deeper (out of it)."""
+        Spot's body is (odometry's 6-DoF pose, so the arm absorbs the gait's sway; or from the
+        stance `seen_from`), or gazing at the object when None. A state the planning scene finds
+        in collision is not commanded, unless the arm is already in that collision and the step
+        goes no deeper (out of it)."""
         if self.world.sim.steps % SERVO_EVERY:
             return
-        base = self.robot.base_pose()
+        body_pose = self.robot.body_pose()
         chain = self.task.chain
         mode = "gaze" if target is None else "grasp"
         if mode != self.mode:  # start from the branch the grasp was checked on
             self.mode = mode
             self.q_goal = self.robot.arm_positions() if target is None else self.grasp.q_pre
         if target is None:
-            point = base.to_pose(chain.body_height).inverse().apply(self.track.position)
+            point = body_pose.inverse().apply(self.track.position)
             body = servo.gaze_target(self.look_tool, point)
         else:
-            body = body_matrix(chain, seen_from or base, target)
+            body = body_matrix(chain, seen_from or body_pose, target)
         dt = SERVO_EVERY * self.world.sim.timestep
         q_goal = servo.solve_near(chain, self.q_goal, body, self.task.limits)
         goal_velocity, self.q_goal = (q_goal - self.q_goal) / dt, q_goal
         q = self.robot.arm_positions()
         q_next, qd = servo.joint_step(q, q_goal, goal_velocity, self.task.limits, dt)
         scene = self.task.planner.scene
-        scene.set_base(base)
+        scene.set_base(body_pose)
         depth = scene.penetration_fn(touch_object=touching)
         blocked = depth(q_next)
         if blocked is not None and ((now := depth(q)) is None or blocked > now):
@@ -497,7 +498,7 @@ class ContinuousGrasp:
                 break
 
     def _tool_error(self, target: Pose) -> float:
-        body = body_matrix(self.task.chain, self.robot.base_pose(), target)
+        body = body_matrix(self.task.chain, self.robot.body_pose(), target)
         return servo.tool_error(self.task.chain, self.robot.arm_positions(), body)[0]
 
     def _grasp(self) -> DynamicGraspResult | None:
