@@ -53,3 +53,11 @@ light:                       # the renderer's one directional light
 sim:
   timestep: 0.004166666666666667  # physics step in s (1/240), > 0 and <= 0.01
   renderer: auto             # auto (EGL when it loads, else TinyRenderer) | egl | tiny
+
+physics:                     # estimates no source gives, varied by `spotgrasp bench sensitivity`
+  pad_friction: 1.5          # the finger pads' lateral friction, > 0 and <= 5
+  bear_mass: 0.25            # kg, > 0 and <= 2: a plush of the report's size
+  bear_model: plush          # plush: centre of mass low and towards the legs (its stuffing sits),
+                             # rolling friction 0.03 (cloth does not roll); uniform: uniform
+                             # density over the bear's collision hulls, pybullet's default rolling
+                             # friction (0)

@@ -7,7 +7,7 @@ is found from the shape itself.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -16,10 +16,12 @@ import pybullet_data
 from pybullet_utils.bullet_client import BulletClient
 from scipy.spatial.transform import Rotation
 
+from spotgrasp.config import PhysicsConfig
 from spotgrasp.geometry import Pose
 
 UPRIGHT_Y_UP = (np.pi / 2, 0.0, 0.0)  # the teddy and duck meshes are modelled Y-up
 FLOOR_CLEARANCE = 0.001  # spawn this far above the floor so nothing starts interpenetrating
+PYBULLET_ROLLING_FRICTION = 0.0  # what pybullet gives a new body (getDynamicsInfo)
 
 
 @dataclass(frozen=True)
@@ -92,11 +94,36 @@ CATALOGUE: dict[str, ObjectModel] = {
 }
 
 
-def spawn_object(
-    client: BulletClient, object_class: str, *, x: float, y: float, yaw: float, scale: float = 1.0
-) -> int:
-    """Create one catalogue object resting on the floor (z = 0); returns its body id."""
+def object_model(object_class: str, physics: PhysicsConfig) -> ObjectModel:
+    """The catalogue's model of a class, with the scene's physics estimates for the bear:
+    its mass, and for `uniform` the centre of mass of its hulls at uniform density and
+    pybullet's default rolling friction in place of the plush's."""
     model = CATALOGUE[object_class]
+    if object_class != "teddy_bear":
+        return model
+    model = replace(model, mass=physics.bear_mass)
+    if physics.bear_model == "plush":
+        return model
+    return replace(
+        model,
+        com_offset=tuple(_hull_centroid(model)),
+        rolling_friction=PYBULLET_ROLLING_FRICTION,
+    )
+
+
+def spawn_object(
+    client: BulletClient,
+    object_class: str,
+    *,
+    x: float,
+    y: float,
+    yaw: float,
+    scale: float,
+    physics: PhysicsConfig,
+) -> int:
+    """Create one catalogue object resting on the floor (z = 0), with the scene's physics
+    estimates; returns its body id."""
+    model = object_model(object_class, physics)
     collision, visual = _shapes(client, model, scale)
     yaw_quat = Rotation.from_euler("z", yaw).as_quat()
     body = client.createMultiBody(
@@ -205,6 +232,18 @@ def _read_obj(mesh: str) -> tuple[np.ndarray, np.ndarray]:
                     [corners[0], corners[i], corners[i + 1]] for i in range(1, len(corners) - 1)
                 ]
     return np.array(vertices, float), np.array(faces, int)
+
+
+def _hull_centroid(model: ObjectModel) -> np.ndarray:
+    """Centre of mass of the collision hulls at uniform density, from the bounding-box centre,
+    upright frame, m at scale 1 (the frame of `ObjectModel.com_offset`): the sum of the signed
+    tetrahedra each outward face spans with the origin."""
+    vertices, faces = _read_obj(model.collision_mesh)
+    triangles = vertices[faces] * model.mesh_scale
+    volumes = np.einsum("ij,ij->i", triangles[:, 0], np.cross(triangles[:, 1], triangles[:, 2]))
+    centroid = (triangles.sum(axis=1) / 4.0 * volumes[:, None]).sum(axis=0) / volumes.sum()
+    centre = _mesh_centre(model.collision_mesh, [model.mesh_scale] * 3)
+    return Rotation.from_euler("xyz", model.upright_rpy).apply(centroid - centre)
 
 
 def _mesh_centre(mesh: str, mesh_scale: list[float]) -> np.ndarray:

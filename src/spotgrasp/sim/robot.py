@@ -223,6 +223,11 @@ class SimRobot:
         )
 
     # --- gripper ------------------------------------------------------------------------------
+    def set_pad_friction(self, friction: float) -> None:
+        """The finger pads' lateral friction (the URDF's is the scene's default)."""
+        for link in self._fingers:  # a finger joint's child link has the joint's index
+            self.sim.client.changeDynamics(self.body, link, lateralFriction=friction)
+
     def open_gripper(self) -> None:
         self._finger_target = FINGER_OPEN
 

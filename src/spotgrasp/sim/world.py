@@ -37,7 +37,13 @@ class World:
         self._paint_floor()
         self.objects = {
             obj.name: spawn_object(
-                client, obj.object_class, x=obj.x, y=obj.y, yaw=obj.yaw, scale=obj.scale
+                client,
+                obj.object_class,
+                x=obj.x,
+                y=obj.y,
+                yaw=obj.yaw,
+                scale=obj.scale,
+                physics=scene.physics,
             )
             for obj in scene.objects
         }
@@ -50,6 +56,7 @@ class World:
             tracking_noise=scene.noise.base_tracking,
             rng=np.random.default_rng(self.rng.integers(2**63)),
         )
+        self.robot.set_pad_friction(scene.physics.pad_friction)
         # Spot's legs are scenery: the black-box base glides, so its feet must not drag. The arm
         # and gripper still collide with the floor.
         for link in self.robot.base_links:
