@@ -60,3 +60,23 @@ def torch_threads(_shared: None, _job: int) -> int:
     import torch
 
     return torch.get_num_threads()
+
+
+def fake_sensitivity_trial(_detectors: dict, job: tuple[int, str, dict]) -> dict:
+    """A sensitivity trial's record, made up from its scene's physics: the pads hold from
+    friction 1.0 up; a heavier bear takes longer; scene 1 of a 0.4 kg bear raises every time."""
+    index, digest, data = job
+    physics = data["physics"]
+    if (index, physics["bear_mass"]) == (1, 0.4):
+        raise ValueError("the 0.4 kg bear breaks scene 1")
+    success = physics["pad_friction"] >= 1.0
+    return {
+        "scene": index,
+        "scene_sha256": digest,
+        "distance_m": 3.0,
+        "success": success,
+        "strategy": "continuous",
+        "grasp_time_s": 5.0 + 10.0 * physics["bear_mass"] + index if success else None,
+        "failure": None if success else "slipped",
+        "base_error_m": 0.1,
+    }

@@ -90,14 +90,18 @@ def random_scene(seed: int, index: int) -> SceneConfig:
 
 
 def _run_one(detectors: dict[str, dict[str, bytes]], job: tuple[int, int, str]) -> dict:
-    """One trial in a worker, with the run's own detectors (written out here: a Ray node has no
-    copy of the driver's files)."""
+    """One trial of the benchmark in a worker."""
+    seed, index, strategy = job
+    return {"scene": index, **run_trial(random_scene(seed, index), strategy, detectors)}
+
+
+def run_trial(scene: SceneConfig, strategy: str, detectors: dict[str, dict[str, bytes]]) -> dict:
+    """One trial's record (less its scene number), with the run's own detectors (written out
+    here: a Ray node has no copy of the driver's files)."""
     from spotgrasp.record import Recorder
     from spotgrasp.tasks.dynamic_grasp import run_dynamic_grasp
     from spotgrasp.tasks.perceive import TrainedDetectors
 
-    seed, index, strategy = job
-    scene = random_scene(seed, index)
     with tempfile.TemporaryDirectory() as folder:
         weights = {}
         for name, files in detectors.items():
@@ -110,7 +114,7 @@ def _run_one(detectors: dict[str, dict[str, bytes]], job: tuple[int, int, str]) 
             detect=TrainedDetectors(weights=weights),
             recorder=Recorder.disabled(),
         )
-    return {"scene": index, "distance_m": _distance(scene), **result.to_json()}
+    return {"distance_m": _distance(scene), **result.to_json()}
 
 
 def _distance(scene: SceneConfig) -> float:
@@ -118,18 +122,24 @@ def _distance(scene: SceneConfig) -> float:
     return round(math.hypot(target.x, target.y), 3)
 
 
-def _failed_trial(job: tuple[int, int, str], reason: str) -> dict:
-    """The record of a trial that raised or lost its worker on every attempt."""
-    seed, index, strategy = job
+def failed_trial(scene: SceneConfig, strategy: str, reason: str) -> dict:
+    """The record (less its scene number) of a trial that raised or lost its worker on every
+    attempt."""
     return {
-        "scene": index,
-        "distance_m": _distance(random_scene(seed, index)),
+        "distance_m": _distance(scene),
         "success": False,
         "strategy": strategy,
         "grasp_time_s": None,
         "failure": reason,
         "base_error_m": None,
     }
+
+
+def shipped_detectors() -> tuple[dict[str, dict[str, bytes]], dict[str, str]]:
+    """The shipped detectors' files, read once, first (weights replaced on disk during a run
+    cannot mix into it), and their digests for the report."""
+    detectors = {name: _read_weights(name) for name in ("wrist", "spot")}
+    return detectors, {name: _sha256(files[".pt"]) for name, files in detectors.items()}
 
 
 def bench_dynamic(
@@ -147,11 +157,8 @@ def bench_dynamic(
     Each trial is appended to `trials_file` as it finishes; the trials already there (from a
     run of the same seed and detectors that was cut off) are kept and not run again.
     `checkpoint` receives the report so far every CHECKPOINT_EVERY trials (`complete` false).
-    The detectors are read once, first: weights replaced on disk during the run cannot mix
-    into it.
     """
-    detectors = {name: _read_weights(name) for name in ("wrist", "spot")}
-    digests = {name: _sha256(files[".pt"]) for name, files in detectors.items()}
+    detectors, digests = shipped_detectors()
     jobs = [(seed, i, s) for i in range(scenes) for s in strategies]
     with contextlib.ExitStack() as stack:
         log = None
@@ -173,9 +180,12 @@ def bench_dynamic(
         )
         progress(len(trials), len(jobs))
         for result in run_jobs(_run_one, todo, shared=detectors, config=executor):
-            trial = (
-                result.value if result.error is None else _failed_trial(result.job, result.error)
-            )
+            if result.error is None:
+                trial = result.value
+            else:
+                _, index, strategy = result.job
+                failed = failed_trial(random_scene(seed, index), strategy, result.error)
+                trial = {"scene": index, **failed}
             trial = {**trial, "retried": result.attempts > 1}
             trials.append(trial)
             if log is not None:
@@ -188,7 +198,7 @@ def bench_dynamic(
 
 def _report(trials, *, scenes, seed, strategies, executor, detectors, resumed=0) -> dict:
     trials = sorted(trials, key=lambda t: (t["scene"], strategies.index(t["strategy"])))
-    summary = {s: _summary([t for t in trials if t["strategy"] == s]) for s in strategies}
+    summary = {s: summarise([t for t in trials if t["strategy"] == s]) for s in strategies}
     if "sequential" in strategies:
         for strategy in strategies:
             summary[strategy]["vs_sequential"] = _speedup(trials, strategy)
@@ -220,7 +230,8 @@ def _sha256(data: bytes) -> str:
     return hashlib.sha256(data).hexdigest()[:16]
 
 
-def _summary(trials: list[dict]) -> dict:
+def summarise(trials: list[dict]) -> dict:
+    """Success with its 95% interval, grasp times of the successes, failure reasons."""
     wins = [t for t in trials if t["success"]]
     times = sorted(t["grasp_time_s"] for t in wins)
     low, high = wilson_interval(len(wins), len(trials))

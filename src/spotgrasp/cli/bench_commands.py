@@ -21,9 +21,11 @@ from spotgrasp.cli.common import (
     run_command,
 )
 from spotgrasp.cli.run_commands import perceiver
+from spotgrasp.cli.sensitivity_command import bench_sensitivity_command
 from spotgrasp.files import write_report, write_text
 
 app = typer.Typer(invoke_without_command=True)
+app.command("sensitivity")(bench_sensitivity_command)
 REPORT = "dynamic_grasp"  # the dynamic benchmark's files under --out: REPORT.json, .md, .png
 
 

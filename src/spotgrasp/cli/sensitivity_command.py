@@ -1,0 +1,110 @@
+"""`spotgrasp bench sensitivity`: the continuous strategy with one estimate changed at a time."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from spotgrasp.cli.common import (
+    AddressOption,
+    ExecutorOption,
+    JsonOption,
+    OutOption,
+    ResumeOption,
+    UsageError,
+    executor_option,
+    progress_bar,
+    run_command,
+)
+from spotgrasp.files import write_report
+
+REPORT = "sensitivity"  # its files under --out: REPORT.json, .md, .png, .trials.jsonl
+
+
+def bench_sensitivity_command(
+    scenes: Annotated[int, typer.Option("--scenes", min=1, help="Benchmark scenes per row.")] = 50,
+    seed: Annotated[int, typer.Option("--seed", min=0, help="Seed of the scene set.")] = 0,
+    only: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--only",
+            metavar="NAME",
+            help="Vary only this estimate (repeatable): compute, sway, tracking_error, "
+            "pad_friction, bear_mass, bear_model.",
+        ),
+    ] = None,
+    workers: Annotated[
+        int,
+        typer.Option(
+            "--workers",
+            min=1,
+            help="Worker processes (with --executor ray and no cluster to join: its CPUs).",
+        ),
+    ] = 2,
+    executor: ExecutorOption = "local",
+    address: AddressOption = None,
+    resume: ResumeOption = False,
+    out: OutOption = Path("bench/results"),
+    json_output: JsonOption = False,
+) -> None:
+    """The continuous strategy on the benchmark's scenes with one estimate changed at a time:
+    success and median grasp time per value (each estimate's rows in README's Sensitivity).
+
+    Each trial is appended to OUT/sensitivity.trials.jsonl as it finishes; --resume continues
+    from them."""
+
+    def command() -> dict:
+        from spotgrasp.bench_sensitivity import ESTIMATES
+
+        chosen = list(dict.fromkeys(only or ESTIMATES))
+        unknown = [name for name in chosen if name not in ESTIMATES]
+        if unknown:
+            raise UsageError(
+                f"--only: expected some of {', '.join(ESTIMATES)}, got '{', '.join(unknown)}'"
+            )
+        config = executor_option(executor, workers, address)
+        trials_file = out / f"{REPORT}.trials.jsonl"
+        if not resume and (trials_file.exists() or (out / f"{REPORT}.json").exists()):
+            raise UsageError(
+                f"--out: {out} holds a sensitivity report; pass --resume to continue it from "
+                "its trials, or choose a new --out"
+            )
+        from spotgrasp.bench_sensitivity import (
+            bench_sensitivity,
+            check_rows,
+            plot_sensitivity,
+            sensitivity_table,
+        )
+        from spotgrasp.provenance import machine_info
+
+        check_rows(chosen, seed)  # a key this tree lacks: one line now, not after the bar
+
+        measured_on = machine_info()  # the commit the workers run, before anything can change
+
+        def save(report: dict) -> dict:
+            report = {**report, **measured_on, "saved": machine_info()["date"]}
+            plot_sensitivity(report, out / f"{REPORT}.png")
+            files = write_report(report, sensitivity_table(report), out, REPORT)
+            written = [*files, out / f"{REPORT}.png", trials_file]
+            return {**report, "files": [str(f) for f in written]}
+
+        with progress_bar(f"{scenes} scenes x {', '.join(chosen)}") as advance:
+            report = bench_sensitivity(
+                scenes=scenes,
+                estimates=chosen,
+                seed=seed,
+                executor=config,
+                trials_file=trials_file,
+                progress=advance,
+                checkpoint=save,
+            )
+        return save(report)
+
+    def render(report: dict) -> str:
+        from spotgrasp.bench_sensitivity import sensitivity_table
+
+        return sensitivity_table(report) + "\nwritten: " + ", ".join(report["files"])
+
+    run_command(command, json_output, render)
