@@ -50,10 +50,6 @@ light:                       # the renderer's one directional light
   specular: 0.1
   shadows: false             # true | false
 
-sim:
-  timestep: 0.004166666666666667  # physics step in s (1/240), > 0 and <= 0.01
-  renderer: auto             # auto (EGL when it loads, else TinyRenderer) | egl | tiny
-
 physics:                     # estimates no source gives, varied by `spotgrasp bench sensitivity`
   pad_friction: 1.5          # the finger pads' lateral friction, > 0 and <= 5
   bear_mass: 0.25            # kg, > 0 and <= 2: a plush of the report's size
@@ -61,3 +57,7 @@ physics:                     # estimates no source gives, varied by `spotgrasp b
                              # rolling friction 0.03 (cloth does not roll); uniform: uniform
                              # density over the bear's collision hulls, pybullet's default rolling
                              # friction (0)
+
+sim:
+  timestep: 0.004166666666666667  # physics step in s (1/240), > 0 and <= 0.01
+  renderer: auto             # auto (EGL when it loads, else TinyRenderer) | egl | tiny

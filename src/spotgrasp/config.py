@@ -170,13 +170,6 @@ class LightConfig(ConfigModel):
         return value
 
 
-class SimConfig(ConfigModel):
-    """Physics step and renderer choice ('auto': EGL when it loads, else TinyRenderer)."""
-
-    timestep: Number = Field(1.0 / 240.0, gt=0.0, le=MAX_TIMESTEP)  # s; pybullet's default
-    renderer: Literal["auto", "egl", "tiny"] = "auto"
-
-
 class PhysicsConfig(ConfigModel):
     """Physical estimates that no source gives, named so that `spotgrasp bench sensitivity`
     can vary them: the finger pads' friction, the bear's mass and how it is modelled (`plush`:
@@ -186,6 +179,13 @@ class PhysicsConfig(ConfigModel):
     pad_friction: Number = Field(PAD_FRICTION, gt=0.0, le=MAX_FRICTION)
     bear_mass: Number = Field(BEAR_MASS, gt=0.0, le=MAX_BEAR_MASS)
     bear_model: Literal["plush", "uniform"] = "plush"
+
+
+class SimConfig(ConfigModel):
+    """Physics step and renderer choice ('auto': EGL when it loads, else TinyRenderer)."""
+
+    timestep: Number = Field(1.0 / 240.0, gt=0.0, le=MAX_TIMESTEP)  # s; pybullet's default
+    renderer: Literal["auto", "egl", "tiny"] = "auto"
 
 
 class SceneConfig(ConfigModel):
@@ -199,9 +199,9 @@ class SceneConfig(ConfigModel):
     noise: NoiseConfig = NoiseConfig()
     cameras: CamerasConfig = CamerasConfig()
     floor: FloorConfig = FloorConfig()
+    physics: PhysicsConfig = PhysicsConfig()
     light: LightConfig = LightConfig()
     sim: SimConfig = SimConfig()
-    physics: PhysicsConfig = PhysicsConfig()
 
     @field_validator("objects")
     @classmethod
