@@ -31,11 +31,11 @@ MAX_TIMESTEP = 0.01  # s; coarser physics steps make finger contacts jitter and 
 MIN_BODY_CLEARANCE = 0.8  # m, object to Spot's body centre: the body is 1.1 x 0.5 m (FACTS.md §2)
 DEFAULT_CAMERA_RATE = 5.0  # Hz: the report's localiser ran at about this rate
 MIN_OBJECT_SPACING = 0.35  # m between objects: two 0.24 m bears (FACTS.md §3) do not touch
+# The last two are layout rules for shipped and generated scenes, not validation rules.
 PAD_FRICTION = 1.5  # the finger pads' lateral friction, as assets/spot_kinova.urdf sets it
 BEAR_MASS = 0.25  # kg: a plush of the report's size (sim/objects.py's catalogue)
 MAX_FRICTION = 5.0  # a Coulomb coefficient beyond this is glue, not a pad or cloth
 MAX_BEAR_MASS = 2.0  # kg: 8x the plush; the 2F-85's 235 N grip is not the question beyond it
-# The last two are layout rules for shipped and generated scenes, not validation rules.
 
 ObjectClass = Literal["teddy_bear", "duck", "mug", "box"]
 OBJECT_CLASSES: tuple[str, ...] = get_args(ObjectClass)
