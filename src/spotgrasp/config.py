@@ -33,6 +33,10 @@ MIN_BODY_CLEARANCE = 0.8  # m, object to Spot's body centre: the body is 1.1 x 0
 DEFAULT_CAMERA_RATE = 5.0  # Hz: the report's localiser ran at about this rate
 MIN_OBJECT_SPACING = 0.35  # m between objects: two 0.24 m bears (FACTS.md §3) do not touch
 # The last two are layout rules for shipped and generated scenes, not validation rules.
+PAD_FRICTION = 1.5  # the finger pads' lateral friction, as assets/spot_kinova.urdf sets it
+BEAR_MASS = 0.25  # kg: a plush of the report's size (sim/objects.py's catalogue)
+MAX_FRICTION = 5.0  # a Coulomb coefficient beyond this is glue, not a pad or cloth
+MAX_BEAR_MASS = 2.0  # kg: 8x the plush; the 2F-85's 235 N grip is not the question beyond it
 
 ObjectClass = Literal["teddy_bear", "duck", "mug", "box"]
 OBJECT_CLASSES: tuple[str, ...] = get_args(ObjectClass)
@@ -170,6 +174,17 @@ class LightConfig(ConfigModel):
         return value
 
 
+class PhysicsConfig(ConfigModel):
+    """Physical estimates that no source gives, named so that `spotgrasp bench sensitivity`
+    can vary them: the finger pads' friction, the bear's mass and how it is modelled (`plush`:
+    centre of mass low and towards the legs, rolling friction 0.03; `uniform`: uniform density
+    over its hulls, pybullet's default rolling friction). The defaults are the modelled values."""
+
+    pad_friction: Number = Field(PAD_FRICTION, gt=0.0, le=MAX_FRICTION)
+    bear_mass: Number = Field(BEAR_MASS, gt=0.0, le=MAX_BEAR_MASS)
+    bear_model: Literal["plush", "uniform"] = "plush"
+
+
 class SimConfig(ConfigModel):
     """Physics step and renderer choice ('auto': EGL when it loads, else TinyRenderer)."""
 
@@ -199,6 +214,7 @@ class SceneConfig(ConfigModel):
     noise: NoiseConfig = NoiseConfig()
     cameras: CamerasConfig = CamerasConfig()
     floor: FloorConfig = FloorConfig()
+    physics: PhysicsConfig = PhysicsConfig()
     light: LightConfig = LightConfig()
     sim: SimConfig = SimConfig()
     compute: ComputeConfig = ComputeConfig()
