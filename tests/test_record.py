@@ -13,10 +13,12 @@ from rerun.chunk import RrdReader
 from spotgrasp.files import partial_path_for
 from spotgrasp.geometry import Intrinsics, Pose
 from spotgrasp.record import (
+    Layout,
     Recorder,
     Shape,
     recorded_entity_paths,
     recorded_timelines,
+    turn_boxes,
 )
 
 CONTRACT_PATHS = {
@@ -50,7 +52,15 @@ def record_everything(recorder: Recorder, mesh: Path) -> None:
     """Call every method once or twice, as a two-step run would."""
     here = Pose.identity()
     recorder.log_metadata({"renderer": "tiny", "scene": "test", "seed": 7, "egl": False})
-    recorder.send_blueprint(["wrist"])
+    recorder.send_blueprint(
+        Layout(
+            cameras=["wrist"],
+            upright=[],
+            depth_ranges_m={"wrist": (0.18, 4.0)},
+            robot_start_xy=(0.0, 0.0),
+            target_xy=(2.0, 0.4),
+        )
+    )
     recorder.log_link_geometry(
         "base",
         [
@@ -93,7 +103,7 @@ def record_everything(recorder: Recorder, mesh: Path) -> None:
         recorder.log_estimate(
             "bear", position=np.array([2.0, 0.4, 0.1]), covariance=np.diag([0.01, 0.02, 0.005])
         )
-        recorder.log_scalar("base_speed", 0.5 * step)
+        recorder.log_scalar("base", "speed", 0.5 * step)
     recorder.log_detections("wrist", boxes_xyxy=np.zeros((0, 4)), labels=[])
     recorder.log_estimate("bear", position=np.array([2.0, 0.4, 0.1]))
     recorder.log_base_goal(Pose.from_xyz_rpy((1.2, 0.3, 0.0), (0, 0, 0.2)))
@@ -132,13 +142,14 @@ def test_recording_holds_the_contract_tree_and_reads_back(tmp_path: Path, mesh: 
 
     paths = recorded_entity_paths(target)
     assert CONTRACT_PATHS <= paths, CONTRACT_PATHS - paths
-    assert "world/objects/bear/mesh_0" in paths and "metrics/base_speed" in paths
+    assert "world/objects/bear/mesh_0" in paths and "metrics/base/speed" in paths
     assert {"sim_time", "step"} <= recorded_timelines(target)
     np.testing.assert_allclose(translations(target, "world/robot/base"), BASE_POSITIONS)
-    # intrinsics once and static, poses every frame
+    # intrinsics once, at the first frame (static, they would draw a frustum at the origin
+    # before it), poses every frame
     for camera in ("world/cameras/wrist", "world/cameras/wrist/depth"):
         pinholes = logged(target, camera, "Pinhole:image_from_camera")
-        assert [static for static, _ in pinholes] == [True]
+        assert [static for static, _ in pinholes] == [False]
         assert len(translations(target, camera)) == len(BASE_POSITIONS)
     # the depth sensor is posed in the world (not below the colour pinhole: Rerun can't nest them)
     np.testing.assert_allclose(
@@ -149,11 +160,11 @@ def test_recording_holds_the_contract_tree_and_reads_back(tmp_path: Path, mesh: 
 def test_close_is_idempotent_and_later_calls_are_ignored(tmp_path: Path) -> None:
     recorder = Recorder.to_file(tmp_path / "a.rrd")
     recorder.set_time(step=0, sim_time=0.0)
-    recorder.log_scalar("x", 1.0)
+    recorder.log_scalar("base", "x", 1.0)
     recorder.close()
     recorder.close()
-    recorder.log_scalar("x", 2.0)  # after close: dropped, no error
-    assert "metrics/x" in recorded_entity_paths(tmp_path / "a.rrd")
+    recorder.log_scalar("base", "x", 2.0)  # after close: dropped, no error
+    assert "metrics/base/x" in recorded_entity_paths(tmp_path / "a.rrd")
 
 
 def test_disabled_recorder_accepts_everything_and_writes_nothing(
@@ -189,3 +200,31 @@ def test_shape_sizes_are_checked() -> None:
         Shape("mesh", (1.0, 1.0, 1.0), Pose.identity())
     with pytest.raises(ValueError, match="3 numbers"):
         Shape("box", (0.1, 0.2), Pose.identity())
+
+
+def test_turned_boxes_follow_the_turned_image() -> None:
+    """A box drawn around a pixel block lies around the same block after np.rot90."""
+    image = np.zeros((4, 6), dtype=np.uint8)
+    image[1:3, 4:6] = 255  # rows 1-2, columns 4-5: box (4, 1, 6, 3) in xyxy pixel edges
+    box = np.array([[4.0, 1.0, 6.0, 3.0]])
+    for turns in range(4):
+        turned = np.rot90(image, turns)
+        rows, cols = np.nonzero(turned)
+        expected = [cols.min(), rows.min(), cols.max() + 1, rows.max() + 1]
+        np.testing.assert_allclose(turn_boxes(box, turns, 6, 4)[0], expected)
+
+
+def test_only_the_best_box_of_a_class_is_labelled(tmp_path: Path) -> None:
+    """Overlapping boxes of one class would print their labels over each other."""
+    with Recorder.to_file(tmp_path / "boxes.rrd") as recorder:
+        recorder.set_time(step=0, sim_time=0.0)
+        recorder.log_detections(
+            "wrist",
+            boxes_xyxy=np.array([[0, 0, 10, 10], [2, 2, 12, 12], [20, 20, 30, 30]]),
+            labels=["teddy_bear", "teddy_bear", "box"],
+            scores=[0.4, 0.9, 0.5],
+        )
+    (_, labels), *_ = logged(
+        tmp_path / "boxes.rrd", "world/cameras/wrist/detections", "Boxes2D:labels"
+    )
+    assert labels == ["", "teddy_bear 0.90", "box 0.50"]

@@ -235,6 +235,11 @@ class SimRobot:
         """Distance between the finger pads (m)."""
         return float(sum(s[0] for s in self.sim.client.getJointStates(self.body, self._fingers)))
 
+    def gripper_force(self) -> float:
+        """The force each finger's motor applies (N, mean of the two), as the gripper reports it."""
+        states = self.sim.client.getJointStates(self.body, self._fingers)
+        return float(np.mean([abs(s[3]) for s in states]))
+
     # --- frames -------------------------------------------------------------------------------
     def link_pose(self, link: str) -> Pose:
         """The URDF frame of a link in the odom (world) frame."""

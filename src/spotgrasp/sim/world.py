@@ -71,8 +71,16 @@ class World:
         for _ in range(int(round(seconds / self.sim.timestep))):
             self.step()
 
-    def capture(self, camera: CameraName, *, segmentation: bool = False) -> CameraFrame:
-        """Render one camera now, posed by the robot's own kinematics and odometry."""
+    def capture(
+        self,
+        camera: CameraName,
+        *,
+        segmentation: bool = False,
+        rng: np.random.Generator | None = None,
+    ) -> CameraFrame:
+        """Render one camera now, posed by the robot's own kinematics and odometry. `rng`: the
+        depth noise's random stream, by default the one perception's frames share; a frame
+        rendered only to be recorded brings its own, so that recording changes nothing seen."""
         spec = CAMERAS[camera]
         return capture(
             self.sim,
@@ -81,7 +89,7 @@ class World:
             depth_pose=self.robot.link_pose(spec.depth_link),
             light=self.scene.light,
             noise=self._depth_noise,
-            rng=self._camera_rng,
+            rng=self._camera_rng if rng is None else rng,
             segmentation=segmentation,
         )
 

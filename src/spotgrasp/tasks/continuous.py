@@ -301,7 +301,7 @@ class ContinuousGrasp:
         self.mode = "new grasp"  # the next tick starts from its joints
         self.nearest = math.inf
         self.turn_seen = None
-        self.task.recorder.log_grasp(candidate.pose)
+        self.task.recorder.log_grasp(candidate.pose, pre_grasp=candidate.pre_grasp)
         return True
 
     def _near(self) -> bool:
@@ -487,6 +487,7 @@ class ContinuousGrasp:
         """Slide the odom-frame target along a straight line at `speed`, servoing, until the
         tool is there (or SETTLE_MAX after the target got there)."""
         duration = max(float(np.linalg.norm(end.position - start.position)) / speed, 0.1)
+        self.task.recorder.log_ee_path(np.array([start.position, end.position]))
         began = self.world.time
         while self.world.time - began < duration + SETTLE_MAX:
             share = min((self.world.time - began) / duration, 1.0)

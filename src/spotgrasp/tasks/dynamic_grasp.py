@@ -16,7 +16,7 @@ detection to the end of the lift, on the simulated clock; `phases` splits it.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -67,9 +67,11 @@ FRONT_CAMERAS: tuple[CameraName, ...] = ("spot_left", "spot_right")
 
 @dataclass
 class PhaseClock:
-    """Simulated seconds spent in each phase of a run, in the order first entered."""
+    """Simulated seconds spent in each phase of a run, in the order first entered; `on_enter`
+    hears of each phase as it starts (the recording's phase events)."""
 
     world: World
+    on_enter: Callable[[str], None] = lambda name: None
     phases: dict[str, float] = field(default_factory=dict)
     _current: str | None = None
     _since: float = 0.0
@@ -79,6 +81,7 @@ class PhaseClock:
         if self._current is not None:
             self.phases[self._current] = self.phases.get(self._current, 0.0) + now - self._since
         self._current, self._since = name, now
+        self.on_enter(name)
 
     def split(self) -> dict[str, float]:
         self.enter("done")
@@ -136,7 +139,7 @@ class DynamicGrasp:
         self.generator = generator
         self.standoff = standoff
         self.executor = Executor(world, recorder)
-        self.clock = PhaseClock(world)
+        self.clock = PhaseClock(world, on_enter=self.executor.run_log.log_phase)
         self.chain = load_arm_chain()
         self.limits = ik.planning_limits(world.robot.arm_limits)
         self.planner = GraspPlanner(self.chain, self.limits, seed=world.scene.seed)
@@ -219,6 +222,8 @@ class DynamicGrasp:
         attempts: int = 1,
     ) -> DynamicGraspResult:
         """The run's result; success is the physics judge's (no failure reason)."""
+        if failure is not None:
+            self.executor.run_log.log_failure(failure)
         return DynamicGraspResult(
             success=failure is None,
             strategy=self.strategy,
@@ -371,8 +376,10 @@ def run_dynamic_grasp(
         )
         task.executor.run_log.log_setup(cameras=CAMERA_NAMES)
         try:
-            return runners[strategy](task)
+            result = runners[strategy](task)
         except SimDiverged:
-            return task.finish("sim_diverged")
+            result = task.finish("sim_diverged")
         finally:
             task.close()
+        task.executor.run_log.log_outcome(result.to_json())
+        return result

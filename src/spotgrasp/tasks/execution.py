@@ -1,5 +1,6 @@
 """Running the robot through time: every physics step goes through here, so that the run's
-poses are logged at one rate and tasks share one way to follow arm trajectories."""
+poses and camera frames are logged at their rates, and tasks share one way to follow arm
+trajectories."""
 
 from __future__ import annotations
 
@@ -15,7 +16,6 @@ from spotgrasp.tasks.run_log import RunLogger
 
 SETTLE = 0.3  # s after each arm move for the tracking to settle
 COLLISION_ERROR = 0.2  # rad of tracking error: something blocks the arm
-LOG_EVERY = 12  # physics steps between logged poses (20 Hz at 240 Hz physics)
 FINGER_WINDOW = 0.05  # s between readings of the finger opening
 FINGERS_STILL = 0.0005  # m the opening changes over a window once the fingers stop (10 mm/s)
 
@@ -48,8 +48,7 @@ class Executor:
         self.run_log = RunLogger(world, recorder)
 
     def step(self, watch: LiftWatch | None = None) -> None:
-        if self.world.sim.steps % LOG_EVERY == 0:
-            self.run_log.log_step()
+        self.run_log.log_step()
         self.world.step()
         if watch is not None:
             watch.update()

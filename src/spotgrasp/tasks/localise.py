@@ -84,6 +84,7 @@ def run_localise(
                 )
             world.run(FRAME_PERIOD)
         truth = world.object_pose(target.name).position
+        run_log.log_outcome(_outcome(track, truth, frames))
         result = {
             "camera": camera,
             "target": target.name,
@@ -109,4 +110,16 @@ def run_localise(
         "error_odom": [round(float(v), 4) for v in error],
         "failure": None,
         "measurements": log,
+    }
+
+
+def _outcome(track: ObjectTrack, truth: np.ndarray, frames: int) -> dict:
+    """What the recording's outcome panel shows of a localisation."""
+    if not track.initialised:
+        return {"frames": frames, "failure": "not_detected"}
+    return {
+        "frames": frames,
+        "estimate_odom_m": np.round(track.position, 3).tolist(),
+        "truth_odom_m": np.round(truth, 3).tolist(),
+        "error_m": round(float(np.linalg.norm(track.position - truth)), 4),
     }

@@ -69,7 +69,7 @@ def plan_scene(
         )
         if isinstance(plan, PlanFailure):
             return {**out, "failure": plan.reason}
-        recorder.log_grasp(plan.candidate.pose)
+        recorder.log_grasp(plan.candidate.pose, pre_grasp=plan.candidate.pre_grasp)
         recorder.log_ee_path(plan.ee_path)
         pose = plan.candidate.pose
         return {

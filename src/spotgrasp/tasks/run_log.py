@@ -1,20 +1,45 @@
-"""What every run logs to the recorder: the static scene once, poses each step, camera frames."""
+"""What every run logs to the recorder: the static scene once; poses, plots and trails each
+LOG_EVERY steps; every camera at its rate; the phases, the failures and the outcome as they happen.
+
+Frames that perception renders are logged with its detections. Between them, when recording, the
+logger renders each camera itself at its rate (a strategy stops looking while it grasps, exactly
+when a user wants to see the cameras), with a random stream of its own for the depth noise: a
+recorded run sees, decides and moves exactly as an unrecorded one.
+"""
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 
 from spotgrasp import __version__
+from spotgrasp.geometry import Pose
 from spotgrasp.perception.types import Detection
-from spotgrasp.record import Recorder
-from spotgrasp.sim.cameras import CameraFrame
-from spotgrasp.sim.robot import BODY_LINK
+from spotgrasp.record import Layout, Recorder
+from spotgrasp.sim.cameras import CAMERAS, CameraFrame, CameraName
+from spotgrasp.sim.robot import BODY_LINK, TOOL_LINK
 from spotgrasp.sim.visuals import visual_shapes
 from spotgrasp.sim.world import World
 
 BASE_ENTITY = "base"  # DESIGN §3.4 names Spot's body `world/robot/base`
+LOG_EVERY = 12  # physics steps between logged poses and plot samples (20 Hz at 240 Hz physics)
+RECORDING_STREAM = 0x5EC0  # seeds the recording's own depth noise, beside the scene's seed
+FRAME_SLACK = 1e-6  # s: a frame due now is not skipped for rounding
+TRAIL_HEIGHT = 0.02  # m: the base trail is drawn just above the floor
+M_TO_MM = 1000.0
+
+
+def upright_turns(image_pose: Pose) -> int:
+    """Counter-clockwise quarter turns (np.rot90's k) that bring the world's down nearest the
+    image's down (+v). For Spot's front cameras on a body tilted less than 45 degrees this is
+    their mounting roll."""
+    down = image_pose.inverse().rotation.apply([0.0, 0.0, -1.0])[:2]  # (u, v) in the image
+    turned = [down]
+    for _ in range(3):  # each turn takes an image direction (u, v) to (v, -u)
+        u, v = turned[-1]
+        turned.append(np.array([v, -u]))
+    return int(np.argmax([d[1] for d in turned]))
 
 
 class RunLogger:
@@ -28,18 +53,33 @@ class RunLogger:
         names = {index: name for name, index in robot.links.items()}
         self._links = {names[index]: self._entity(names[index]) for index in shapes}
         self._shapes = {self._entity(names[i]): s for i, s in shapes.items()}
+        self._rng = np.random.default_rng([world.scene.seed, RECORDING_STREAM])
+        self._cameras: tuple[CameraName, ...] = ()
+        self._logged_step: int | None = None
+        self._rest_height = 0.0
+        self._phases: dict[str, int] = {}
+        self._phase: str | None = None
+        self._trails: dict[str, list[np.ndarray]] = {"base": [], "tool": []}
 
     @staticmethod
     def _entity(link: str) -> str:
         return BASE_ENTITY if link == BODY_LINK else link
 
-    def log_setup(self, *, cameras: Sequence[str]) -> None:
+    def log_setup(self, *, cameras: Sequence[CameraName]) -> None:
         """Static context: run metadata, robot and object geometry, the blueprint."""
         world, recorder = self.world, self.recorder
+        if not recorder.enabled:
+            return
+        scene = world.scene
+        recorder.set_time(step=world.sim.steps, sim_time=world.time)
         recorder.log_metadata(
             {
-                "scene": world.scene.name,
-                "seed": world.scene.seed,
+                "scene": scene.name,
+                "seed": scene.seed,
+                "target": scene.target,
+                "objects": ", ".join(f"{o.name} ({o.object_class})" for o in scene.objects),
+                "noise": f"tracking {scene.noise.base_tracking}, depth {scene.noise.depth}",
+                "cameras (Hz)": ", ".join(f"{c} {getattr(scene.cameras, c):g}" for c in cameras),
                 "renderer": world.sim.renderer,
                 "timestep_s": world.sim.timestep,
                 "spotgrasp": __version__,
@@ -50,27 +90,116 @@ class RunLogger:
         for name, body in world.objects.items():
             for shapes in visual_shapes(world.sim.client, body).values():
                 recorder.log_object_geometry(name, shapes)
-        recorder.send_blueprint(cameras)
+        self._cameras = tuple(c for c in cameras if getattr(scene.cameras, c) > 0)
+        base, target = world.robot.base_pose(), world.object_pose(scene.target).position
+        self._rest_height = float(target[2])
+        recorder.send_blueprint(
+            Layout(
+                cameras=tuple(cameras),
+                upright=tuple(c for c in cameras if CAMERAS[c].rolled),
+                depth_ranges_m={c: CAMERAS[c].depth_range for c in cameras},
+                robot_start_xy=(base.x, base.y),
+                target_xy=(float(target[0]), float(target[1])),
+            )
+        )
+        recorder.log_outcome({"state": "running"})
 
     def log_step(self) -> None:
-        """Timelines, robot link poses and true object poses at the current step."""
+        """The current time; every LOG_EVERY steps the poses, plots and trails; the camera
+        frames that are due. Call it once per physics step (or once per still frame)."""
         world, recorder = self.world, self.recorder
         if not recorder.enabled:
             return
-        recorder.set_time(step=world.sim.steps, sim_time=world.time)
-        recorder.log_link_poses(
-            {entity: world.robot.link_pose(link) for link, entity in self._links.items()}
-        )
-        recorder.log_object_poses(world.object_poses())
+        steps = world.sim.steps
+        recorder.set_time(step=steps, sim_time=world.time)
+        if self._logged_step is None or steps - self._logged_step >= LOG_EVERY:
+            self._logged_step = steps
+            recorder.log_link_poses(
+                {entity: world.robot.link_pose(link) for link, entity in self._links.items()}
+            )
+            recorder.log_object_poses(world.object_poses())
+            self._log_plots()
+        for camera in self._cameras:
+            last = recorder.last_frame_time(camera)
+            period = 1.0 / getattr(world.scene.cameras, camera)
+            if last is None or world.time - last >= period - FRAME_SLACK:
+                self.log_frame(world.capture(camera, rng=self._rng), detections=())
 
     def log_frame(self, frame: CameraFrame, detections: Sequence[Detection] | None = None) -> None:
         log_frame(self.recorder, frame, detections)
+
+    def log_phase(self, name: str) -> None:
+        """The strategy entered a phase: an event, and the phase plot's line from now on."""
+        self._phase = name
+        self._phases.setdefault(name, len(self._phases) + 1)
+        self.recorder.log_event(f"phase: {name}")
+
+    def log_failure(self, reason: str, *, final: bool = True) -> None:
+        """Why the run (or, not final, one attempt that will be retried) failed, when it did."""
+        what = "failure" if final else "attempt failed"
+        self.recorder.log_event(f"{what}: {reason}", "error" if final else "warn")
+
+    def log_outcome(self, result: Mapping[str, object]) -> None:
+        """The run's result, as the command reports it."""
+        recorder = self.recorder
+        if not recorder.enabled:
+            return
+        recorder.set_time(step=self.world.sim.steps, sim_time=self.world.time)
+        self._log_plots()
+        recorder.log_outcome(result)
+        recorder.log_event(f"outcome: {_summary(result)}")
+
+    def _log_plots(self) -> None:
+        """One sample of every plot line (layout.PLOTS), and the trails."""
+        world, recorder, robot = self.world, self.recorder, self.world.robot
+        target = world.object_pose(world.scene.target).position
+        base, tool = robot.base_pose(), robot.link_pose(TOOL_LINK).position
+        base_xy = np.array([base.x, base.y])
+        recorder.log_scalar("distance", "base_to_target", np.linalg.norm(target[:2] - base_xy))
+        recorder.log_scalar("distance", "tool_to_target", np.linalg.norm(target - tool))
+        estimate = recorder.last_estimate(world.scene.target)
+        if estimate is not None:
+            position, covariance = estimate
+            recorder.log_scalar("estimate", "error", np.linalg.norm(position - target))
+            if covariance is not None:
+                sigma = np.sqrt(max(float(np.max(np.linalg.eigvalsh(covariance))), 0.0))
+                recorder.log_scalar("estimate", "two_sigma", 2.0 * sigma)
+        recorder.log_scalar("base", "speed", np.linalg.norm(robot.base_velocity_odom()[:2]))
+        controller = robot.base_controller
+        if controller.goal is not None:
+            goal = np.array([controller.goal.x, controller.goal.y])
+            recorder.log_scalar("base", "to_goal", np.linalg.norm(goal - base_xy))
+            if controller.target is not None:
+                heading = np.array([controller.target.x, controller.target.y])
+                recorder.log_scalar("base", "tracking_error", np.linalg.norm(heading - goal))
+        recorder.log_scalar("gripper", "opening_mm", robot.gripper_opening() * M_TO_MM)
+        recorder.log_scalar("gripper", "force_N", robot.gripper_force())
+        recorder.log_scalar("lift", "height", target[2] - self._rest_height)
+        if self._phase is not None:
+            recorder.log_scalar("phase", self._phase, self._phases[self._phase])
+        self._trails["base"].append(np.array([base.x, base.y, TRAIL_HEIGHT]))
+        self._trails["tool"].append(tool)
+        for what, points in self._trails.items():
+            recorder.log_trail(what, np.array(points))
+
+
+def _summary(result: Mapping[str, object]) -> str:
+    if "success" not in result:
+        return ", ".join(f"{k} {v}" for k, v in result.items() if not isinstance(v, list | dict))
+    if result["success"]:
+        return f"success, grasp time {result.get('grasp_time_s')} s"
+    return f"failed: {result.get('failure')}"
 
 
 def log_frame(
     recorder: Recorder, frame: CameraFrame, detections: Sequence[Detection] | None = None
 ) -> None:
-    """A camera frame, and the boxes found in it when a detector ran."""
+    """A camera frame (Spot's front ones also upright), and the boxes found in it when a
+    detector ran (an empty batch clears an older frame's boxes)."""
+    if not recorder.enabled:
+        return
+    spec = CAMERAS[frame.camera]
+    turns = upright_turns(frame.image_pose) if spec.rolled else None
     recorder.log_camera(
         frame.camera,
         intrinsics=frame.image_intrinsics,
@@ -79,11 +208,15 @@ def log_frame(
         depth_mm=frame.depth_mm,
         depth_intrinsics=frame.depth_intrinsics,
         depth_pose=frame.depth_pose,
+        depth_range_m=spec.depth_range,
+        upright_turns=turns,
     )
     if detections is not None:
+        height, width = frame.image.shape[:2]
         recorder.log_detections(
             frame.camera,
             boxes_xyxy=np.array([d.box_xyxy for d in detections]).reshape(-1, 4),
             labels=[d.label for d in detections],
             scores=[d.score for d in detections],
+            upright=None if turns is None else (turns, width, height),
         )

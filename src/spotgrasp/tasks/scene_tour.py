@@ -21,6 +21,8 @@ from spotgrasp.sim.world import World
 from spotgrasp.tasks.run_log import RunLogger
 
 DEFAULT_WALK = 1.0  # m straight ahead when no goal is given
+# what the recording's outcome panel shows of a tour
+OUTCOME_KEYS = ("duration_s", "steps", "goal_error_m", "base_status", "frames")
 
 
 @dataclass(frozen=True)
@@ -80,13 +82,13 @@ def run_scene_tour(
         while world.time < end:
             if arm_moves and world.robot.arm_done():
                 world.robot.move_arm_to(arm_moves.pop(0))
-            run_log.log_step()
             for name in _due(next_frame, world.time):
                 run_log.log_frame(world.capture(name))
                 frames[name] += 1
                 next_frame[name] += 1.0 / rates[name]
+            run_log.log_step()  # after the frames: it renders only those not rendered here
             world.step()
-        return TourResult(
+        result = TourResult(
             scene=scene.name,
             duration_s=duration,
             steps=world.sim.steps,
@@ -98,6 +100,8 @@ def run_scene_tour(
             setup_time_s=running - started,
             wall_time_s=time.perf_counter() - running,
         )
+        run_log.log_outcome({k: v for k, v in result.to_json().items() if k in OUTCOME_KEYS})
+        return result
 
 
 def _due(next_frame: dict[CameraName, float], now: float) -> list[CameraName]:

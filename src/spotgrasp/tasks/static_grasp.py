@@ -125,14 +125,17 @@ class StaticGrasp:
         attempts = 0
         while attempts < self.max_attempts:
             attempts += 1
+            self.executor.run_log.log_phase("look")
             estimate = self._look_around()
             if isinstance(estimate, str):
                 failure = estimate
+                self.executor.run_log.log_failure(failure, final=False)
                 break
             first_seen = self.world.time if first_seen is None else first_seen
             self.recorder.log_estimate(
                 self.target, position=estimate.position, covariance=estimate.covariance
             )
+            self.executor.run_log.log_phase("plan")
             plan = self.planner.plan(
                 estimate,
                 base=self.world.robot.base_pose(),
@@ -142,14 +145,16 @@ class StaticGrasp:
             planning_time = plan.planning_time_s
             if isinstance(plan, PlanFailure):
                 failure = plan.reason
+                self.executor.run_log.log_failure(failure, final=False)
                 if plan.reason == "unreachable":
                     break
                 continue
-            self.recorder.log_grasp(plan.candidate.pose)
+            self.recorder.log_grasp(plan.candidate.pose, pre_grasp=plan.candidate.pre_grasp)
             self.recorder.log_ee_path(plan.ee_path)
             failure, height, retry = self._execute(plan, estimate)
             if failure is None:
                 return self._result(True, None, first_seen, height, attempts, planning_time)
+            self.executor.run_log.log_failure(failure, final=False)
             if not retry or failure not in RETRIED:
                 break
         return self._result(False, failure, first_seen, height, attempts, planning_time)
@@ -184,6 +189,7 @@ class StaticGrasp:
         and whether the robot, by its own sensing, sees a reason to try again."""
         robot = self.world.robot
         robot.open_gripper()
+        self.executor.run_log.log_phase("reach")
         if not self.executor.track(plan.transit):
             self._back_off(plan)
             return "collision", 0.0, True
@@ -191,8 +197,10 @@ class StaticGrasp:
         if not self.executor.track(plan.approach):
             self._back_off(plan)
             return "collision", 0.0, True
+        self.executor.run_log.log_phase("close")
         robot.close_gripper(self.grip_force)
         self.executor.wait(CLOSE_TIME, until=FingerWatch(self.world).stopped)
+        self.executor.run_log.log_phase("lift")
         watch = LiftWatch.start(self.world, self.target)
         self.executor.track(plan.lift, watch=watch, check_collision=False)
         self._lifted_at = self.world.time
@@ -232,7 +240,7 @@ class StaticGrasp:
         )
         if isinstance(refined, PlanFailure) or not self.executor.track(refined.transit):
             return plan
-        self.recorder.log_grasp(refined.candidate.pose)
+        self.recorder.log_grasp(refined.candidate.pose, pre_grasp=refined.candidate.pre_grasp)
         # keep the first transit's start: a retry backs off to where the run began
         return replace(
             refined, transit=ArmTrajectory(np.array([0.0, 1.0]), np.stack([start, start]))
@@ -258,8 +266,13 @@ def run_static_grasp(
         task = StaticGrasp(
             world, perceiver, recorder=recorder, generator=generator, max_attempts=max_attempts
         )
-        task.executor.run_log.log_setup(cameras=CAMERA_NAMES)
+        run_log = task.executor.run_log
+        run_log.log_setup(cameras=CAMERA_NAMES)
         try:
-            return task.run()
+            result = task.run()
         finally:
             task.close()
+        if result.failure is not None:
+            run_log.log_failure(result.failure)
+        run_log.log_outcome(result.to_json())
+        return result

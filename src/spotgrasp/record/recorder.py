@@ -1,8 +1,7 @@
-"""The Rerun recorder: the one module that imports rerun and knows every entity path.
+"""The Rerun recorder: one `rerun.RecordingStream`, written through the paths of record/paths.py.
 
-Timelines `step` (sequence) and `sim_time` (duration, s); the entity tree of DESIGN.md §3.4 under
-`world/` (robot links and objects posed in the odom frame, cameras, estimates, plan), plots under
-`metrics/`, the run's description at `run/metadata`. Static context is logged once.
+Timelines `step` (sequence) and `sim_time` (duration, s). Static context (geometry, the run's
+description, plot styles) is logged once; everything that changes is logged at the current time.
 
 A file recording is written to `<stem>.partial<suffix>` beside the target and renamed onto it by
 `close()`. A run that ends in an exception keeps that partial file (a complete .rrd of everything
@@ -21,27 +20,34 @@ from typing import Concatenate, Literal, ParamSpec
 
 import numpy as np
 import rerun as rr
-import rerun.blueprint as rrb
-from rerun.chunk import RrdReader
 from scipy.spatial.transform import Rotation
 
 from spotgrasp.files import partial_path_for
 from spotgrasp.geometry import Intrinsics, Pose
+from spotgrasp.record import layout
+from spotgrasp.record.paths import (
+    BASE_GOAL,
+    CAMERAS,
+    EE_PATH,
+    EVENTS,
+    GRASP,
+    METADATA,
+    OUTCOME,
+    PRE_GRASP,
+    SIM_TIME_TIMELINE,
+    STEP_TIMELINE,
+    WORLD,
+    camera_path,
+    estimate_path,
+    measurement_path,
+    metric_path,
+    object_path,
+    robot_link_path,
+    trail_path,
+    upright_path,
+)
 
 log = logging.getLogger(__name__)
-
-WORLD = "world"
-ROBOT = f"{WORLD}/robot"
-OBJECTS = f"{WORLD}/objects"
-CAMERAS = f"{WORLD}/cameras"
-ESTIMATES = f"{WORLD}/estimates"
-BASE_GOAL = f"{WORLD}/plan/base_goal"
-EE_PATH = f"{WORLD}/plan/ee_path"
-GRASP = f"{WORLD}/plan/grasp"
-METRICS = "metrics"
-METADATA = "run/metadata"
-STEP_TIMELINE = "step"
-SIM_TIME_TIMELINE = "sim_time"
 
 # The depth sensor's pose is given in the frame of `world/cameras` (identity to the world), not
 # under the colour pinhole: Rerun cannot display a pinhole nested below another pinhole.
@@ -49,27 +55,20 @@ _DEPTH_PARENT_FRAME = f"tf#/{CAMERAS}"
 _DEPTH_MM_PER_M = 1000.0  # depth images are 16-bit millimetres (FACTS.md §1, §2)
 _FRUSTUM_DISTANCE_M = 0.15  # drawn image-plane distance: small beside a 1.1 m robot
 _PRE_GRASP_M = 0.15  # approach arrow length = the report's pre-grasp offset (FACTS.md §5)
+_GOAL_ARROW_M = 0.5  # base goal heading arrow: half Spot's body length, visible from 5 m
 _VIEWER_PORT = 9876  # Rerun's default gRPC port
 _ACCEPTED_RGB, _REJECTED_RGB = (40, 200, 40), (220, 40, 40)  # a measurement fused or gated out
+_ESTIMATE_RGB = (255, 140, 0)  # orange: stands out on the grey floor and the brown bear
+_GOAL_RGB, _GRASP_RGB, _PATH_RGB = (30, 120, 255), (230, 30, 200), (255, 220, 0)
+_TRAIL_RGB = {"base": (30, 120, 255), "tool": (230, 30, 200)}
+# Box colours per detected class, in order of first appearance (Rerun's default palette is per
+# entity, so every class would share one colour).
+_BOX_PALETTE = ((255, 200, 0), (0, 200, 255), (255, 80, 80), (120, 255, 120), (200, 120, 255))
+# Plot lines in order of first appearance within a panel (Rerun would shade one hue per panel).
+_SERIES_PALETTE = ((230, 60, 60), (40, 120, 230), (40, 170, 60), (230, 150, 0), (150, 60, 200))
+_EVENT_LEVELS = {"info": rr.TextLogLevel.INFO, "warn": rr.TextLogLevel.WARN}
+_EVENT_LEVELS["error"] = rr.TextLogLevel.ERROR
 _SIZE_LENGTHS = {"box": 3, "sphere": 1, "cylinder": 2, "capsule": 2, "mesh": 3}
-
-
-def robot_link_path(link: str) -> str:
-    return f"{ROBOT}/{link}"
-
-
-def object_path(name: str) -> str:
-    return f"{OBJECTS}/{name}"
-
-
-def camera_path(camera: str, part: Literal["", "image", "depth", "detections"] = "") -> str:
-    """`world/cameras/<camera>` or one of its `image`, `depth`, `detections` children."""
-    return f"{CAMERAS}/{camera}/{part}" if part else f"{CAMERAS}/{camera}"
-
-
-def measurement_path(name: str, camera: str) -> str:
-    """`world/estimates/<name>/measurements/<camera>`: that camera's ray and points."""
-    return f"{ESTIMATES}/{name}/measurements/{camera}"
 
 
 @dataclass(frozen=True)
@@ -142,13 +141,29 @@ def _primitives(shapes: Sequence[Shape]) -> rr.AsComponents:
     return rr.Capsules3D(radii=radii, lengths=lengths, translations=starts, **style)
 
 
+def turn_boxes(boxes_xyxy: np.ndarray, turns: int, width: int, height: int) -> np.ndarray:
+    """Boxes in an image of `width` x `height` pixels, as they lie in `np.rot90(image, turns)`:
+    each counter-clockwise quarter turn takes (u, v) to (v, width - u)."""
+    boxes = np.asarray(boxes_xyxy, dtype=float).reshape(-1, 4)
+    corners = boxes.reshape(-1, 2, 2)  # (u0, v0), (u1, v1)
+    for _ in range(turns % 4):
+        corners = np.stack([corners[..., 1], width - corners[..., 0]], axis=-1)
+        width, height = height, width
+    return np.concatenate([corners.min(axis=1), corners.max(axis=1)], axis=1)
+
+
 class Recorder:
     """Logs a run to one `rerun.RecordingStream`; a disabled recorder does nothing."""
 
     def __init__(self, stream: rr.RecordingStream | None, path: Path | None = None) -> None:
         self._stream = stream
         self._path = path
+        self._now = 0.0
         self._pinholes: dict[str, tuple[Intrinsics, Intrinsics]] = {}
+        self._frame_times: dict[str, float] = {}
+        self._estimates: dict[str, tuple[np.ndarray, np.ndarray | None]] = {}
+        self._box_colours: dict[str, tuple[int, int, int]] = {}
+        self._plot_lines: dict[str, list[str]] = {}  # the series of each plot so far
         if stream is not None:
             stream.log(WORLD, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
 
@@ -194,6 +209,14 @@ class Recorder:
         """Whether logging does anything, so callers can skip gathering what they would log."""
         return self._stream is not None
 
+    def last_frame_time(self, camera: str) -> float | None:
+        """The sim time of the last frame logged for `camera`, None before the first."""
+        return self._frame_times.get(camera)
+
+    def last_estimate(self, name: str) -> tuple[np.ndarray, np.ndarray | None] | None:
+        """The last logged estimate of an object: position and covariance (None if not given)."""
+        return self._estimates.get(name)
+
     def close(self, *, failed: bool = False) -> None:
         """Flush and finish the file; idempotent. A failed run keeps only its partial file."""
         stream, self._stream = self._stream, None
@@ -224,16 +247,33 @@ class Recorder:
     def set_time(self, *, step: int, sim_time: float) -> None:
         """Set the current time on both timelines (sim_time in seconds)."""
         assert self._stream is not None
+        self._now = sim_time
         self._stream.set_time(STEP_TIMELINE, sequence=step)
         self._stream.set_time(SIM_TIME_TIMELINE, duration=sim_time)
 
+    # --- the run's description and its story --------------------------------------------------
     @_when_recording
     def log_metadata(self, info: Mapping[str, str | float | int | bool]) -> None:
         """Static run description: renderer, scene, seed, commit, ..."""
-        rows = "\n".join(f"| {key} | {value} |" for key, value in info.items())
-        text = f"| key | value |\n|---|---|\n{rows}\n"
-        self._log(METADATA, rr.TextDocument(text, media_type="text/markdown"), static=True)
+        self._log(METADATA, _table("run", info), static=True)
 
+    @_when_recording
+    def log_outcome(self, result: Mapping[str, object]) -> None:
+        """The run's result as it stands now (logged again when it changes)."""
+        self._log(OUTCOME, _table("outcome", result))
+
+    @_when_recording
+    def log_event(self, text: str, level: Literal["info", "warn", "error"] = "info") -> None:
+        """A moment of the run: a phase change, a decision, a failure."""
+        self._log(EVENTS, rr.TextLog(text, level=_EVENT_LEVELS[level]))
+
+    @_when_recording
+    def send_blueprint(self, blueprint: layout.Layout) -> None:
+        """The viewer's layout (record/layout.py)."""
+        assert self._stream is not None
+        self._stream.send_blueprint(layout.blueprint(blueprint))
+
+    # --- geometry and poses ---------------------------------------------------------------------
     @_when_recording
     def log_link_geometry(self, link: str, shapes: Sequence[Shape]) -> None:
         """Static geometry of a robot link (the base is link "base")."""
@@ -272,6 +312,15 @@ class Recorder:
             self._log(object_path(name), _transform(pose))
 
     @_when_recording
+    def log_trail(self, what: Literal["base", "tool"], points: np.ndarray) -> None:
+        """Where the base or the tool has been so far (N x 3, odom)."""
+        strip = rr.LineStrips3D(
+            [np.asarray(points, dtype=float)], radii=0.006, colors=[_TRAIL_RGB[what]]
+        )
+        self._log(trail_path(what), strip)
+
+    # --- cameras ----------------------------------------------------------------------------
+    @_when_recording
     def log_camera(
         self,
         camera: str,
@@ -282,25 +331,39 @@ class Recorder:
         depth_mm: np.ndarray | None = None,
         depth_intrinsics: Intrinsics | None = None,
         depth_pose: Pose | None = None,
+        depth_range_m: tuple[float, float] | None = None,
+        upright_turns: int | None = None,
     ) -> None:
         """One camera frame: world poses of the colour and depth optical frames and their images.
 
-        Depth defaults to the colour intrinsics and pose (i.e. already registered to colour).
-        Intrinsics are logged static, again only if they change.
-        """
+        Depth defaults to the colour intrinsics and pose (i.e. already registered to colour);
+        `depth_range_m`, the sensor's range, fixes its colour scale. `upright_turns`: the
+        counter-clockwise quarter turns that stand a rolled camera's image upright, logged as
+        its own image. Intrinsics are logged with the first frame and again when they change
+        (a camera may render at another size); logged static, they would pose a frustum at the
+        origin before the first frame."""
+        self._frame_times[camera] = self._now
         depth_intrinsics = depth_intrinsics or intrinsics
         entity, depth_entity = camera_path(camera), camera_path(camera, "depth")
         if self._pinholes.get(camera) != (intrinsics, depth_intrinsics):
             self._pinholes[camera] = (intrinsics, depth_intrinsics)
-            self._log(entity, _pinhole(intrinsics), static=True)
-            pinhole = _pinhole(depth_intrinsics, parent_frame=_DEPTH_PARENT_FRAME)
-            self._log(depth_entity, pinhole, static=True)
+            self._log(entity, _pinhole(intrinsics))
+            self._log(depth_entity, _pinhole(depth_intrinsics, parent_frame=_DEPTH_PARENT_FRAME))
         self._log(entity, _transform(pose))
         self._log(depth_entity, _transform(depth_pose or pose, parent_frame=_DEPTH_PARENT_FRAME))
         if image is not None:
             self._log(camera_path(camera, "image"), rr.Image(image))
+            if upright_turns is not None:
+                upright = np.ascontiguousarray(np.rot90(image, upright_turns))
+                self._log(upright_path(camera, "image"), rr.Image(upright))
         if depth_mm is not None:
-            self._log(depth_entity, rr.DepthImage(depth_mm, meter=_DEPTH_MM_PER_M))
+            depth = rr.DepthImage(
+                depth_mm,
+                meter=_DEPTH_MM_PER_M,
+                colormap=rr.components.Colormap.Turbo,
+                depth_range=depth_range_m,
+            )
+            self._log(depth_entity, depth)
 
     @_when_recording
     def log_detections(
@@ -310,24 +373,46 @@ class Recorder:
         boxes_xyxy: np.ndarray,
         labels: Sequence[str],
         scores: Sequence[float] | None = None,
+        upright: tuple[int, int, int] | None = None,
     ) -> None:
-        """Detector output in the camera's colour pixels; an empty batch clears the last one."""
-        if scores is not None:
-            labels = [f"{label} {score:.2f}" for label, score in zip(labels, scores, strict=True)]
+        """Detector output in the camera's raw pixels; an empty batch clears the last one.
+        Each class has its colour; only its best box is labelled, so that overlapping boxes'
+        labels do not hide each other. `upright`: (quarter turns, raw width, raw height) to
+        draw the boxes on the upright image too."""
         boxes = np.asarray(boxes_xyxy, dtype=float).reshape(-1, 4)
-        self._log(
-            camera_path(camera, "detections"),
-            rr.Boxes2D(array=boxes, array_format=rr.Box2DFormat.XYXY, labels=list(labels)),
-        )
+        order = np.argsort(-np.asarray(scores)) if scores is not None else range(len(labels))
+        texts = [""] * len(labels)
+        for i in order:
+            if labels[i] not in [labels[j] for j, t in enumerate(texts) if t]:
+                texts[i] = labels[i] if scores is None else f"{labels[i]} {scores[i]:.2f}"
+        for label in labels:
+            self._box_colours.setdefault(
+                label, _BOX_PALETTE[len(self._box_colours) % len(_BOX_PALETTE)]
+            )
+        colours = [self._box_colours[label] for label in labels]
 
+        def drawn(array: np.ndarray) -> rr.Boxes2D:
+            return rr.Boxes2D(
+                array=array, array_format=rr.Box2DFormat.XYXY, labels=texts, colors=colours
+            )
+
+        self._log(camera_path(camera, "detections"), drawn(boxes))
+        if upright is not None:
+            self._log(upright_path(camera, "detections"), drawn(turn_boxes(boxes, *upright)))
+
+    # --- perception and the plan ----------------------------------------------------------------
     @_when_recording
     def log_estimate(
         self, name: str, *, position: np.ndarray, covariance: np.ndarray | None = None
     ) -> None:
         """An object's estimated position in odom, with its 2-sigma ellipsoid if given."""
-        point = rr.Points3D([np.asarray(position, dtype=float)], radii=0.02, labels=[name])
+        position = np.asarray(position, dtype=float)
+        self._estimates[name] = (position, None if covariance is None else np.asarray(covariance))
+        point = rr.Points3D(
+            [position], radii=0.025, labels=[f"{name} estimate"], colors=[_ESTIMATE_RGB]
+        )
         if covariance is None:
-            self._log(f"{ESTIMATES}/{name}", point, rr.Ellipsoids3D.cleared())
+            self._log(estimate_path(name), point, rr.Ellipsoids3D.cleared())
             return
         variances, axes = np.linalg.eigh(np.asarray(covariance, dtype=float))
         if np.linalg.det(axes) < 0:
@@ -335,9 +420,13 @@ class Recorder:
         half_sizes = [2.0 * np.sqrt(np.clip(variances, 0.0, None))]  # 2 sigma
         quaternions = [Rotation.from_matrix(axes).as_quat()]
         ellipsoid = rr.Ellipsoids3D(
-            half_sizes=half_sizes, centers=[position], quaternions=quaternions
+            half_sizes=half_sizes,
+            centers=[position],
+            quaternions=quaternions,
+            colors=[_ESTIMATE_RGB],
+            line_radii=0.004,
         )
-        self._log(f"{ESTIMATES}/{name}", point, ellipsoid)
+        self._log(estimate_path(name), point, ellipsoid)
 
     @_when_recording
     def log_measurement(
@@ -365,52 +454,55 @@ class Recorder:
     @_when_recording
     def log_base_goal(self, pose: Pose) -> None:
         """Where Spot's body is commanded to stop (odom frame); the arrow shows its heading."""
-        arrow = rr.Arrows3D(origins=[[0.0, 0.0, 0.0]], vectors=[[0.5, 0.0, 0.0]])
+        arrow = rr.Arrows3D(
+            origins=[[0.0, 0.0, 0.0]],
+            vectors=[[_GOAL_ARROW_M, 0.0, 0.0]],
+            colors=[_GOAL_RGB],
+            radii=0.015,
+            labels=["base goal"],
+        )
         self._log(BASE_GOAL, _transform(pose), rr.TransformAxes3D(0.3), arrow)
+        x, y, _ = pose.position
+        yaw = pose.rotation.as_euler("xyz")[2]
+        self.log_event(f"base goal: x {x:.2f} m, y {y:.2f} m, yaw {np.degrees(yaw):.0f} deg")
 
     @_when_recording
     def log_ee_path(self, points: np.ndarray) -> None:
         """The planned end-effector path (N×3, odom frame)."""
-        self._log(EE_PATH, rr.LineStrips3D([np.asarray(points, dtype=float)], radii=0.005))
+        strip = rr.LineStrips3D([np.asarray(points, dtype=float)], radii=0.008, colors=[_PATH_RGB])
+        self._log(EE_PATH, strip)
 
     @_when_recording
-    def log_grasp(self, pose: Pose) -> None:
-        """The chosen grasp (tool frame in odom); the arrow is the approach along tool +z."""
-        arrow = rr.Arrows3D(origins=[[0.0, 0.0, -_PRE_GRASP_M]], vectors=[[0.0, 0.0, _PRE_GRASP_M]])
-        self._log(GRASP, _transform(pose), rr.TransformAxes3D(0.1), arrow)
-
-    @_when_recording
-    def log_scalar(self, name: str, value: float) -> None:
-        """One sample of a plotted metric, e.g. base speed."""
-        self._log(f"{METRICS}/{name}", rr.Scalars(float(value)))
-
-    @_when_recording
-    def send_blueprint(self, cameras: Sequence[str]) -> None:
-        """Layout: the 3D world (with metric plots) beside each camera's image and depth."""
-        image_only = ["+ $origin/**", "- $origin/depth/**"]  # detections drawn over the image
-        camera_rows = [
-            rrb.Horizontal(
-                rrb.Spatial2DView(origin=camera_path(c), contents=image_only, name=f"{c} image"),
-                rrb.Spatial2DView(origin=camera_path(c, "depth"), name=f"{c} depth"),
-            )
-            for c in cameras
-        ]
-        world = rrb.Vertical(
-            rrb.Spatial3DView(origin=WORLD, name="world"),
-            rrb.TimeSeriesView(origin=METRICS, name="metrics"),
-            row_shares=[4, 1],
+    def log_grasp(self, pose: Pose, *, pre_grasp: Pose | None = None) -> None:
+        """The chosen grasp (tool frame in odom); the arrow is the approach along tool +z, from
+        the pre-grasp (its own frame, when given) to the grasp."""
+        arrow = rr.Arrows3D(
+            origins=[[0.0, 0.0, -_PRE_GRASP_M]],
+            vectors=[[0.0, 0.0, _PRE_GRASP_M]],
+            colors=[_GRASP_RGB],
+            radii=0.008,
+            labels=["grasp"],
         )
-        layout = rrb.Horizontal(world, rrb.Vertical(*camera_rows), column_shares=[3, 2])
-        assert self._stream is not None
-        self._stream.send_blueprint(rrb.Blueprint(layout))
+        self._log(GRASP, _transform(pose), rr.TransformAxes3D(0.1), arrow)
+        x, y, z = pose.position
+        self.log_event(f"grasp chosen at x {x:.2f}, y {y:.2f}, z {z:.2f} m")
+        if pre_grasp is not None:
+            self._log(PRE_GRASP, _transform(pre_grasp), rr.TransformAxes3D(0.1))
+
+    # --- plots ----------------------------------------------------------------------------------
+    @_when_recording
+    def log_scalar(self, plot: str, series: str, value: float) -> None:
+        """One sample of a line of a plot panel (layout.PLOTS), e.g. ("base", "speed")."""
+        entity = metric_path(plot, series)
+        lines = self._plot_lines.setdefault(plot, [])
+        if series not in lines:
+            colour = _SERIES_PALETTE[len(lines) % len(_SERIES_PALETTE)]
+            lines.append(series)
+            style = rr.SeriesLines(names=[series.replace("_", " ")], colors=[colour], widths=[2.0])
+            self._log(entity, style, static=True)
+        self._log(entity, rr.Scalars(float(value)))
 
 
-def recorded_entity_paths(path: str | os.PathLike[str]) -> set[str]:
-    """Entity paths (without the leading '/') that hold data in a finished .rrd file."""
-    schema = RrdReader(path).store().schema()
-    return {entity.lstrip("/") for entity in schema.entity_paths()}
-
-
-def recorded_timelines(path: str | os.PathLike[str]) -> set[str]:
-    """Names of the timelines in a finished .rrd file (Rerun adds its own `log_time`)."""
-    return {column.name for column in RrdReader(path).store().schema().index_columns()}
+def _table(title: str, rows: Mapping[str, object]) -> rr.TextDocument:
+    body = "\n".join(f"| {key} | {value} |" for key, value in rows.items())
+    return rr.TextDocument(f"| {title} | |\n|---|---|\n{body}\n", media_type="text/markdown")

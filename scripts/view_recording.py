@@ -1,0 +1,101 @@
+"""Screenshot a recording as a user sees it in Rerun's web viewer, without a display.
+
+A developer tool, not part of `make test`. It serves the viewer app with `rerun --serve-web`,
+serves the .rrd over HTTP beside it, opens both in Debian's headless Chromium driven by
+Playwright (`pip install -e '.[viewer]'`, `apt-get install chromium`; no browser download),
+and saves one PNG per requested time on the `step` timeline (`#when=step@N` in the viewer URL):
+
+    python scripts/view_recording.py runs/demo.rrd --at 120 --at 700 --out docs/demo
+"""
+
+from __future__ import annotations
+
+import argparse
+import base64
+import functools
+import http.server
+import shutil
+import subprocess
+import sys
+import threading
+import time
+import urllib.parse
+from pathlib import Path
+
+from playwright.sync_api import sync_playwright
+
+CHROMIUM = "/usr/bin/chromium"  # Debian's package: `apt-get install chromium`
+CHROMIUM_ARGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",  # the viewer falls back to WebGL on SwiftShader
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+]
+VIEWER_PORT, FILE_PORT = 9190, 9191
+LOAD_WAIT_S = 40.0  # the wasm viewer and a 20 MB recording, on a busy 2-core machine
+SETTLE_S = 10.0  # after moving the time cursor, for the software rasteriser to draw
+
+
+class _CorsFiles(http.server.SimpleHTTPRequestHandler):
+    """Static files the viewer (on another port) may fetch."""
+
+    def end_headers(self) -> None:
+        self.send_header("Access-Control-Allow-Origin", "*")
+        super().end_headers()
+
+    def log_message(self, *args: object) -> None:
+        pass
+
+
+def screenshots(rrd: Path, steps: list[int], out: Path, size: tuple[int, int]) -> list[Path]:
+    """One PNG per step, `<out>_<step>.png`."""
+    handler = functools.partial(_CorsFiles, directory=str(rrd.parent.resolve()))
+    files = http.server.ThreadingHTTPServer(("127.0.0.1", FILE_PORT), handler)
+    threading.Thread(target=files.serve_forever, daemon=True).start()
+    rerun = shutil.which("rerun", path=str(Path(sys.executable).parent)) or "rerun"
+    viewer = subprocess.Popen(
+        [rerun, "--serve-web", "--web-viewer-port", str(VIEWER_PORT)],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    shots = []
+    try:
+        with sync_playwright() as playwright:
+            browser = playwright.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+            page = browser.new_page(viewport={"width": size[0], "height": size[1]})
+            for step in steps:
+                data = f"http://127.0.0.1:{FILE_PORT}/{rrd.name}#when=step@{step}"
+                url = f"http://127.0.0.1:{VIEWER_PORT}/?url={urllib.parse.quote(data, safe='')}"
+                page.goto(url)
+                time.sleep(LOAD_WAIT_S if not shots else SETTLE_S + LOAD_WAIT_S / 2)
+                # Playwright's own screenshot waits for an idle page; the viewer never idles
+                cdp = page.context.new_cdp_session(page)
+                png = cdp.send("Page.captureScreenshot", {"format": "png"})["data"]
+                path = out.parent / f"{out.name}_{step}.png"
+                path.write_bytes(base64.b64decode(png))
+                shots.append(path)
+            browser.close()
+    finally:
+        viewer.terminate()
+        viewer.wait()
+        files.shutdown()
+    return shots
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("rrd", type=Path)
+    parser.add_argument("--at", type=int, action="append", required=True, help="step to show")
+    parser.add_argument("--out", type=Path, required=True, help="PNG path prefix")
+    parser.add_argument("--size", default="1600x1000", help="viewport, WxH")
+    args = parser.parse_args()
+    width, height = (int(v) for v in args.size.split("x"))
+    for path in screenshots(args.rrd, args.at, args.out, (width, height)):
+        print(path)
+
+
+if __name__ == "__main__":
+    main()
