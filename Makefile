@@ -4,7 +4,7 @@ PYTHON ?= python3.11
 VENV ?= .venv
 BIN := $(VENV)/bin
 
-.PHONY: install test demo bench lint format clean
+.PHONY: install test demo bench lint format clean screenshots
 
 install: $(BIN)/spotgrasp
 
@@ -18,6 +18,14 @@ test: install
 
 demo: install
 	$(BIN)/spotgrasp grasp-dynamic --scene configs/scene.yaml --strategy continuous --record runs/demo.rrd
+
+# Screenshots of the demo recording as Rerun's web viewer shows it (a developer tool, not part of
+# `make test`): at the start, mid-walk and at the lift, into docs/. Needs `apt-get install
+# chromium` and the viewer extra (Playwright, which drives that browser).
+screenshots: install
+	test -f runs/demo.rrd || $(MAKE) demo
+	$(BIN)/python -m pip install --quiet --editable '.[viewer]'
+	$(BIN)/python scripts/view_recording.py runs/demo.rrd --at 130 --at 600 --at 1300 --out docs/demo
 
 # The standard dynamic-grasp benchmark: 200 scenes x 3 strategies (about an hour on 2 cores).
 bench: install

@@ -3,7 +3,8 @@
 A developer tool, not part of `make test`. It serves the viewer app with `rerun --serve-web`,
 serves the .rrd over HTTP beside it, opens both in Debian's headless Chromium driven by
 Playwright (`pip install -e '.[viewer]'`, `apt-get install chromium`; no browser download),
-and saves one PNG per requested time on the `step` timeline (`#when=step@N` in the viewer URL):
+and saves one PNG per requested step: it types the step into the time panel's time box (the
+viewer's `#when=` URL fragment does not move the cursor of a recording opened from a file):
 
     python scripts/view_recording.py runs/demo.rrd --at 120 --at 700 --out docs/demo
 """
@@ -35,8 +36,9 @@ CHROMIUM_ARGS = [
     "--no-first-run",
 ]
 VIEWER_PORT, FILE_PORT = 9190, 9191
-LOAD_WAIT_S = 40.0  # the wasm viewer and a 20 MB recording, on a busy 2-core machine
-SETTLE_S = 10.0  # after moving the time cursor, for the software rasteriser to draw
+LOAD_WAIT_S = 240.0  # s: the wasm viewer loading a 30 MB recording, on a busy 2-core machine
+SETTLE_S = 15.0  # after moving the time cursor, for the software rasteriser to draw
+TIME_BOX = (45, 14)  # px from the window's bottom-right corner: the collapsed time panel's box
 
 
 class _CorsFiles(http.server.SimpleHTTPRequestHandler):
@@ -50,7 +52,9 @@ class _CorsFiles(http.server.SimpleHTTPRequestHandler):
         pass
 
 
-def screenshots(rrd: Path, steps: list[int], out: Path, size: tuple[int, int]) -> list[Path]:
+def screenshots(
+    rrd: Path, steps: list[int], out: Path, size: tuple[int, int], load_wait: float = LOAD_WAIT_S
+) -> list[Path]:
     """One PNG per step, `<out>_<step>.png`."""
     handler = functools.partial(_CorsFiles, directory=str(rrd.parent.resolve()))
     files = http.server.ThreadingHTTPServer(("127.0.0.1", FILE_PORT), handler)
@@ -66,13 +70,17 @@ def screenshots(rrd: Path, steps: list[int], out: Path, size: tuple[int, int]) -
         with sync_playwright() as playwright:
             browser = playwright.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
             page = browser.new_page(viewport={"width": size[0], "height": size[1]})
+            data = f"http://127.0.0.1:{FILE_PORT}/{rrd.name}"
+            page.goto(f"http://127.0.0.1:{VIEWER_PORT}/?url={urllib.parse.quote(data, safe='')}")
+            time.sleep(load_wait)
+            # Playwright's own screenshot waits for an idle page; the viewer never idles
+            cdp = page.context.new_cdp_session(page)
             for step in steps:
-                data = f"http://127.0.0.1:{FILE_PORT}/{rrd.name}#when=step@{step}"
-                url = f"http://127.0.0.1:{VIEWER_PORT}/?url={urllib.parse.quote(data, safe='')}"
-                page.goto(url)
-                time.sleep(LOAD_WAIT_S if not shots else SETTLE_S + LOAD_WAIT_S / 2)
-                # Playwright's own screenshot waits for an idle page; the viewer never idles
-                cdp = page.context.new_cdp_session(page)
+                page.mouse.dblclick(size[0] - TIME_BOX[0], size[1] - TIME_BOX[1])
+                page.keyboard.press("Control+A")
+                page.keyboard.type(str(step))
+                page.keyboard.press("Enter")
+                time.sleep(SETTLE_S)
                 png = cdp.send("Page.captureScreenshot", {"format": "png"})["data"]
                 path = out.parent / f"{out.name}_{step}.png"
                 path.write_bytes(base64.b64decode(png))
@@ -91,9 +99,10 @@ def main() -> None:
     parser.add_argument("--at", type=int, action="append", required=True, help="step to show")
     parser.add_argument("--out", type=Path, required=True, help="PNG path prefix")
     parser.add_argument("--size", default="1600x1000", help="viewport, WxH")
+    parser.add_argument("--wait", type=float, default=LOAD_WAIT_S, help="s to let it load")
     args = parser.parse_args()
     width, height = (int(v) for v in args.size.split("x"))
-    for path in screenshots(args.rrd, args.at, args.out, (width, height)):
+    for path in screenshots(args.rrd, args.at, args.out, (width, height), args.wait):
         print(path)
 
 

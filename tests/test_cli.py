@@ -229,3 +229,14 @@ def test_a_bench_scene_is_written_as_a_file_that_loads_as_the_same_scene(tmp_pat
     again = spotgrasp("bench", "scene", "7", "--out", str(path))
     assert again.returncode == 2 and "exists" in again.stderr
     assert load_scene(path) == random_scene(0, 102)
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [(["--strategy", "teleport"], "--strategy"), (["--strategy", "continuous"], "--record")],
+)
+def test_recording_a_bench_trial_checks_its_options_first(tmp_path, args, message):
+    record = tmp_path / ("trial.rrd" if message != "--record" else "trial.txt")
+    result = spotgrasp("bench", "scene", "3", *args, "--record", str(record))
+    assert result.returncode == 2 and message in result.stderr, result.stderr
+    assert "Traceback" not in result.stderr and not record.exists()

@@ -21,12 +21,17 @@ from collections import Counter
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from spotgrasp.config import SceneConfig, parse_scene
 from spotgrasp.files import save_figure
 from spotgrasp.stats import wilson_interval
+
+if TYPE_CHECKING:  # the CLI imports this module before the heavy libraries
+    from spotgrasp.perception.types import DetectFn
+    from spotgrasp.record import Recorder
 
 TARGET_RANGE = (2.5, 5.0)  # m from Spot's centre (issue 6)
 TARGET_BEARING = math.radians(20.0)  # the wrist camera sees +-26 deg in the look pose (FACTS §1)
@@ -100,15 +105,22 @@ def _quiet_worker() -> None:
 def _run_one(seed: int, index: int, strategy: str, weights: dict[str, Path]) -> dict:
     """One trial in a worker process (detectors loaded there, from the run's own copy)."""
     from spotgrasp.record import Recorder
-    from spotgrasp.tasks.dynamic_grasp import run_dynamic_grasp
     from spotgrasp.tasks.perceive import TrainedDetectors
+
+    detect = TrainedDetectors(weights=weights)
+    return run_trial(seed, index, strategy, detect=detect, recorder=Recorder.disabled())
+
+
+def run_trial(
+    seed: int, index: int, strategy: str, *, detect: DetectFn, recorder: Recorder
+) -> dict:
+    """One trial of the benchmark, as its report row; `bench scene INDEX --record` replays one
+    with a recorder (recording changes nothing in the run)."""
+    from spotgrasp.tasks.dynamic_grasp import run_dynamic_grasp
 
     scene = random_scene(seed, index)
     target = scene.target_object
-    detect = TrainedDetectors(weights=weights)
-    result = run_dynamic_grasp(
-        scene, strategy=strategy, detect=detect, recorder=Recorder.disabled()
-    )
+    result = run_dynamic_grasp(scene, strategy=strategy, detect=detect, recorder=recorder)
     return {
         "scene": index,
         "distance_m": round(math.hypot(target.x, target.y), 3),

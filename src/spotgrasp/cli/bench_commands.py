@@ -11,9 +11,11 @@ import typer
 from spotgrasp.cli.common import (
     JsonOption,
     OutOption,
+    RecordOption,
     UsageError,
     load_scene_option,
     progress_bar,
+    recorder_option,
     run_command,
 )
 from spotgrasp.cli.run_commands import perceiver
@@ -88,29 +90,58 @@ def bench_scene(
         Path | None,
         typer.Option("--out", dir_okay=False, help="Scene file to write [bench_SEED_INDEX.yaml]."),
     ] = None,
+    strategy: Annotated[
+        str, typer.Option("--strategy", help="With --record: the trial's strategy.")
+    ] = "continuous",
+    record: RecordOption = None,
     json_output: JsonOption = False,
 ) -> None:
     """Write one scene of the dynamic benchmark as a scene file, to replay its trial with
-    `spotgrasp grasp-dynamic --scene FILE --strategy S --record FILE.rrd`."""
+    `spotgrasp grasp-dynamic --scene FILE --strategy S --record FILE.rrd`; or, with --record,
+    run that trial here as the benchmark did (shipped detectors) and record it (the scene
+    file then only if --out is given)."""
 
     def command() -> dict:
         from spotgrasp.bench_dynamic import random_scene
         from spotgrasp.config import scene_yaml
+        from spotgrasp.tasks.dynamic_grasp import STRATEGIES
 
+        if strategy not in STRATEGIES:
+            raise UsageError(
+                f"--strategy: expected one of {', '.join(STRATEGIES)}, got '{strategy}'"
+            )
         scene = random_scene(seed, index)
-        path = out or Path(f"{scene.name}.yaml")
-        if path.exists():
+        path = out or (None if record else Path(f"{scene.name}.yaml"))
+        if path is not None and path.exists():
             raise UsageError(f"--out: {path} exists; choose a new file name")
-        write_text(path, scene_yaml(scene))
-        return {"scene": scene.name, "file": str(path)}
+        result: dict = {"scene": scene.name, "file": None if path is None else str(path)}
+        if path is not None:
+            write_text(path, scene_yaml(scene))
+        if record is not None:
+            result["trial"] = _record_trial(seed, index, strategy, record)
+        return result
 
     def render(result: dict) -> str:
+        if "trial" in result:
+            trial = result["trial"]
+            outcome = "lifted" if trial["success"] else f"failed: {trial['failure']}"
+            return (
+                f"scene {trial['scene']} ({strategy}): {outcome}; recording: {trial['recording']}"
+            )
         return (
             f"wrote {result['file']}; replay a trial with: spotgrasp grasp-dynamic "
             f"--scene {result['file']} --strategy continuous --record {result['scene']}.rrd"
         )
 
     run_command(command, json_output, render)
+
+
+def _record_trial(seed: int, index: int, strategy: str, record: Path) -> dict:
+    from spotgrasp.bench_dynamic import run_trial
+    from spotgrasp.tasks.perceive import TrainedDetectors
+
+    with recorder_option(record, spawn=False) as recorder:
+        return run_trial(seed, index, strategy, detect=TrainedDetectors(), recorder=recorder)
 
 
 @app.command("sim")

@@ -4,6 +4,7 @@ paths.py names the entity tree (DESIGN.md §3.4), recorder.py writes it, layout.
 viewer's blueprint, readback.py reads a finished file.
 """
 
+from spotgrasp.record.draw import Shape, turn_boxes
 from spotgrasp.record.layout import PLOTS, Layout
 from spotgrasp.record.paths import (
     BASE_GOAL,
@@ -16,7 +17,7 @@ from spotgrasp.record.paths import (
     upright_path,
 )
 from spotgrasp.record.readback import recorded_entity_paths, recorded_timelines
-from spotgrasp.record.recorder import Recorder, Shape, turn_boxes
+from spotgrasp.record.recorder import Recorder
 
 __all__ = [
     "BASE_GOAL",

@@ -14,12 +14,15 @@ from dataclasses import dataclass
 
 import numpy as np
 import rerun.blueprint as rrb
+import rerun.blueprint.archetypes as rrbe
+import rerun.blueprint.encodings as rrbc
 
 from spotgrasp.record.paths import (
     EVENTS,
     METADATA,
     METRICS,
     OUTCOME,
+    SIM_TIME_TIMELINE,
     STEP_TIMELINE,
     WORLD,
     camera_path,
@@ -36,9 +39,10 @@ PLOTS: dict[str, str] = {
     "lift": "lift height (m)",
 }
 _PLOT_COLUMNS = 3
-# The 3D eye, relative to the walk's length L, from its middle: back 0.4 L + 1 m, to the left
-# 0.4 L + 0.8 m, up 0.3 L + 1 m (about 4 m away for a 3 m walk: Spot and its target fill the view).
-_EYE_BACK, _EYE_ASIDE, _EYE_UP = (0.4, 1.0), (0.4, 0.8), (0.3, 1.0)
+# The 3D eye, relative to the walk's length L, from its middle: back 0.1 L + 0.3 m, to the right
+# 0.8 L + 0.6 m, up 0.4 L + 0.8 m (about 3.7 m away for a 3 m walk): from Spot's right side, so
+# that it walks left to right and it and its target are about as far, filling the view.
+_EYE_BACK, _EYE_RIGHT, _EYE_UP = (0.1, 0.3), (0.8, 0.6), (0.4, 0.8)
 _LOOK_HEIGHT = 0.3  # m: about the bear's and the gripper's height at the grasp
 
 
@@ -83,11 +87,11 @@ def _world_view(layout: Layout) -> rrb.Spatial3DView:
     start, target = np.asarray(layout.robot_start_xy), np.asarray(layout.target_xy)
     length = float(np.linalg.norm(target - start))
     ahead = (target - start) / max(length, 1e-6)
-    left = np.array([-ahead[1], ahead[0]])
+    right = np.array([ahead[1], -ahead[0]])
     middle = (start + target) / 2
     back = _EYE_BACK[0] * length + _EYE_BACK[1]
-    aside = _EYE_ASIDE[0] * length + _EYE_ASIDE[1]
-    eye_xy = middle - back * ahead + aside * left
+    aside = _EYE_RIGHT[0] * length + _EYE_RIGHT[1]
+    eye_xy = middle - back * ahead + aside * right
     eye_z = _EYE_UP[0] * length + _EYE_UP[1]
     hidden = {camera_path(c, "depth"): rrb.EntityBehavior(visible=False) for c in layout.cameras}
     return rrb.Spatial3DView(
@@ -128,8 +132,12 @@ def _tabs(layout: Layout) -> rrb.Tabs:
         rrb.Spatial2DView(origin=camera_path(c), contents=_IMAGE_ONLY, name=f"{c} raw (as sensed)")
         for c in layout.upright
     ]
+    columns = rrbe.TextLogColumns(
+        timeline_columns=[rrbc.TimelineColumn(SIM_TIME_TIMELINE)],
+        text_log_columns=[rrbc.TextLogColumn("LogLevel"), rrbc.TextLogColumn("Body")],
+    )
     return rrb.Tabs(
-        rrb.TextLogView(origin=EVENTS, name="events"),
+        rrb.TextLogView(origin=EVENTS, name="events", columns=columns),
         rrb.TextDocumentView(origin=METADATA, name="run"),
         *depth,
         *raw,

@@ -14,7 +14,6 @@ import functools
 import logging
 import os
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Concatenate, Literal, ParamSpec
 
@@ -24,7 +23,7 @@ from scipy.spatial.transform import Rotation
 
 from spotgrasp.files import partial_path_for
 from spotgrasp.geometry import Intrinsics, Pose
-from spotgrasp.record import layout
+from spotgrasp.record import draw, layout
 from spotgrasp.record.paths import (
     BASE_GOAL,
     CAMERAS,
@@ -52,46 +51,9 @@ log = logging.getLogger(__name__)
 # The depth sensor's pose is given in the frame of `world/cameras` (identity to the world), not
 # under the colour pinhole: Rerun cannot display a pinhole nested below another pinhole.
 _DEPTH_PARENT_FRAME = f"tf#/{CAMERAS}"
-_DEPTH_MM_PER_M = 1000.0  # depth images are 16-bit millimetres (FACTS.md §1, §2)
-_FRUSTUM_DISTANCE_M = 0.15  # drawn image-plane distance: small beside a 1.1 m robot
-_PRE_GRASP_M = 0.15  # approach arrow length = the report's pre-grasp offset (FACTS.md §5)
-_GOAL_ARROW_M = 0.5  # base goal heading arrow: half Spot's body length, visible from 5 m
 _VIEWER_PORT = 9876  # Rerun's default gRPC port
-_ACCEPTED_RGB, _REJECTED_RGB = (40, 200, 40), (220, 40, 40)  # a measurement fused or gated out
-_ESTIMATE_RGB = (255, 140, 0)  # orange: stands out on the grey floor and the brown bear
-_GOAL_RGB, _GRASP_RGB, _PATH_RGB = (30, 120, 255), (230, 30, 200), (255, 220, 0)
-_TRAIL_RGB = {"base": (30, 120, 255), "tool": (230, 30, 200)}
-# Box colours per detected class, in order of first appearance (Rerun's default palette is per
-# entity, so every class would share one colour).
-_BOX_PALETTE = ((255, 200, 0), (0, 200, 255), (255, 80, 80), (120, 255, 120), (200, 120, 255))
-# Plot lines in order of first appearance within a panel (Rerun would shade one hue per panel).
-_SERIES_PALETTE = ((230, 60, 60), (40, 120, 230), (40, 170, 60), (230, 150, 0), (150, 60, 200))
 _EVENT_LEVELS = {"info": rr.TextLogLevel.INFO, "warn": rr.TextLogLevel.WARN}
 _EVENT_LEVELS["error"] = rr.TextLogLevel.ERROR
-_SIZE_LENGTHS = {"box": 3, "sphere": 1, "cylinder": 2, "capsule": 2, "mesh": 3}
-
-
-@dataclass(frozen=True)
-class Shape:
-    """One piece of visual geometry of a link or object, in that body's frame.
-
-    size: half-extents (box), (radius,) (sphere), (radius, length) (cylinder/capsule, along local
-    z, centred on local_pose), scale xyz (mesh). color: rgba in 0-1.
-    """
-
-    kind: Literal["box", "sphere", "cylinder", "capsule", "mesh"]
-    size: tuple[float, ...]
-    local_pose: Pose
-    color: tuple[float, float, float, float] = (0.7, 0.7, 0.7, 1.0)
-    mesh_path: str | None = None
-
-    def __post_init__(self) -> None:
-        if len(self.size) != (n := _SIZE_LENGTHS[self.kind]):
-            raise ValueError(f"a {self.kind} size has {n} numbers, not {self.size}")
-        if (self.kind == "mesh") != (self.mesh_path is not None):
-            raise ValueError("mesh_path is given for, and only for, a mesh shape")
-
-
 _P = ParamSpec("_P")
 
 
@@ -106,50 +68,6 @@ def _when_recording(
             method(self, *args, **kwargs)
 
     return wrapper
-
-
-def _transform(pose: Pose, **kwargs: object) -> rr.Transform3D:
-    return rr.Transform3D(translation=pose.position, quaternion=pose.quaternion, **kwargs)
-
-
-def _pinhole(intrinsics: Intrinsics, **kwargs: object) -> rr.Pinhole:
-    return rr.Pinhole(
-        image_from_camera=intrinsics.matrix,
-        resolution=[intrinsics.width, intrinsics.height],
-        camera_xyz=rr.ViewCoordinates.RDF,  # optical frame: x right, y down, z forward
-        image_plane_distance=_FRUSTUM_DISTANCE_M,
-        **kwargs,
-    )
-
-
-def _primitives(shapes: Sequence[Shape]) -> rr.AsComponents:
-    """One batched archetype for shapes of one primitive kind, placed by their local poses."""
-    kind = shapes[0].kind
-    centres = np.array([s.local_pose.position for s in shapes])
-    quats = np.array([s.local_pose.quaternion for s in shapes])
-    style = {"quaternions": quats, "colors": [s.color for s in shapes], "fill_mode": "solid"}
-    sizes = np.array([s.size for s in shapes], dtype=float)
-    if kind == "box":
-        return rr.Boxes3D(half_sizes=sizes, centers=centres, **style)
-    if kind == "sphere":
-        return rr.Ellipsoids3D(radii=sizes[:, 0], centers=centres, **style)
-    radii, lengths = sizes[:, 0], sizes[:, 1]
-    if kind == "cylinder":
-        return rr.Cylinders3D(radii=radii, lengths=lengths, centers=centres, **style)
-    # Rerun's capsule starts at its translation and runs along +z; ours is centred.
-    starts = centres - Rotation.from_quat(quats).apply([0.0, 0.0, 1.0]) * lengths[:, None] / 2
-    return rr.Capsules3D(radii=radii, lengths=lengths, translations=starts, **style)
-
-
-def turn_boxes(boxes_xyxy: np.ndarray, turns: int, width: int, height: int) -> np.ndarray:
-    """Boxes in an image of `width` x `height` pixels, as they lie in `np.rot90(image, turns)`:
-    each counter-clockwise quarter turn takes (u, v) to (v, width - u)."""
-    boxes = np.asarray(boxes_xyxy, dtype=float).reshape(-1, 4)
-    corners = boxes.reshape(-1, 2, 2)  # (u0, v0), (u1, v1)
-    for _ in range(turns % 4):
-        corners = np.stack([corners[..., 1], width - corners[..., 0]], axis=-1)
-        width, height = height, width
-    return np.concatenate([corners.min(axis=1), corners.max(axis=1)], axis=1)
 
 
 class Recorder:
@@ -255,12 +173,12 @@ class Recorder:
     @_when_recording
     def log_metadata(self, info: Mapping[str, str | float | int | bool]) -> None:
         """Static run description: renderer, scene, seed, commit, ..."""
-        self._log(METADATA, _table("run", info), static=True)
+        self._log(METADATA, draw.table("run", info), static=True)
 
     @_when_recording
     def log_outcome(self, result: Mapping[str, object]) -> None:
         """The run's result as it stands now (logged again when it changes)."""
-        self._log(OUTCOME, _table("outcome", result))
+        self._log(OUTCOME, draw.table("outcome", result))
 
     @_when_recording
     def log_event(self, text: str, level: Literal["info", "warn", "error"] = "info") -> None:
@@ -275,26 +193,26 @@ class Recorder:
 
     # --- geometry and poses ---------------------------------------------------------------------
     @_when_recording
-    def log_link_geometry(self, link: str, shapes: Sequence[Shape]) -> None:
+    def log_link_geometry(self, link: str, shapes: Sequence[draw.Shape]) -> None:
         """Static geometry of a robot link (the base is link "base")."""
         self._log_shapes(robot_link_path(link), shapes)
 
     @_when_recording
-    def log_object_geometry(self, name: str, shapes: Sequence[Shape]) -> None:
+    def log_object_geometry(self, name: str, shapes: Sequence[draw.Shape]) -> None:
         """Static geometry of a scene object."""
         self._log_shapes(object_path(name), shapes)
 
-    def _log_shapes(self, entity: str, shapes: Sequence[Shape]) -> None:
+    def _log_shapes(self, entity: str, shapes: Sequence[draw.Shape]) -> None:
         groups = [
             [s for s in shapes if s.kind == k] for k in ("box", "sphere", "cylinder", "capsule")
         ]
-        primitives = [_primitives(group) for group in groups if group]
+        primitives = [draw.primitives(group) for group in groups if group]
         if primitives:
             self._log(entity, *primitives, static=True)
         for i, mesh in enumerate(s for s in shapes if s.kind == "mesh"):
             self._log(
                 f"{entity}/mesh_{i}",
-                _transform(mesh.local_pose, scale=mesh.size),
+                draw.transform(mesh.local_pose, scale=mesh.size),
                 rr.Asset3D(path=mesh.mesh_path, albedo_factor=mesh.color),
                 static=True,
             )
@@ -303,19 +221,19 @@ class Recorder:
     def log_link_poses(self, poses: Mapping[str, Pose]) -> None:
         """Each link's pose in the odom (world) frame; links are siblings under world/robot."""
         for link, pose in poses.items():
-            self._log(robot_link_path(link), _transform(pose))
+            self._log(robot_link_path(link), draw.transform(pose))
 
     @_when_recording
     def log_object_poses(self, poses: Mapping[str, Pose]) -> None:
         """True object poses in the world frame."""
         for name, pose in poses.items():
-            self._log(object_path(name), _transform(pose))
+            self._log(object_path(name), draw.transform(pose))
 
     @_when_recording
     def log_trail(self, what: Literal["base", "tool"], points: np.ndarray) -> None:
         """Where the base or the tool has been so far (N x 3, odom)."""
         strip = rr.LineStrips3D(
-            [np.asarray(points, dtype=float)], radii=0.006, colors=[_TRAIL_RGB[what]]
+            [np.asarray(points, dtype=float)], radii=0.006, colors=[draw.TRAIL_RGB[what]]
         )
         self._log(trail_path(what), strip)
 
@@ -347,10 +265,14 @@ class Recorder:
         entity, depth_entity = camera_path(camera), camera_path(camera, "depth")
         if self._pinholes.get(camera) != (intrinsics, depth_intrinsics):
             self._pinholes[camera] = (intrinsics, depth_intrinsics)
-            self._log(entity, _pinhole(intrinsics))
-            self._log(depth_entity, _pinhole(depth_intrinsics, parent_frame=_DEPTH_PARENT_FRAME))
-        self._log(entity, _transform(pose))
-        self._log(depth_entity, _transform(depth_pose or pose, parent_frame=_DEPTH_PARENT_FRAME))
+            self._log(entity, draw.pinhole(intrinsics))
+            self._log(
+                depth_entity, draw.pinhole(depth_intrinsics, parent_frame=_DEPTH_PARENT_FRAME)
+            )
+        self._log(entity, draw.transform(pose))
+        self._log(
+            depth_entity, draw.transform(depth_pose or pose, parent_frame=_DEPTH_PARENT_FRAME)
+        )
         if image is not None:
             self._log(camera_path(camera, "image"), rr.Image(image))
             if upright_turns is not None:
@@ -359,7 +281,7 @@ class Recorder:
         if depth_mm is not None:
             depth = rr.DepthImage(
                 depth_mm,
-                meter=_DEPTH_MM_PER_M,
+                meter=draw.DEPTH_MM_PER_M,
                 colormap=rr.components.Colormap.Turbo,
                 depth_range=depth_range_m,
             )
@@ -387,7 +309,7 @@ class Recorder:
                 texts[i] = labels[i] if scores is None else f"{labels[i]} {scores[i]:.2f}"
         for label in labels:
             self._box_colours.setdefault(
-                label, _BOX_PALETTE[len(self._box_colours) % len(_BOX_PALETTE)]
+                label, draw.BOX_PALETTE[len(self._box_colours) % len(draw.BOX_PALETTE)]
             )
         colours = [self._box_colours[label] for label in labels]
 
@@ -398,7 +320,7 @@ class Recorder:
 
         self._log(camera_path(camera, "detections"), drawn(boxes))
         if upright is not None:
-            self._log(upright_path(camera, "detections"), drawn(turn_boxes(boxes, *upright)))
+            self._log(upright_path(camera, "detections"), drawn(draw.turn_boxes(boxes, *upright)))
 
     # --- perception and the plan ----------------------------------------------------------------
     @_when_recording
@@ -409,7 +331,7 @@ class Recorder:
         position = np.asarray(position, dtype=float)
         self._estimates[name] = (position, None if covariance is None else np.asarray(covariance))
         point = rr.Points3D(
-            [position], radii=0.025, labels=[f"{name} estimate"], colors=[_ESTIMATE_RGB]
+            [position], radii=0.025, labels=["estimate"], colors=[draw.ESTIMATE_RGB]
         )
         if covariance is None:
             self._log(estimate_path(name), point, rr.Ellipsoids3D.cleared())
@@ -423,7 +345,7 @@ class Recorder:
             half_sizes=half_sizes,
             centers=[position],
             quaternions=quaternions,
-            colors=[_ESTIMATE_RGB],
+            colors=[draw.ESTIMATE_RGB],
             line_radii=0.004,
         )
         self._log(estimate_path(name), point, ellipsoid)
@@ -442,7 +364,7 @@ class Recorder:
         """One camera's measurement of an object: the viewing ray from the sensor to the measured
         centre and the object's depth points (odom), green if fused, red if the gate rejected it."""
         entity = measurement_path(name, camera)
-        color = _ACCEPTED_RGB if accepted else _REJECTED_RGB
+        color = draw.ACCEPTED_RGB if accepted else draw.REJECTED_RGB
         ray = np.array([origin, position], dtype=float)
         self._log(f"{entity}/ray", rr.LineStrips3D([ray], radii=0.003, colors=[color]))
         if points is None or len(points) == 0:
@@ -456,12 +378,12 @@ class Recorder:
         """Where Spot's body is commanded to stop (odom frame); the arrow shows its heading."""
         arrow = rr.Arrows3D(
             origins=[[0.0, 0.0, 0.0]],
-            vectors=[[_GOAL_ARROW_M, 0.0, 0.0]],
-            colors=[_GOAL_RGB],
+            vectors=[[draw.GOAL_ARROW_M, 0.0, 0.0]],
+            colors=[draw.GOAL_RGB],
             radii=0.015,
             labels=["base goal"],
         )
-        self._log(BASE_GOAL, _transform(pose), rr.TransformAxes3D(0.3), arrow)
+        self._log(BASE_GOAL, draw.transform(pose), rr.TransformAxes3D(0.3), arrow)
         x, y, _ = pose.position
         yaw = pose.rotation.as_euler("xyz")[2]
         self.log_event(f"base goal: x {x:.2f} m, y {y:.2f} m, yaw {np.degrees(yaw):.0f} deg")
@@ -469,25 +391,25 @@ class Recorder:
     @_when_recording
     def log_ee_path(self, points: np.ndarray) -> None:
         """The planned end-effector path (N×3, odom frame)."""
-        strip = rr.LineStrips3D([np.asarray(points, dtype=float)], radii=0.008, colors=[_PATH_RGB])
-        self._log(EE_PATH, strip)
+        path = np.asarray(points, dtype=float)
+        self._log(EE_PATH, rr.LineStrips3D([path], radii=0.008, colors=[draw.PATH_RGB]))
 
     @_when_recording
     def log_grasp(self, pose: Pose, *, pre_grasp: Pose | None = None) -> None:
         """The chosen grasp (tool frame in odom); the arrow is the approach along tool +z, from
         the pre-grasp (its own frame, when given) to the grasp."""
         arrow = rr.Arrows3D(
-            origins=[[0.0, 0.0, -_PRE_GRASP_M]],
-            vectors=[[0.0, 0.0, _PRE_GRASP_M]],
-            colors=[_GRASP_RGB],
+            origins=[[0.0, 0.0, -draw.PRE_GRASP_M]],
+            vectors=[[0.0, 0.0, draw.PRE_GRASP_M]],
+            colors=[draw.GRASP_RGB],
             radii=0.008,
             labels=["grasp"],
         )
-        self._log(GRASP, _transform(pose), rr.TransformAxes3D(0.1), arrow)
+        self._log(GRASP, draw.transform(pose), rr.TransformAxes3D(0.1), arrow)
         x, y, z = pose.position
         self.log_event(f"grasp chosen at x {x:.2f}, y {y:.2f}, z {z:.2f} m")
         if pre_grasp is not None:
-            self._log(PRE_GRASP, _transform(pre_grasp), rr.TransformAxes3D(0.1))
+            self._log(PRE_GRASP, draw.transform(pre_grasp), rr.TransformAxes3D(0.1))
 
     # --- plots ----------------------------------------------------------------------------------
     @_when_recording
@@ -496,13 +418,8 @@ class Recorder:
         entity = metric_path(plot, series)
         lines = self._plot_lines.setdefault(plot, [])
         if series not in lines:
-            colour = _SERIES_PALETTE[len(lines) % len(_SERIES_PALETTE)]
+            colour = draw.SERIES_PALETTE[len(lines) % len(draw.SERIES_PALETTE)]
             lines.append(series)
             style = rr.SeriesLines(names=[series.replace("_", " ")], colors=[colour], widths=[2.0])
             self._log(entity, style, static=True)
         self._log(entity, rr.Scalars(float(value)))
-
-
-def _table(title: str, rows: Mapping[str, object]) -> rr.TextDocument:
-    body = "\n".join(f"| {key} | {value} |" for key, value in rows.items())
-    return rr.TextDocument(f"| {title} | |\n|---|---|\n{body}\n", media_type="text/markdown")
