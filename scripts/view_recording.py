@@ -36,7 +36,7 @@ CHROMIUM_ARGS = [
     "--no-first-run",
 ]
 VIEWER_PORT, FILE_PORT = 9190, 9191
-LOAD_WAIT_S = 240.0  # s: the wasm viewer loading a 30 MB recording, on a busy 2-core machine
+LOAD_WAIT_S = 360.0  # s: the wasm viewer loading a 30 MB recording, on a busy 2-core machine
 SETTLE_S = 15.0  # after moving the time cursor, for the software rasteriser to draw
 TIME_BOX = (45, 14)  # px from the window's bottom-right corner: the collapsed time panel's box
 

@@ -43,6 +43,11 @@ _PLOT_COLUMNS = 3
 # 0.8 L + 0.6 m, up 0.4 L + 0.8 m (about 3.7 m away for a 3 m walk): from Spot's right side, so
 # that it walks left to right and it and its target are about as far, filling the view.
 _EYE_BACK, _EYE_RIGHT, _EYE_UP = (0.1, 0.3), (0.8, 0.6), (0.4, 0.8)
+# The 3D view's title is its legend: labels beside the bear (estimate, grasp) hid each other.
+_LEGEND_3D = (
+    "world (odom, true poses) - orange: estimate (2 sigma), magenta: grasp (arrow from the"
+    " pre-grasp), tool trail; blue: base goal, base trail; yellow: tool path"
+)
 _LOOK_HEIGHT = 0.3  # m: about the bear's and the gripper's height at the grasp
 
 
@@ -96,7 +101,7 @@ def _world_view(layout: Layout) -> rrb.Spatial3DView:
     hidden = {camera_path(c, "depth"): rrb.EntityBehavior(visible=False) for c in layout.cameras}
     return rrb.Spatial3DView(
         origin=WORLD,
-        name="world (odom frame): true poses, estimate, plan",
+        name=_LEGEND_3D,
         overrides=hidden,
         eye_controls=rrb.EyeControls3D(
             position=[*eye_xy, eye_z], look_target=[*middle, _LOOK_HEIGHT], eye_up=[0, 0, 1]

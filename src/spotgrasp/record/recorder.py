@@ -251,6 +251,7 @@ class Recorder:
         depth_pose: Pose | None = None,
         depth_range_m: tuple[float, float] | None = None,
         upright_turns: int | None = None,
+        captured_at: float | None = None,
     ) -> None:
         """One camera frame: world poses of the colour and depth optical frames and their images.
 
@@ -259,8 +260,9 @@ class Recorder:
         counter-clockwise quarter turns that stand a rolled camera's image upright, logged as
         its own image. Intrinsics are logged with the first frame and again when they change
         (a camera may render at another size); logged static, they would pose a frustum at the
-        origin before the first frame."""
-        self._frame_times[camera] = self._now
+        origin before the first frame. `captured_at`: the sim time it was rendered, if not now
+        (`last_frame_time`)."""
+        self._frame_times[camera] = self._now if captured_at is None else captured_at
         depth_intrinsics = depth_intrinsics or intrinsics
         entity, depth_entity = camera_path(camera), camera_path(camera, "depth")
         if self._pinholes.get(camera) != (intrinsics, depth_intrinsics):
@@ -330,9 +332,7 @@ class Recorder:
         """An object's estimated position in odom, with its 2-sigma ellipsoid if given."""
         position = np.asarray(position, dtype=float)
         self._estimates[name] = (position, None if covariance is None else np.asarray(covariance))
-        point = rr.Points3D(
-            [position], radii=0.025, labels=["estimate"], colors=[draw.ESTIMATE_RGB]
-        )
+        point = rr.Points3D([position], radii=0.025, colors=[draw.ESTIMATE_RGB])
         if covariance is None:
             self._log(estimate_path(name), point, rr.Ellipsoids3D.cleared())
             return
@@ -403,7 +403,6 @@ class Recorder:
             vectors=[[0.0, 0.0, draw.PRE_GRASP_M]],
             colors=[draw.GRASP_RGB],
             radii=0.008,
-            labels=["grasp"],
         )
         self._log(GRASP, draw.transform(pose), rr.TransformAxes3D(0.1), arrow)
         x, y, z = pose.position

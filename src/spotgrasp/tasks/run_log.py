@@ -210,6 +210,7 @@ def log_frame(
         depth_pose=frame.depth_pose,
         depth_range_m=spec.depth_range,
         upright_turns=turns,
+        captured_at=frame.time,
     )
     if detections is not None:
         height, width = frame.image.shape[:2]
