@@ -25,7 +25,7 @@ demo: install
 screenshots: install
 	test -f runs/demo.rrd || $(MAKE) demo
 	$(BIN)/python -m pip install --quiet --editable '.[viewer]'
-	$(BIN)/python scripts/view_recording.py runs/demo.rrd --at 130 --at 600 --at 1300 --out docs/demo
+	$(BIN)/python scripts/view_recording.py runs/demo.rrd --at 130 --at 600 --at 1350 --out docs/demo
 
 # The standard dynamic-grasp benchmark: 200 scenes x 3 strategies (about an hour on 2 cores).
 bench: install

@@ -14,7 +14,7 @@ from rerun.chunk import RrdReader
 
 from spotgrasp.config import load_scene
 from spotgrasp.perception.types import Detection
-from spotgrasp.record import PLOTS, Recorder, metric_path, upright_path
+from spotgrasp.record import PLOTS, Recorder, metric_path, recorded_entity_paths, upright_path
 from spotgrasp.sim.cameras import CAMERA_NAMES, CAMERAS
 from spotgrasp.sim.world import World
 from spotgrasp.tasks.dynamic_grasp import run_dynamic_grasp
@@ -111,7 +111,7 @@ def test_recording_a_run_changes_nothing_in_it(runs):
 @pytest.mark.slow
 def test_every_view_of_the_blueprint_shows_logged_data(runs):
     path = runs[2]
-    entities = set(sim_times(path))
+    entities = recorded_entity_paths(path)  # static ones too: the run's description
     views = blueprint_views(path)
     assert len(views) >= 1 + len(PLOTS) + len(CAMERA_NAMES)
     empty = [name for name, (origin, q) in views.items() if not shown(origin, q, entities)]
