@@ -147,9 +147,10 @@ def test_the_plots_hold_values_over_the_whole_run(runs):
         samples = times[metric_path(plot, series)]
         assert samples[0] <= start + EVERY_SAMPLE and samples[-1] >= end - EVERY_SAMPLE, series
         assert np.max(np.diff(samples)) <= EVERY_SAMPLE + 1e-6, series
-    # from the first estimate (the first look) to the end
-    for series in ("error", "two_sigma"):
-        assert times[metric_path("estimate", series)][-1] >= end - EVERY_SAMPLE
+    # from the first estimate (the first look) to the end; its error until the target is lifted
+    assert times[metric_path("estimate", "two_sigma")][-1] >= end - EVERY_SAMPLE
+    lifted = times[metric_path("phase", "lift")][0]
+    assert times[metric_path("estimate", "error")][-1] >= lifted
     phases = [e for e in times if e.startswith(metric_path("phase", ""))]
     assert {p.rsplit("/", 1)[1] for p in phases} >= {"walk_and_reach", "grasp", "lift"}
     assert max(max(times[p]) for p in phases) >= end - EVERY_SAMPLE

@@ -45,8 +45,8 @@ _PLOT_COLUMNS = 3
 _EYE_BACK, _EYE_RIGHT, _EYE_UP = (0.1, 0.3), (0.8, 0.6), (0.4, 0.8)
 # The 3D view's title is its legend: labels beside the bear (estimate, grasp) hid each other.
 _LEGEND_3D = (
-    "world (odom, true poses) - orange: estimate (2 sigma), magenta: grasp (arrow from the"
-    " pre-grasp), tool trail; blue: base goal, base trail; yellow: tool path"
+    "world · orange: estimate (2σ) · magenta: grasp, tool trail · blue: base goal, trail"
+    " · yellow: tool path"
 )
 _LOOK_HEIGHT = 0.3  # m: about the bear's and the gripper's height at the grasp
 

@@ -27,6 +27,9 @@ LOG_EVERY = 12  # physics steps between logged poses and plot samples (20 Hz at 
 RECORDING_STREAM = 0x5EC0  # seeds the recording's own depth noise, beside the scene's seed
 FRAME_SLACK = 1e-6  # s: a frame due now is not skipped for rounding
 TRAIL_HEIGHT = 0.02  # m: the base trail is drawn just above the floor
+# m above where it lay: the target is picked up, and the estimate of where it lay is no longer
+# compared with it (its "error" would plot the lift)
+LIFTED = 0.02
 M_TO_MM = 1000.0
 
 
@@ -158,9 +161,11 @@ class RunLogger:
         recorder.log_scalar("distance", "base_to_target", np.linalg.norm(target[:2] - base_xy))
         recorder.log_scalar("distance", "tool_to_target", np.linalg.norm(target - tool))
         estimate = recorder.last_estimate(world.scene.target)
+        lift = target[2] - self._rest_height
         if estimate is not None:
             position, covariance = estimate
-            recorder.log_scalar("estimate", "error", np.linalg.norm(position - target))
+            if lift < LIFTED:
+                recorder.log_scalar("estimate", "error", np.linalg.norm(position - target))
             if covariance is not None:
                 sigma = np.sqrt(max(float(np.max(np.linalg.eigvalsh(covariance))), 0.0))
                 recorder.log_scalar("estimate", "two_sigma", 2.0 * sigma)
@@ -174,7 +179,7 @@ class RunLogger:
                 recorder.log_scalar("base", "tracking_error", np.linalg.norm(heading - goal))
         recorder.log_scalar("gripper", "opening_mm", robot.gripper_opening() * M_TO_MM)
         recorder.log_scalar("gripper", "force_N", robot.gripper_force())
-        recorder.log_scalar("lift", "height", target[2] - self._rest_height)
+        recorder.log_scalar("lift", "height", lift)
         if self._phase is not None:
             recorder.log_scalar("phase", self._phase, self._phases[self._phase])
         self._trails["base"].append(np.array([base.x, base.y, TRAIL_HEIGHT]))
