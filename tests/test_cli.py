@@ -283,3 +283,14 @@ def test_bench_on_ray_without_ray_installed_exits_2_saying_how_to_install(tmp_pa
         "error: --executor ray: Ray is not installed (pip install 'spotgrasp[ray]')"
     ]
     assert not any(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [(["--strategy", "teleport"], "--strategy"), (["--strategy", "continuous"], "--record")],
+)
+def test_recording_a_bench_trial_checks_its_options_first(tmp_path, args, message):
+    record = tmp_path / ("trial.rrd" if message != "--record" else "trial.txt")
+    result = spotgrasp("bench", "scene", "3", *args, "--record", str(record))
+    assert result.returncode == 2 and message in result.stderr, result.stderr
+    assert "Traceback" not in result.stderr and not record.exists()

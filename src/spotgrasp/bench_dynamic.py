@@ -19,6 +19,7 @@ import tempfile
 from collections import Counter
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -26,6 +27,10 @@ from spotgrasp.config import SceneConfig, parse_scene
 from spotgrasp.executors import DEFAULT_EXECUTOR, ExecutorConfig, ResultLog, run_jobs
 from spotgrasp.files import save_figure
 from spotgrasp.stats import wilson_interval
+
+if TYPE_CHECKING:  # the CLI imports this module before the heavy libraries
+    from spotgrasp.perception.types import DetectFn
+    from spotgrasp.record import Recorder
 
 TARGET_RANGE = (2.5, 5.0)  # m from Spot's centre (issue 6)
 TARGET_BEARING = math.radians(20.0)  # the wrist camera sees +-26 deg in the look pose (FACTS §1)
@@ -92,14 +97,31 @@ def random_scene(seed: int, index: int) -> SceneConfig:
 def _run_one(detectors: dict[str, dict[str, bytes]], job: tuple[int, int, str]) -> dict:
     """One trial of the benchmark in a worker."""
     seed, index, strategy = job
-    return {"scene": index, **run_trial(random_scene(seed, index), strategy, detectors)}
+    return {"scene": index, **run_shipped_trial(random_scene(seed, index), strategy, detectors)}
 
 
-def run_trial(scene: SceneConfig, strategy: str, detectors: dict[str, dict[str, bytes]]) -> dict:
-    """One trial's record (less its scene number), with the run's own detectors (written out
-    here: a Ray node has no copy of the driver's files)."""
+def run_trial(
+    scene: SceneConfig, strategy: str, detect: DetectFn, *, recorder: Recorder | None = None
+) -> dict:
+    """One trial's record (less its scene number); `bench scene INDEX --record` replays one
+    with a recorder (recording changes nothing in the run)."""
     from spotgrasp.record import Recorder
     from spotgrasp.tasks.dynamic_grasp import run_dynamic_grasp
+
+    result = run_dynamic_grasp(
+        scene,
+        strategy=strategy,
+        detect=detect,
+        recorder=Recorder.disabled() if recorder is None else recorder,
+    )
+    return {"distance_m": _distance(scene), **result.to_json()}
+
+
+def run_shipped_trial(
+    scene: SceneConfig, strategy: str, detectors: dict[str, dict[str, bytes]]
+) -> dict:
+    """`run_trial` with the run's own detectors (their files written out here: a Ray node has
+    no copy of the driver's)."""
     from spotgrasp.tasks.perceive import TrainedDetectors
 
     with tempfile.TemporaryDirectory() as folder:
@@ -108,13 +130,7 @@ def run_trial(scene: SceneConfig, strategy: str, detectors: dict[str, dict[str, 
             for suffix, data in files.items():
                 (Path(folder) / f"{name}{suffix}").write_bytes(data)
             weights[name] = Path(folder) / f"{name}.pt"
-        result = run_dynamic_grasp(
-            scene,
-            strategy=strategy,
-            detect=TrainedDetectors(weights=weights),
-            recorder=Recorder.disabled(),
-        )
-    return {"distance_m": _distance(scene), **result.to_json()}
+        return run_trial(scene, strategy, TrainedDetectors(weights=weights))
 
 
 def _distance(scene: SceneConfig) -> float:

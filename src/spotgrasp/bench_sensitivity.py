@@ -26,7 +26,7 @@ from spotgrasp.bench_dynamic import (
     CHECKPOINT_EVERY,
     failed_trial,
     random_scene,
-    run_trial,
+    run_shipped_trial,
     shipped_detectors,
     summarise,
 )
@@ -115,7 +115,7 @@ def _run_one(detectors: dict[str, dict[str, bytes]], job: tuple[int, str, dict])
     """One trial in a worker: the continuous strategy on one (row's) scene."""
     index, digest, data = job
     scene = parse_scene(data)
-    return {"scene": index, "scene_sha256": digest, **run_trial(scene, STRATEGY, detectors)}
+    return {"scene": index, "scene_sha256": digest, **run_shipped_trial(scene, STRATEGY, detectors)}
 
 
 def bench_sensitivity(

@@ -81,11 +81,18 @@ class World:
             self.step()
 
     def capture(
-        self, camera: CameraName, *, segmentation: bool = False, zoom: float = 1.0
+        self,
+        camera: CameraName,
+        *,
+        segmentation: bool = False,
+        zoom: float = 1.0,
+        rng: np.random.Generator | None = None,
     ) -> CameraFrame:
         """Render one camera now, posed by the robot's own kinematics and odometry; its image
         at the size its detector reads (`zoom` times that for one that looks closer), or the
-        sensor's if the scene says so."""
+        sensor's if the scene says so. `rng`: the depth noise's random stream, by default the
+        one perception's frames share; a frame rendered only to be recorded brings its own, so
+        that recording changes nothing seen."""
         spec = CAMERAS[camera]
         sensor = self.scene.cameras.images == "sensor"
         return capture(
@@ -95,7 +102,7 @@ class World:
             depth_pose=self.robot.link_pose(spec.depth_link),
             light=self.scene.light,
             noise=self._depth_noise,
-            rng=self._camera_rng,
+            rng=self._camera_rng if rng is None else rng,
             image_lens=spec.image_lens(zoom=zoom, sensor=sensor),
             segmentation=segmentation,
         )

@@ -1,6 +1,7 @@
 """Running the robot through time: every physics step goes through here, so that the run's
-poses are logged at one rate, commands reach the robot after their latency (tasks/compute.py)
-and tasks share one way to follow arm trajectories and to wait for a computation."""
+poses and camera frames are logged at their rates, commands reach the robot after their latency
+(tasks/compute.py), and tasks share one way to follow arm trajectories and to wait for a
+computation."""
 
 from __future__ import annotations
 
@@ -18,7 +19,6 @@ from spotgrasp.tasks.run_log import RunLogger
 
 SETTLE = 0.3  # s after each arm move for the tracking to settle
 COLLISION_ERROR = 0.2  # rad of tracking error: something blocks the arm
-LOG_EVERY = 12  # physics steps between logged poses (20 Hz at 240 Hz physics)
 FINGER_WINDOW = 0.05  # s between readings of the finger opening
 FINGERS_STILL = 0.0005  # m the opening changes over a window once the fingers stop (10 mm/s)
 
@@ -81,8 +81,7 @@ class Executor:
         for queue in self._in_flight.values():
             while queue and queue[0][0] <= self.world.time:
                 queue.popleft()[1]()
-        if self.world.sim.steps % LOG_EVERY == 0:
-            self.run_log.log_step()
+        self.run_log.log_step()
         self.world.step()
         if watch is not None:
             watch.update()
