@@ -1,4 +1,4 @@
-"""The detector's commands: detect, train-detector and `dataset generate`."""
+"""The detector's commands: detect, train-detector, export-detector and `dataset generate`."""
 
 from __future__ import annotations
 
@@ -31,6 +31,9 @@ DatasetCameraOption = Annotated[
 ]
 
 
+DETECT_BACKENDS = ("torch", "onnx")
+
+
 def _dataset_camera(camera: str) -> str:
     if camera not in ("wrist", "spot"):
         raise UsageError(f"--camera: expected wrist or spot, got '{camera}'")
@@ -58,8 +61,19 @@ def detect(
     ] = None,
     model: Annotated[
         str | None,
-        typer.Option("--model", help="wrist, spot or a .pt file (default: the camera's model)."),
+        typer.Option(
+            "--model",
+            help="wrist, spot, a .pt file, or with --backend onnx an exported .onnx file "
+            "(default: the camera's model).",
+        ),
     ] = None,
+    backend: Annotated[
+        str,
+        typer.Option(
+            "--backend",
+            help="torch, or onnx: the --model .onnx file in onnxruntime (export-detector).",
+        ),
+    ] = "torch",
     score: Annotated[
         float | None,
         typer.Option(
@@ -93,7 +107,18 @@ def detect(
             raise UsageError("give exactly one of --scene FILE or --image FILE")
         if out is not None and out.exists():
             raise UsageError(f"--out: {out} exists; choose a new file name")
+        if backend not in DETECT_BACKENDS:
+            raise UsageError(
+                f"--backend: expected one of {', '.join(DETECT_BACKENDS)}, got '{backend}'"
+            )
         from spotgrasp.perception.detect import detect_in_image, detect_in_scene
+        from spotgrasp.perception.detector import ONNX_SUFFIX
+
+        if (backend == "onnx") != (model is not None and model.endswith(ONNX_SUFFIX)):
+            raise UsageError(
+                "--backend onnx runs an exported --model FILE.onnx (see export-detector), "
+                "--backend torch the others"
+            )
 
         with recorder_option(record, spawn) as recorder:
             if image is not None:
@@ -123,7 +148,7 @@ def detect(
     def render(result: dict) -> str:
         lines = [
             f"{result['camera']}: {len(result['detections'])} detections in "
-            f"{result['latency_ms']:.0f} ms ({result['model']} model)"
+            f"{result['latency_ms']:.0f} ms ({result['model']} model, {result['backend']})"
         ]
         lines += [
             f"  {d['label']} {d['score']:.2f} at {', '.join(f'{v:.0f}' for v in d['bbox_xyxy'])}"
@@ -269,6 +294,54 @@ def train_detector(
             f"{summary['weights']}: best val teddy_bear AP@0.5 "
             f"{summary['best_val_teddy_ap50']:.3f}; sidecar {summary['sidecar']}, "
             f"curve {summary['curve']}"
+        )
+
+    run_command(command, json_output, render)
+
+
+@app.command("export-detector")
+def export_detector(
+    model: Annotated[str, typer.Option("--model", help="wrist, spot or a .pt file.")],
+    out: Annotated[
+        Path,
+        typer.Option(
+            "--out", dir_okay=False, help="The .onnx file; its labels file goes beside it."
+        ),
+    ],
+    force: Annotated[
+        bool, typer.Option("--force", help="Replace an earlier export at --out.")
+    ] = False,
+    json_output: JsonOption = False,
+) -> None:
+    """Export a trained detector as ONNX for a Jetson (jetson-inference's detectNet), checked
+    against PyTorch in onnxruntime on the camera's sample dataset before it is written."""
+
+    def command() -> dict:
+        from spotgrasp.perception.export import ExportCheckFailed, export_detector
+
+        try:
+            return export_detector(model, out, force=force)
+        except ExportCheckFailed as error:
+            typer.echo(f"error: the export failed its check: {error}", err=True)
+            raise typer.Exit(code=1) from None
+
+    def render(summary: dict) -> str:
+        check, shape = summary["check"], summary["input"]["shape"]
+        colour = "RGB, its luma read as the model's gray" if summary["grayscale"] else "RGB"
+        return "\n".join(
+            [
+                f"{summary['weights']} -> {summary['onnx']} ({summary['bytes'] / 1e6:.1f} MB, "
+                f"opset {summary['opset']}); labels {summary['labels']}",
+                f"input_0 {' x '.join(map(str, shape))} in [-1, 1] ({colour}); scores "
+                f"{' x '.join(map(str, summary['outputs']['scores']))}, boxes "
+                f"{' x '.join(map(str, summary['outputs']['boxes']))}",
+                f"checked on {check['images']} images of {check['dataset']}: the same "
+                f"{check['detections']} detections at score {check['score_threshold']:g}; "
+                f"outputs differ by <= {check['max_score_diff']:.1e} in score, "
+                f"{check['max_box_diff_px']:.1e} px in box; median {check['torch_ms']:.0f} ms "
+                f"PyTorch, {check['onnx_ms']:.0f} ms onnxruntime",
+                f"on a Jetson: {summary['detectnet']}",
+            ]
         )
 
     run_command(command, json_output, render)
