@@ -78,10 +78,10 @@ def test_the_same_seed_replays_a_planned_way_to_the_same_grasp(caplog):
     """A stalled servo that OMPL plans round, compute charged: the seed fixes OMPL's samples and
     its bound is states checked, not wall time, so two runs end alike, to the grasp time."""
     with caplog.at_level(logging.DEBUG, logger="spotgrasp.planning.motion"):
-        first = grasp("regression_sway_stall.yaml", "continuous")
+        first = grasp("regression_planned_way.yaml", "continuous")
     searches = [r.getMessage() for r in caplog.records if r.getMessage().startswith("OMPL")]
     assert searches, "the scene no longer makes the servo stall into an OMPL search"
-    again = grasp("regression_sway_stall.yaml", "continuous")
+    again = grasp("regression_planned_way.yaml", "continuous")
     assert first["success"], first
     assert first["compute_profile"] == "onboard"
     assert first == again
