@@ -21,6 +21,8 @@ from spotgrasp.cli.common import (
     progress_bar,
     recorder_option,
     run_command,
+    saved_benchmark,
+    trials_file_option,
 )
 from spotgrasp.cli.run_commands import perceiver
 from spotgrasp.cli.sensitivity_command import bench_sensitivity_command
@@ -71,35 +73,26 @@ def bench_dynamic_command(
                 f"--strategies: expected some of {', '.join(STRATEGIES)}, got '{strategies}'"
             )
         config = executor_option(executor, workers, address)
-        trials_file = out / f"{REPORT}.trials.jsonl"
-        if not resume and (trials_file.exists() or (out / f"{REPORT}.json").exists()):
-            raise UsageError(
-                f"--out: {out} holds a dynamic-grasp report; pass --resume to continue it from "
-                "its trials, or choose a new --out"
-            )
+        trials_file = trials_file_option(out, REPORT, resume=resume, what="dynamic-grasp")
         from spotgrasp.bench_dynamic import bench_dynamic, dynamic_table, plot_dynamic
-        from spotgrasp.provenance import machine_info
-
-        measured_on = machine_info()  # the commit the workers run, before anything can change
-
-        def save(report: dict) -> dict:
-            report = {**report, **measured_on, "saved": machine_info()["date"]}
-            plot_dynamic(report, out / f"{REPORT}.png")
-            files = write_report(report, dynamic_table(report), out, REPORT)
-            written = [*files, out / f"{REPORT}.png", trials_file]
-            return {**report, "files": [str(f) for f in written]}
 
         with progress_bar(f"{scenes} scenes x {len(chosen)} strategies") as advance:
-            report = bench_dynamic(
-                scenes=scenes,
-                strategies=chosen,
-                seed=seed,
-                executor=config,
-                trials_file=trials_file,
-                progress=advance,
-                checkpoint=save,
+            return saved_benchmark(
+                out,
+                REPORT,
+                trials_file,
+                table=dynamic_table,
+                plot=plot_dynamic,
+                run=lambda save: bench_dynamic(
+                    scenes=scenes,
+                    strategies=chosen,
+                    seed=seed,
+                    executor=config,
+                    trials_file=trials_file,
+                    progress=advance,
+                    checkpoint=save,
+                ),
             )
-        return save(report)
 
     def render(report: dict) -> str:
         from spotgrasp.bench_dynamic import dynamic_table

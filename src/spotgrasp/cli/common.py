@@ -134,6 +134,45 @@ def executor_option(kind: str, workers: int, address: str | None):
     return config
 
 
+def trials_file_option(out: Path, name: str, *, resume: bool, what: str) -> Path:
+    """The trials file of a resumable benchmark written to `out` as `name`: a report already
+    there is continued with --resume, never overwritten."""
+    trials_file = out / f"{name}.trials.jsonl"
+    if not resume and (trials_file.exists() or (out / f"{name}.json").exists()):
+        raise UsageError(
+            f"--out: {out} holds a {what} report; pass --resume to continue it from its trials, "
+            "or choose a new --out"
+        )
+    return trials_file
+
+
+def saved_benchmark(
+    out: Path,
+    name: str,
+    trials_file: Path,
+    *,
+    table: Callable[[dict], str],
+    plot: Callable[[dict, Path], None],
+    run: Callable[[Callable[[dict], dict]], dict],
+) -> dict:
+    """Run a benchmark (`run`, given the function that saves its checkpoints) and save its
+    report in `out`: JSON, Markdown and plot, stamped with the machine and commit its workers
+    run (read before anything can change) and when it was saved."""
+    from spotgrasp.files import write_report
+    from spotgrasp.provenance import machine_info
+
+    measured_on = machine_info()
+
+    def save(report: dict) -> dict:
+        report = {**report, **measured_on, "saved": machine_info()["date"]}
+        plot(report, out / f"{name}.png")
+        files = write_report(report, table(report), out, name)
+        written = [*files, out / f"{name}.png", trials_file]
+        return {**report, "files": [str(f) for f in written]}
+
+    return save(run(save))
+
+
 def parse_goal(text: str | None):
     from spotgrasp.geometry import SE2
 

@@ -17,8 +17,9 @@ from spotgrasp.cli.common import (
     executor_option,
     progress_bar,
     run_command,
+    saved_benchmark,
+    trials_file_option,
 )
-from spotgrasp.files import write_report
 
 REPORT = "sensitivity"  # its files under --out: REPORT.json, .md, .png, .trials.jsonl
 
@@ -65,42 +66,32 @@ def bench_sensitivity_command(
                 f"--only: expected some of {', '.join(ESTIMATES)}, got '{', '.join(unknown)}'"
             )
         config = executor_option(executor, workers, address)
-        trials_file = out / f"{REPORT}.trials.jsonl"
-        if not resume and (trials_file.exists() or (out / f"{REPORT}.json").exists()):
-            raise UsageError(
-                f"--out: {out} holds a sensitivity report; pass --resume to continue it from "
-                "its trials, or choose a new --out"
-            )
+        trials_file = trials_file_option(out, REPORT, resume=resume, what="sensitivity")
         from spotgrasp.bench_sensitivity import (
             bench_sensitivity,
             check_rows,
             plot_sensitivity,
             sensitivity_table,
         )
-        from spotgrasp.provenance import machine_info
 
         check_rows(chosen, seed)  # a key this tree lacks: one line now, not after the bar
-
-        measured_on = machine_info()  # the commit the workers run, before anything can change
-
-        def save(report: dict) -> dict:
-            report = {**report, **measured_on, "saved": machine_info()["date"]}
-            plot_sensitivity(report, out / f"{REPORT}.png")
-            files = write_report(report, sensitivity_table(report), out, REPORT)
-            written = [*files, out / f"{REPORT}.png", trials_file]
-            return {**report, "files": [str(f) for f in written]}
-
         with progress_bar(f"{scenes} scenes x {', '.join(chosen)}") as advance:
-            report = bench_sensitivity(
-                scenes=scenes,
-                estimates=chosen,
-                seed=seed,
-                executor=config,
-                trials_file=trials_file,
-                progress=advance,
-                checkpoint=save,
+            return saved_benchmark(
+                out,
+                REPORT,
+                trials_file,
+                table=sensitivity_table,
+                plot=plot_sensitivity,
+                run=lambda save: bench_sensitivity(
+                    scenes=scenes,
+                    estimates=chosen,
+                    seed=seed,
+                    executor=config,
+                    trials_file=trials_file,
+                    progress=advance,
+                    checkpoint=save,
+                ),
             )
-        return save(report)
 
     def render(report: dict) -> str:
         from spotgrasp.bench_sensitivity import sensitivity_table
