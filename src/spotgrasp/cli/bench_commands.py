@@ -16,6 +16,7 @@ from spotgrasp.cli.common import (
     RecordOption,
     ResumeOption,
     UsageError,
+    WorkersOption,
     executor_option,
     load_scene_option,
     progress_bar,
@@ -41,14 +42,7 @@ def bench_dynamic_command(
         str, typer.Option("--strategies", help="Comma-separated strategies to compare.")
     ] = "sequential,two-stage,continuous",
     seed: Annotated[int, typer.Option("--seed", min=0, help="Seed of the scene set.")] = 0,
-    workers: Annotated[
-        int,
-        typer.Option(
-            "--workers",
-            min=1,
-            help="Worker processes (with --executor ray and no cluster to join: its CPUs).",
-        ),
-    ] = 2,
+    workers: WorkersOption = 2,
     executor: ExecutorOption = "local",
     address: AddressOption = None,
     resume: ResumeOption = False,

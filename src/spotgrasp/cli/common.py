@@ -40,6 +40,14 @@ AddressOption = Annotated[
         "a new local cluster of --workers CPUs).",
     ),
 ]
+WorkersOption = Annotated[
+    int,
+    typer.Option(
+        "--workers",
+        min=1,
+        help="Worker processes (with --executor ray and no cluster to join: its CPUs).",
+    ),
+]
 ResumeOption = Annotated[
     bool,
     typer.Option("--resume", help="Continue a run cut off part way, from the trials it wrote."),

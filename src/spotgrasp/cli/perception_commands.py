@@ -15,6 +15,7 @@ from spotgrasp.cli.common import (
     SeedOption,
     SpawnOption,
     UsageError,
+    WorkersOption,
     executor_option,
     load_scene_option,
     progress_bar,
@@ -380,14 +381,7 @@ def dataset_generate(
             "unlabelled procedural shapes, nearly all in view, fewer bears).",
         ),
     ] = "standard",
-    workers: Annotated[
-        int,
-        typer.Option(
-            "--workers",
-            min=1,
-            help="Worker processes (with --executor ray and no cluster to join: its CPUs).",
-        ),
-    ] = 1,
+    workers: WorkersOption = 1,
     render_at: Annotated[
         str,
         typer.Option(

@@ -14,6 +14,7 @@ from spotgrasp.cli.common import (
     OutOption,
     ResumeOption,
     UsageError,
+    WorkersOption,
     executor_option,
     progress_bar,
     run_command,
@@ -36,14 +37,7 @@ def bench_sensitivity_command(
             "pad_friction, bear_mass, bear_model.",
         ),
     ] = None,
-    workers: Annotated[
-        int,
-        typer.Option(
-            "--workers",
-            min=1,
-            help="Worker processes (with --executor ray and no cluster to join: its CPUs).",
-        ),
-    ] = 2,
+    workers: WorkersOption = 2,
     executor: ExecutorOption = "local",
     address: AddressOption = None,
     resume: ResumeOption = False,
