@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from spotgrasp.geometry import SE2
-from spotgrasp.planning import ik, motion
+from spotgrasp.planning import ik, motion, pace
 from spotgrasp.sim.kinematics import load_arm_chain
 from spotgrasp.sim.planning_scene import FLOOR_CLEARANCE, PlanningScene
 from spotgrasp.sim.robot import LOOK_POSE, TOOL_LINK, JointLimits
@@ -139,6 +139,26 @@ def test_time_parametrisation_keeps_velocity_and_acceleration_limits(limits):
     assert np.percentile(np.abs(acceleration) / limits.acceleration, 95) <= 1.0 + 1e-6
     np.testing.assert_allclose(trajectory.positions[-1], np.zeros(7))
     np.testing.assert_allclose(trajectory.positions[0], LOOK)
+
+
+def test_a_straight_tool_line_moves_at_the_shared_tool_speed(chain, scene, limits):
+    """Every strategy goes down at pace.DESCEND_SPEED: the sequential grasp's timed approach
+    covers its line in length / speed (the continuous one servos along it as fast)."""
+    start = ik.forward(chain, FORWARD_LOW)
+    below = start.copy()
+    below[2, 3] -= 0.10
+    line = ik.straight_line(chain, FORWARD_LOW, below, limits, scene.collision_fn())
+    assert line is not None
+    trajectory = motion.time_parametrise_line(
+        line, limits, length=0.10, tool_speed=pace.DESCEND_SPEED
+    )
+    assert trajectory.duration == pytest.approx(0.10 / pace.DESCEND_SPEED, rel=1e-6)
+    tool = np.array([ik.forward(chain, q)[:3, 3] for q in trajectory.positions])
+    speed = np.linalg.norm(np.diff(tool, axis=0), axis=1) / np.diff(trajectory.times)
+    np.testing.assert_allclose(speed, pace.DESCEND_SPEED, rtol=0.05)
+    np.testing.assert_allclose(tool[-1], below[:3, 3], atol=2e-3)
+    velocity = np.diff(trajectory.positions, axis=0) / np.diff(trajectory.times)[:, None]
+    assert np.all(np.abs(velocity) <= limits.velocity * (1 + 1e-6))
 
 
 def test_unknown_planner_name_is_an_error(scene, limits):

@@ -16,6 +16,7 @@ import numpy as np
 from spotgrasp.geometry import SE2, Pose
 from spotgrasp.planning import ik, motion
 from spotgrasp.planning.grasps import GENERATORS, GraspCandidate, ObjectEstimate, footprint
+from spotgrasp.planning.pace import DESCEND_SPEED, LIFT_SPEED
 from spotgrasp.sim.kinematics import ArmChain
 from spotgrasp.sim.planning_scene import OBJECT_PADDING, PlanningScene
 from spotgrasp.sim.robot import ArmTrajectory
@@ -28,7 +29,6 @@ MIN_SEARCH_SHARE = 0.05  # of OMPL's check budget: what a later candidate's sear
 # the tool frame's 0.14 m; farther pre-grasps are rejected before IK.
 REACH = 0.9026 + 0.14
 CANDIDATE_SEEDS = 5  # random IK seeds per candidate, after the current configuration
-APPROACH_SPEED = 0.3  # fraction of the joint limits on the approach and lift: slow contact
 
 
 @dataclass(frozen=True)
@@ -104,12 +104,16 @@ class GraspPlanner:
             if path is None:
                 continue
             transit = motion.time_parametrise(path.waypoints, self.limits)
-            slow = APPROACH_SPEED
+            descent = float(np.linalg.norm(candidate.pose.position - candidate.pre_grasp.position))
             return GraspPlan(
                 candidate=candidate,
                 transit=transit,
-                approach=motion.time_parametrise_line(approach, self.limits, speed=slow),
-                lift=motion.time_parametrise_line(lift, self.limits, speed=slow),
+                approach=motion.time_parametrise_line(
+                    approach, self.limits, length=descent, tool_speed=DESCEND_SPEED
+                ),
+                lift=motion.time_parametrise_line(
+                    lift, self.limits, length=LIFT, tool_speed=LIFT_SPEED
+                ),
                 joint_waypoints=len(path.waypoints) + len(approach) + len(lift) - 2,
                 planning_time_s=time.perf_counter() - started,
                 plan_checks=checks,

@@ -194,24 +194,26 @@ def time_parametrise(
 
 
 def time_parametrise_line(
-    waypoints: np.ndarray, limits: Limits, *, speed: float = 1.0, dt: float = SAMPLE_DT
+    waypoints: np.ndarray,
+    limits: Limits,
+    *,
+    length: float,
+    tool_speed: float,
+    dt: float = SAMPLE_DT,
 ) -> ArmTrajectory:
-    """One rest-to-rest profile along a dense polyline (a straight tool segment), so the tool
-    moves steadily instead of stopping at every IK sample; speed bounded by its steepest part."""
-    steps = np.diff(waypoints, axis=0)
-    lengths = np.linalg.norm(steps, axis=1)
-    total = float(lengths.sum())
-    if total < 1e-9:
+    """A straight tool segment of `length` metres, sampled at equal steps along the tool's line
+    (as `ik.straight_line` gives it), at a steady `tool_speed`, as the continuous servo slides
+    its target along the same lines (planning/pace.py): one way into contact and up for every
+    strategy. Slower only where a joint would pass its velocity limit on the steepest step."""
+    if len(waypoints) < 2 or np.max(np.abs(waypoints[-1] - waypoints[0])) < 1e-9:
         return ArmTrajectory(np.array([0.0, dt]), np.stack([waypoints[0], waypoints[0]]))
-    slope = np.max(np.abs(steps) / np.maximum(lengths, 1e-12)[:, None], axis=0) * total
-    moving = slope > 1e-12
-    peak = float(np.min(speed * limits.velocity[moving] / slope[moving]))
-    accel = float(np.min(speed * limits.acceleration[moving] / slope[moving]))
-    if peak**2 / accel >= 1.0:
-        peak = float(np.sqrt(accel))
-    duration = 1.0 / peak + peak / accel
+    steps = len(waypoints) - 1
+    # joint travel per unit of progress along the line, on its steepest step
+    slope = np.max(np.abs(np.diff(waypoints, axis=0)), axis=0) * steps
+    duration = max(length / tool_speed, float(np.max(slope / limits.velocity)))
     t = np.append(np.arange(0.0, duration, dt), duration)
-    along = np.concatenate([[0.0], np.cumsum(lengths)]) / total
-    progress = _progress(t, peak, accel, duration)
-    positions = np.stack([np.interp(progress, along, waypoints[:, j]) for j in range(7)], axis=1)
+    along = np.linspace(0.0, 1.0, steps + 1)
+    positions = np.stack(
+        [np.interp(t / duration, along, waypoints[:, j]) for j in range(7)], axis=1
+    )
     return ArmTrajectory(t, positions)

@@ -36,6 +36,7 @@ from spotgrasp.planning import ik, motion, servo
 from spotgrasp.planning.base import STANDOFF, base_goal, reachable_goal, walk_time
 from spotgrasp.planning.grasp_plan import LIFT, REACH, body_matrix
 from spotgrasp.planning.grasps import GraspCandidate, ObjectEstimate, top_part_yaw
+from spotgrasp.planning.pace import ARRIVED, DESCEND_SPEED, LIFT_SPEED, SETTLE_MAX
 from spotgrasp.sim.base_controller import NEAR_DISTANCE, BaseStatus
 from spotgrasp.sim.kinematics import ArmChain
 from spotgrasp.sim.robot import (
@@ -58,13 +59,9 @@ REACH_MARGIN = 0.06  # m inside the arm's reach before the pre-grasp is tracked
 ARM_SETTLE = 0.5  # s the servo's pull takes to close the last few cm, beyond the travel itself
 AT_PRE_GRASP = (0.015, 0.06)  # m, rad: the tool is at the pre-grasp
 SLOW_BASE = 0.25  # m/s: slow enough to go down (the servo absorbs the rest of the stop)
-DESCEND_SPEED = 0.15  # m/s along the approach: a gentle contact
-LIFT_SPEED = 0.25  # m/s up, holding the object
-AT_TARGET = 0.01  # m: the tool reached the end of a straight move
 DESCENT_CHECKS = 6  # points along the way down checked to be within reach from where Spot is
 DESCENT_SOLVES = 2  # servo IK solves per point
 DESCENT_TOLERANCE = 0.02  # m: the grasp lifts the bear within +-2 cm (grasp_physics.md)
-SETTLE_MAX = 0.3  # s after a straight move's end, at most, for the tool to reach it
 REPLAN_MOVE = 0.03  # m the estimate moves before the grasp is chosen again
 REPLAN_TURN = math.radians(30.0)  # or its top part's axis turns
 REGRASP_MOVE = 0.02  # m Spot moves before an out-of-reach descent chooses the grasp again
@@ -560,7 +557,7 @@ class ContinuousGrasp:
             target = Pose(start.position + share * (end.position - start.position), end.quaternion)
             self._servo(target, touching=True)
             self.task.executor.step(watch)
-            if share >= 1.0 and self._tool_error(end) < AT_TARGET:
+            if share >= 1.0 and self._tool_error(end) < ARRIVED:
                 break
 
     def _tool_error(self, target: Pose) -> float:

@@ -10,6 +10,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from spotgrasp.planning.pace import ARRIVED_JOINTS, SETTLE_MAX
 from spotgrasp.record import Recorder
 from spotgrasp.sim.robot import ArmTrajectory
 from spotgrasp.sim.world import World
@@ -17,7 +18,6 @@ from spotgrasp.tasks.compute import ComputeClock, Link
 from spotgrasp.tasks.outcome import LiftWatch
 from spotgrasp.tasks.run_log import RunLogger
 
-SETTLE = 0.3  # s after each arm move for the tracking to settle
 COLLISION_ERROR = 0.2  # rad of tracking error: something blocks the arm
 FINGER_WINDOW = 0.05  # s between readings of the finger opening
 FINGERS_STILL = 0.0005  # m the opening changes over a window once the fingers stop (10 mm/s)
@@ -108,9 +108,9 @@ class Executor:
         *,
         watch: LiftWatch | None = None,
         check_collision: bool = True,
-        settle: float = SETTLE,
     ) -> bool:
-        """Follow a trajectory; False if the arm falls far behind (it is blocked)."""
+        """Follow a trajectory, then let the arm arrive (planning/pace.py); False if it falls
+        far behind (it is blocked)."""
         robot = self.world.robot
         self.command("arm", lambda: robot.command_arm(trajectory))
         started = self.world.time
@@ -119,11 +119,21 @@ class Executor:
             wanted, _ = trajectory.sample(self.world.time - started)
             if check_collision and np.max(np.abs(robot.arm_positions() - wanted)) > COLLISION_ERROR:
                 return False
-        self.wait(settle, watch)
+        self.arrive(trajectory.positions[-1], watch)
         return True
 
+    def arrive(self, q: np.ndarray, watch: LiftWatch | None = None) -> None:
+        """Wait, at most SETTLE_MAX, for the arm to reach `q` after its move's end."""
+        robot = self.world.robot
+        self.wait(
+            SETTLE_MAX,
+            watch,
+            until=lambda: bool(np.max(np.abs(robot.arm_positions() - q)) < ARRIVED_JOINTS),
+        )
+
     def move_arm_to(self, q: np.ndarray | tuple[float, ...]) -> None:
-        """A smooth joint move (no planning: between known free poses), then settle."""
+        """A smooth joint move (no planning: between known free poses), then arrive."""
         moves: list[ArmTrajectory] = []
         self.command("arm", lambda: moves.append(self.world.robot.move_arm_to(q)))
-        self.wait(moves[0].duration + SETTLE)
+        self.wait(moves[0].duration)
+        self.arrive(np.asarray(q, dtype=float))
