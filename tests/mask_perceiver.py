@@ -8,11 +8,12 @@ from __future__ import annotations
 from spotgrasp.perception.oracle import oracle_detector
 from spotgrasp.planning.grasps import ObjectEstimate
 from spotgrasp.record import Recorder
-from spotgrasp.sim.world import World
+from spotgrasp.sim.simulated import SimulatedRobot
 from spotgrasp.tasks.perceive import DetectingPerceiver
 
 
-def mask_perceiver(world: World) -> ObjectEstimate | str:
+def mask_perceiver(robot: SimulatedRobot, target_class: str) -> ObjectEstimate | str:
     """The target located and fused from every camera's oracle box, or why not."""
-    perceiver = DetectingPerceiver(oracle_detector(world), recorder=Recorder.disabled(), masks=True)
-    return perceiver(world)
+    oracle = oracle_detector(robot.world)
+    perceiver = DetectingPerceiver(oracle, recorder=Recorder.disabled(), masks=True)
+    return perceiver(robot, target_class)

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from spotgrasp.sim.robot import FINGER_OPEN, HOME_POSE, LOOK_POSE
+from spotgrasp.sim.simulated import SimulatedRobot
 from spotgrasp.sim.world import World
 from spotgrasp.tasks.execution import FingerWatch
 
@@ -60,7 +61,7 @@ def test_finger_watch_says_stopped_once_the_fingers_end_their_stroke(world, clos
     first()
     world.run(1.0)
     second()
-    watch, began = FingerWatch(world), world.time
+    watch, began = FingerWatch(SimulatedRobot(world)), world.time
     while not watch.stopped():
         world.step()
         assert world.time - began < 1.0, "the watch never says the fingers stopped"

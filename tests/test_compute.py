@@ -10,12 +10,14 @@ from spotgrasp.geometry import SE2
 from spotgrasp.perception.fusion import ObjectTrack
 from spotgrasp.perception.oracle import oracle_detector
 from spotgrasp.record import Recorder
+from spotgrasp.sim.simulated import SimulatedRobot
 from spotgrasp.sim.world import World
 from spotgrasp.tasks.compute import ONBOARD
 from spotgrasp.tasks.continuous import ContinuousGrasp
 from spotgrasp.tasks.dynamic_grasp import DynamicGrasp
 from spotgrasp.tasks.execution import Executor
 from spotgrasp.tasks.perceive import DetectingPerceiver, TrainedDetectors
+from spotgrasp.tasks.run_log import RunLogger
 
 WRIST_LOOK = ONBOARD.detection + ONBOARD.localisation + ONBOARD.hop  # one frame, one pass
 
@@ -23,6 +25,12 @@ WRIST_LOOK = ONBOARD.detection + ONBOARD.localisation + ONBOARD.hop  # one frame
 def _scene(make_scene, profile: str, scale: float = 1.0, x: float = 3.0):
     bear = [{"name": "bear", "class": "teddy_bear", "x": x, "y": 0.0}]
     return make_scene(bear, compute={"profile": profile, "scale": scale})
+
+
+def _executor(world: World) -> Executor:
+    return Executor(
+        SimulatedRobot(world), world.scene.compute, RunLogger(world, Recorder.disabled())
+    )
 
 
 def _wrist(world: World, executor: Executor) -> DetectingPerceiver:
@@ -37,21 +45,21 @@ def _wrist(world: World, executor: Executor) -> DetectingPerceiver:
 
 def test_a_look_is_usable_no_earlier_than_its_frames_time_plus_latency(make_scene):
     with World(_scene(make_scene, "onboard")) as world:
-        executor = Executor(world, Recorder.disabled())
+        executor = _executor(world)
         perceiver, track = _wrist(world, executor), ObjectTrack("teddy_bear")
         exposed = world.time
-        look = perceiver.expose(world, track)
+        look = perceiver.expose(executor.robot, track)
         assert look.exposed_at == exposed and look.seen and look.measurements
         assert all(m.time == exposed for m in look.measurements)  # dated by the exposure
         assert look.ready_at - exposed == pytest.approx(WRIST_LOOK)
         exposed = world.time
-        assert perceiver.observe(world, track) and track.initialised
+        assert perceiver.observe(executor.robot, track) and track.initialised
         assert world.time >= exposed + WRIST_LOOK  # the stop-and-go look waited for it
 
 
 def test_commands_arrive_after_their_latency_in_order(make_scene):
     with World(_scene(make_scene, "onboard")) as world:
-        executor = Executor(world, Recorder.disabled())
+        executor = _executor(world)
         arrived: list[tuple[str, float]] = []
         sent = world.time
         executor.send("spot", lambda: arrived.append(("goal", world.time)))
@@ -67,24 +75,24 @@ def test_commands_arrive_after_their_latency_in_order(make_scene):
 
 def test_profile_none_charges_nothing_and_scale_multiplies(make_scene):
     with World(_scene(make_scene, "none")) as world:
-        executor = Executor(world, Recorder.disabled())
+        executor = _executor(world)
         compute = executor.compute
         assert compute.cost("grasp_choice", wall=5.0) == 0.0
         assert compute.plan(wall=5.0, checks=10_000) == 0.0
         assert compute.command("spot") == compute.command("arm") == 0.0
-        look = _wrist(world, executor).expose(world, ObjectTrack("teddy_bear"))
+        look = _wrist(world, executor).expose(executor.robot, ObjectTrack("teddy_bear"))
         assert look.ready_at == look.exposed_at
         arrived = []
         executor.send("spot", lambda: arrived.append(world.time))
         assert arrived == [world.time]  # applied at once, before the next step
     with World(_scene(make_scene, "onboard", scale=2.0), settle=False) as world:
-        compute = Executor(world, Recorder.disabled()).compute
+        compute = _executor(world).compute
         assert compute.cost("grasp_choice", wall=5.0) == pytest.approx(2 * ONBOARD.grasp_choice)
         assert compute.plan(wall=0.0, checks=1000) == pytest.approx(
             2 * (ONBOARD.grasp_choice + 1000 * ONBOARD.collision_check)
         )
     with World(_scene(make_scene, "measured"), settle=False) as world:
-        assert Executor(world, Recorder.disabled()).compute.cost("base_goal", wall=0.3) == 0.3
+        assert _executor(world).compute.cost("base_goal", wall=0.3) == 0.3
 
 
 def test_walking_the_loop_uses_each_look_only_after_its_latency(make_scene):
@@ -96,7 +104,13 @@ def test_walking_the_loop_uses_each_look_only_after_its_latency(make_scene):
     latency = scale * WRIST_LOOK  # the least a look costs: the wrist camera alone
     with World(_scene(make_scene, "onboard", scale=scale, x=3.5)) as world:
         task = DynamicGrasp(
-            world, TrainedDetectors(), recorder=Recorder.disabled(), strategy="continuous"
+            SimulatedRobot(world),
+            TrainedDetectors(),
+            scene=world.scene,
+            judge=world,
+            recorder=Recorder.disabled(),
+            run_log=RunLogger(world, Recorder.disabled()),
+            strategy="continuous",
         )
         loop = ContinuousGrasp(task)
         assert not isinstance(task.first_look(), str)

@@ -36,13 +36,14 @@ from spotgrasp.planning import ik, motion, servo
 from spotgrasp.planning.base import STANDOFF, base_goal, reachable_goal, walk_time
 from spotgrasp.planning.grasp_plan import LIFT, REACH, body_matrix
 from spotgrasp.planning.grasps import GraspCandidate, ObjectEstimate, top_part_yaw
-from spotgrasp.sim.base_controller import NEAR_DISTANCE, BaseStatus
-from spotgrasp.sim.kinematics import ArmChain
-from spotgrasp.sim.robot import (
+from spotgrasp.robot import (
     BODY_HALF_LENGTH,
     BODY_HALF_WIDTH,
     DEFAULT_BASE_LIMITS,
     LOOK_POSE,
+    NEAR_DISTANCE,
+    ArmChain,
+    BaseStatus,
 )
 from spotgrasp.tasks.dynamic_grasp import DynamicGrasp, DynamicGraspResult
 from spotgrasp.tasks.execution import FingerWatch
@@ -101,13 +102,12 @@ class ContinuousGrasp:
 
     def __init__(self, task: DynamicGrasp):
         self.task = task
-        self.world = task.world
-        self.robot = task.world.robot
+        self.robot = task.robot
         self.executor = task.executor
         self.compute = task.executor.compute
         self.track = task.track
         self.look_tool = ik.forward(task.chain, np.asarray(LOOK_POSE))
-        rate = task.world.scene.cameras.wrist or 5.0
+        rate = task.scene.cameras.wrist or 5.0
         self.look_period = 1.0 / rate
         self.grasp: Grasp | None = None
         self.missed: list[np.ndarray] = []  # where grasps closed on nothing
@@ -145,23 +145,21 @@ class ContinuousGrasp:
         self.executor.send("spot", partial(self.robot.command_base_goal, goal))
 
     def _stop(self) -> None:
-        self.executor.send(
-            "spot", partial(self.robot.command_base_velocity, (0.0, 0.0, 0.0), math.inf)
-        )
+        self.executor.send("spot", self.robot.stop_base)
 
     def _loop(self) -> DynamicGraspResult:
         task = self.task
         deadline = task.first_seen + TIMEOUT
-        self.next_look = self.world.time + self.look_period
+        self.next_look = self.robot.time + self.look_period
         stuck_since: float | None = None
         blocked_since: float | None = None  # at the pre-grasp, the way down out of reach
-        while self.world.time < deadline:
+        while self.robot.time < deadline:
             reachable = self._tick()
             if reachable and self._ready_to_descend():
                 stuck_since = None
                 if not self._descent_reachable():  # give Spot time to settle, then act
-                    blocked_since = blocked_since or self.world.time
-                    if self.world.time - blocked_since > STUCK_TIME:
+                    blocked_since = blocked_since or self.robot.time
+                    if self.robot.time - blocked_since > STUCK_TIME:
                         blocked_since = None
                         failure = self._regrasp_from_here()
                         if failure is not None:
@@ -179,8 +177,8 @@ class ContinuousGrasp:
             if self._walking() or not self._still() or (reachable and self._approaching()):
                 stuck_since = None
                 continue
-            stuck_since = stuck_since or self.world.time
-            if self.world.time - stuck_since > STUCK_TIME:
+            stuck_since = stuck_since or self.robot.time
+            if self.robot.time - stuck_since > STUCK_TIME:
                 stuck_since = None
                 if reachable and self._plan_the_way():
                     continue
@@ -212,8 +210,8 @@ class ContinuousGrasp:
         self._busy(self.compute.cost(result, wall=time.perf_counter() - started))
 
     def _busy(self, seconds: float) -> None:
-        end = self.world.time + seconds
-        while self.world.time < end:
+        end = self.robot.time + seconds
+        while self.robot.time < end:
             self._tick(decide=False)
 
     def _walking(self) -> bool:
@@ -268,12 +266,12 @@ class ContinuousGrasp:
         """Every camera period, with no look in flight, expose the wrist camera (and the front
         ones once near); fuse a look once its result is due, and act on it if `decide`. Looks
         missed during a grasp are not caught up."""
-        if self.in_flight is None and self.world.time >= self.next_look:
-            self.next_look = self.world.time + self.look_period
+        if self.in_flight is None and self.robot.time >= self.next_look:
+            self.next_look = self.robot.time + self.look_period
             cameras = ("wrist", "spot_left", "spot_right") if self._near() else ("wrist",)
-            self.in_flight = self.task.perceiver(cameras).expose(self.world, self.track)
+            self.in_flight = self.task.perceiver(cameras).expose(self.robot, self.track)
         look = self.in_flight
-        if look is not None and self.world.time >= look.ready_at:
+        if look is not None and self.robot.time >= look.ready_at:
             self.in_flight = None
             self._look(look, decide=decide)
 
@@ -288,7 +286,7 @@ class ContinuousGrasp:
         if isinstance(estimate, str):
             return
         self.task.recorder.log_estimate(
-            self.world.scene.target, position=estimate.position, covariance=estimate.covariance
+            self.task.scene.target, position=estimate.position, covariance=estimate.covariance
         )
         if not decide:
             return
@@ -519,7 +517,7 @@ class ContinuousGrasp:
         stance `seen_from`), or gazing at the object when None. A state the planning scene finds
         in collision is not commanded, unless the arm is already in that collision and the step
         goes no deeper (out of it)."""
-        if self.world.sim.steps % SERVO_EVERY:
+        if self.robot.steps % SERVO_EVERY:
             return
         started = time.perf_counter()
         body_pose = self.robot.body_pose()
@@ -533,7 +531,7 @@ class ContinuousGrasp:
             body = servo.gaze_target(self.look_tool, point)
         else:
             body = body_matrix(chain, seen_from or body_pose, target)
-        dt = SERVO_EVERY * self.world.sim.timestep
+        dt = SERVO_EVERY * self.robot.timestep
         q_goal = servo.solve_near(chain, self.q_goal, body, self.task.limits)
         goal_velocity, self.q_goal = (q_goal - self.q_goal) / dt, q_goal
         q = self.robot.arm_positions()
@@ -554,9 +552,9 @@ class ContinuousGrasp:
         tool is there (or SETTLE_MAX after the target got there)."""
         duration = max(float(np.linalg.norm(end.position - start.position)) / speed, 0.1)
         self.task.recorder.log_ee_path(np.array([start.position, end.position]))
-        began = self.world.time
-        while self.world.time - began < duration + SETTLE_MAX:
-            share = min((self.world.time - began) / duration, 1.0)
+        began = self.robot.time
+        while self.robot.time - began < duration + SETTLE_MAX:
+            share = min((self.robot.time - began) / duration, 1.0)
             target = Pose(start.position + share * (end.position - start.position), end.quaternion)
             self._servo(target, touching=True)
             self.task.executor.step(watch)
@@ -577,14 +575,14 @@ class ContinuousGrasp:
         self.executor.send("arm", robot.open_gripper)
         self._move_tool(grasp.pre_grasp, grasp.pose, DESCEND_SPEED)
         self.executor.send("arm", partial(robot.close_gripper, GRIP_FORCE))
-        self._hold_at(grasp.pose, CLOSE_TIME, until=FingerWatch(self.world).stopped)
+        self._hold_at(grasp.pose, CLOSE_TIME, until=FingerWatch(self.robot).stopped)
         task.clock.enter("lift")
-        watch = LiftWatch.start(self.world, self.world.scene.target)
+        watch = LiftWatch.start(self.task.judge, self.task.scene.target)
         lifted = Pose(grasp.pose.position + np.array([0.0, 0.0, LIFT]), grasp.pose.quaternion)
         self._move_tool(grasp.pose, lifted, LIFT_SPEED, watch)
-        lifted_at = self.world.time
-        end = self.world.time + HOLD_MAX
-        while self.world.time < end and watch.held_for < HOLD_SUCCESS:
+        lifted_at = self.robot.time
+        end = self.robot.time + HOLD_MAX
+        while self.robot.time < end and watch.held_for < HOLD_SUCCESS:
             self._servo(lifted, touching=True)
             task.executor.step(watch)
         if watch.success:
@@ -597,7 +595,7 @@ class ContinuousGrasp:
         if robot.gripper_opening() >= MISSED_OPENING:  # holding something, but not high enough
             return task.finish(watch.failure(), lift_height=watch.height(), attempts=self.attempts)
         self.executor.send("arm", robot.open_gripper)
-        self._hold_at(lifted, CLOSE_TIME, until=FingerWatch(self.world).stopped)
+        self._hold_at(lifted, CLOSE_TIME, until=FingerWatch(self.robot).stopped)
         self.missed.append(grasp.pose.position)
         self.track.disturb(PUSHED)
         self.grasp = None  # the next look chooses again, from where the object is now
@@ -605,8 +603,8 @@ class ContinuousGrasp:
         return None
 
     def _hold_at(self, target: Pose, seconds: float, until: Callable[[], bool]) -> None:
-        end = self.world.time + seconds
-        while self.world.time < end and not until():
+        end = self.robot.time + seconds
+        while self.robot.time < end and not until():
             self._servo(target, touching=True)
             self.task.executor.step()
 

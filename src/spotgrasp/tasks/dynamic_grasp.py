@@ -38,19 +38,25 @@ from spotgrasp.planning.base import (
 from spotgrasp.planning.grasp_plan import GraspPlanner, body_matrix
 from spotgrasp.planning.grasps import ObjectEstimate, object_top
 from spotgrasp.record import Recorder
-from spotgrasp.sim.base_controller import BaseStatus
-from spotgrasp.sim.cameras import CAMERA_NAMES, CameraName
-from spotgrasp.sim.kinematics import load_arm_chain
-from spotgrasp.sim.robot import (
+from spotgrasp.robot import (
+    CAMERA_NAMES,
     DEFAULT_BASE_LIMITS,
     LOOK_FAR_POSE,
     LOOK_POSE,
     ArmTrajectory,
+    BaseStatus,
+    CameraName,
+    Robot,
+    RobotLost,
     SimDiverged,
+    load_arm_chain,
 )
+from spotgrasp.sim.simulated import SimulatedRobot
 from spotgrasp.sim.world import World
 from spotgrasp.tasks.execution import Executor
+from spotgrasp.tasks.outcome import Judge
 from spotgrasp.tasks.perceive import DetectingPerceiver
+from spotgrasp.tasks.run_log import RunLogger
 from spotgrasp.tasks.static_grasp import StaticGrasp, StaticGraspResult
 
 STRATEGIES = ("sequential", "two-stage", "continuous")
@@ -72,14 +78,14 @@ class PhaseClock:
     """Simulated seconds spent in each phase of a run, in the order first entered; `on_enter`
     hears of each phase as it starts (the recording's phase events)."""
 
-    world: World
+    robot: Robot
     on_enter: Callable[[str], None] = lambda name: None
     phases: dict[str, float] = field(default_factory=dict)
     _current: str | None = None
     _since: float = 0.0
 
     def enter(self, name: str) -> None:
-        now = self.world.time
+        now = self.robot.time
         if self._current is not None:
             self.phases[self._current] = self.phases.get(self._current, 0.0) + now - self._since
         self._current, self._since = name, now
@@ -126,30 +132,36 @@ class DynamicGraspResult:
 
 
 class DynamicGrasp:
-    """What the strategies share: the world, its executor, the planner and the first look."""
+    """What the strategies share: the robot, its executor, the planner and the first look; the
+    judge's ground truth scores the lift."""
 
     def __init__(
         self,
-        world: World,
+        robot: Robot,
         detect: DetectFn,
         *,
+        scene: SceneConfig,
+        judge: Judge,
         recorder: Recorder,
+        run_log: RunLogger,
         strategy: str,
         generator: str = "pose_aware",
         standoff: float = STANDOFF,
     ):
-        self.world = world
+        self.robot = robot
+        self.scene = scene
+        self.judge = judge
         self.detect = detect
         self.recorder = recorder
         self.strategy = strategy
         self.generator = generator
         self.standoff = standoff
-        self.executor = Executor(world, recorder)
-        self.clock = PhaseClock(world, on_enter=self.executor.run_log.log_phase)
+        self.executor = Executor(robot, scene.compute, run_log)
+        self.clock = PhaseClock(robot, on_enter=run_log.log_phase)
         self.chain = load_arm_chain()
-        self.limits = ik.planning_limits(world.robot.arm_limits)
-        self.planner = GraspPlanner(self.chain, self.limits, seed=world.scene.seed)
-        self.track = ObjectTrack(world.scene.target_object.object_class, None)
+        self.limits = ik.planning_limits(robot.arm_limits)
+        self.planner = GraspPlanner(self.chain, self.limits, seed=scene.seed)
+        self.track = ObjectTrack(scene.target_object.object_class, None)
         self.first_seen: float | None = None
         self.goal: SE2 | None = None
 
@@ -177,17 +189,15 @@ class DynamicGrasp:
         self.clock.enter("detect")
         estimate: ObjectEstimate | str = "not_detected"
         for pose in FIRST_LOOKS:
-            if pose is not None and not np.allclose(
-                self.world.robot.arm_positions(), pose, atol=0.01
-            ):
+            if pose is not None and not np.allclose(self.robot.arm_positions(), pose, atol=0.01):
                 self.executor.move_arm_to(pose)
-            exposed_at = self.world.time
-            estimate = look.estimate(track, seen=look.observe(self.world, track))
+            exposed_at = self.robot.time
+            estimate = look.estimate(track, seen=look.observe(self.robot, track))
             if track.initialised and self.first_seen is None:
                 self.first_seen = exposed_at
             if not isinstance(estimate, str):
                 self.recorder.log_estimate(
-                    self.world.scene.target, position=track.position, covariance=track.covariance
+                    self.scene.target, position=track.position, covariance=track.covariance
                 )
                 return estimate
             self.executor.wait(LOOK_PAUSE)
@@ -200,19 +210,19 @@ class DynamicGrasp:
         if estimate != "no_depth" or not self.track.initialised:
             return estimate
         self.clock.enter("walk")
-        base = self.world.robot.base_pose()
+        base = self.robot.base_pose()
         if not self.walk(base_goal(base, self.track.position[:2], standoff=DEPTH_STANDOFF)):
             return "base_timeout"
         return self.first_look()
 
     def walk(self, goal: SE2) -> bool:
         """Send a goal and step until Spot stands at it (as it believes); False on timeout."""
-        robot = self.world.robot
+        robot = self.robot
         self.goal = goal
         self.recorder.log_base_goal(goal.to_pose(0.0))
         self.executor.command("spot", lambda: robot.command_base_goal(goal))
-        end = self.world.time + WALK_TIMEOUT
-        while self.world.time < end:
+        end = self.robot.time + WALK_TIMEOUT
+        while self.robot.time < end:
             self.executor.step()
             arm_done = robot.arm_done() and not self.executor.in_flight("arm")
             if robot.base_status() == BaseStatus.AT and arm_done:
@@ -221,7 +231,7 @@ class DynamicGrasp:
 
     def reachable_goal(self, estimate: ObjectEstimate) -> SE2 | None:
         """Where Spot can grasp from (planning/base.py), usable after its cost: Spot stands."""
-        robot = self.world.robot
+        robot = self.robot
         started = time.perf_counter()
         goal = reachable_goal(
             self.planner,
@@ -238,7 +248,7 @@ class DynamicGrasp:
     def base_error(self) -> float | None:
         if self.goal is None:
             return None
-        pose = self.world.robot.base_pose()
+        pose = self.robot.base_pose()
         return math.hypot(pose.x - self.goal.x, pose.y - self.goal.y)
 
     def finish(
@@ -281,8 +291,10 @@ class DynamicGrasp:
         """The stationary grasp where Spot stands, on the run's clock and executor."""
         self.clock.enter("grasp")
         task = StaticGrasp(
-            self.world,
+            self.robot,
             self.perceiver(cameras),
+            scene=self.scene,
+            judge=self.judge,
             recorder=self.recorder,
             executor=self.executor,
             generator=self.generator,
@@ -317,7 +329,7 @@ def run_two_stage(task: DynamicGrasp) -> DynamicGraspResult:
     estimate = task.look_from_nearer(task.first_look())
     if isinstance(estimate, str):
         return task.finish(estimate)
-    robot = task.world.robot
+    robot = task.robot
     start = robot.base_pose()
     goal = base_goal(
         start,
@@ -360,7 +372,7 @@ def _plan_hover(
     down = Pose.from_matrix(np.diag([1.0, -1.0, -1.0, 1.0]))  # tool z pointing at the floor
     ray = math.atan2(point[1] - goal.y, point[0] - goal.x)
     free = task.planner.prepare(estimate, goal)
-    q_now = task.world.robot.arm_positions()
+    q_now = task.robot.arm_positions()
     solutions: list[np.ndarray] = []
     for turn in HOVER_TURNS:
         tool = SE2(0.0, 0.0, ray + turn).to_pose(0.0) @ down
@@ -395,7 +407,34 @@ def run_dynamic_grasp(
     generator: str = "pose_aware",
     standoff: float = STANDOFF,
 ) -> DynamicGraspResult:
-    """`spotgrasp grasp-dynamic`: build the scene and run one strategy."""
+    """`spotgrasp grasp-dynamic`: build the scene and run one strategy in-process."""
+    with World(scene) as world:
+        return drive_dynamic_grasp(
+            SimulatedRobot(world),
+            scene=scene,
+            judge=world,
+            run_log=RunLogger(world, recorder),
+            strategy=strategy,
+            detect=detect,
+            recorder=recorder,
+            generator=generator,
+            standoff=standoff,
+        )
+
+
+def drive_dynamic_grasp(
+    robot: Robot,
+    *,
+    scene: SceneConfig,
+    judge: Judge,
+    run_log: RunLogger,
+    strategy: str,
+    detect: DetectFn,
+    recorder: Recorder,
+    generator: str = "pose_aware",
+    standoff: float = STANDOFF,
+) -> DynamicGraspResult:
+    """Run one strategy on any robot standing in `scene` (simulated, or Spot over its SDK)."""
     from spotgrasp.tasks.continuous import run_continuous
 
     runners = {
@@ -403,21 +442,25 @@ def run_dynamic_grasp(
         "two-stage": run_two_stage,
         "continuous": run_continuous,
     }
-    with World(scene) as world:
-        task = DynamicGrasp(
-            world,
-            detect,
-            recorder=recorder,
-            strategy=strategy,
-            generator=generator,
-            standoff=standoff,
-        )
-        task.executor.run_log.log_setup(cameras=CAMERA_NAMES)
-        try:
-            result = runners[strategy](task)
-        except SimDiverged:
-            result = task.finish("sim_diverged")
-        finally:
-            task.close()
-        task.executor.run_log.log_outcome(result.to_json())
-        return result
+    task = DynamicGrasp(
+        robot,
+        detect,
+        scene=scene,
+        judge=judge,
+        recorder=recorder,
+        run_log=run_log,
+        strategy=strategy,
+        generator=generator,
+        standoff=standoff,
+    )
+    run_log.log_setup(cameras=CAMERA_NAMES)
+    try:
+        result = runners[strategy](task)
+    except SimDiverged:
+        result = task.finish("sim_diverged")
+    except RobotLost as lost:
+        result = task.finish(lost.reason)
+    finally:
+        task.close()
+    run_log.log_outcome(result.to_json())
+    return result

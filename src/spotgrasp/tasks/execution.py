@@ -10,9 +10,8 @@ from collections.abc import Callable
 
 import numpy as np
 
-from spotgrasp.record import Recorder
-from spotgrasp.sim.robot import ArmTrajectory
-from spotgrasp.sim.world import World
+from spotgrasp.config import ComputeConfig
+from spotgrasp.robot import ArmTrajectory, Robot
 from spotgrasp.tasks.compute import ComputeClock, Link
 from spotgrasp.tasks.outcome import LiftWatch
 from spotgrasp.tasks.run_log import RunLogger
@@ -28,29 +27,28 @@ class FingerWatch:
     they have met the object (or each other); opening, they are open. A real gripper reports
     the same ("object detected"); a fixed wait left every grasp idle for ~0.6 s."""
 
-    def __init__(self, world: World):
-        self.world = world
-        self.opening = world.robot.gripper_opening()
-        self.read_at = world.time
+    def __init__(self, robot: Robot):
+        self.robot = robot
+        self.opening = robot.gripper_opening()
+        self.read_at = robot.time
 
     def stopped(self) -> bool:
-        if self.world.time - self.read_at < FINGER_WINDOW:
+        if self.robot.time - self.read_at < FINGER_WINDOW:
             return False
-        opening = self.world.robot.gripper_opening()
+        opening = self.robot.gripper_opening()
         still = abs(opening - self.opening) < FINGERS_STILL
-        self.opening, self.read_at = opening, self.world.time
+        self.opening, self.read_at = opening, self.robot.time
         return still
 
 
 class Executor:
-    """Steps one world, logging the robot and objects; delivers commands after their latency;
+    """Steps one robot, logging it and the objects; delivers commands after their latency;
     follows and waits for arm motions."""
 
-    def __init__(self, world: World, recorder: Recorder):
-        self.world = world
-        self.recorder = recorder
-        self.run_log = RunLogger(world, recorder)
-        self.compute = ComputeClock(world.scene.compute)
+    def __init__(self, robot: Robot, compute: ComputeConfig, run_log: RunLogger):
+        self.robot = robot
+        self.run_log = run_log
+        self.compute = ComputeClock(compute)
         self._in_flight: dict[Link, deque[tuple[float, Callable[[], None]]]] = {
             "spot": deque(),
             "arm": deque(),
@@ -59,9 +57,9 @@ class Executor:
     def send(self, link: Link, command: Callable[[], None], *, after: float = 0.0) -> None:
         """Apply `command` to the robot once it arrives over `link`: `after` seconds of
         computing, then the link's latency. Commands on one link arrive in order."""
-        arrives = self.world.time + after + self.compute.command(link)
+        arrives = self.robot.time + after + self.compute.command(link)
         queue = self._in_flight[link]
-        if arrives <= self.world.time and not queue:
+        if arrives <= self.robot.time and not queue:
             command()
         else:
             queue.append((max(arrives, queue[-1][0] if queue else arrives), command))
@@ -79,10 +77,10 @@ class Executor:
 
     def step(self, watch: LiftWatch | None = None) -> None:
         for queue in self._in_flight.values():
-            while queue and queue[0][0] <= self.world.time:
+            while queue and queue[0][0] <= self.robot.time:
                 queue.popleft()[1]()
         self.run_log.log_step()
-        self.world.step()
+        self.robot.step()
         if watch is not None:
             watch.update()
 
@@ -98,8 +96,8 @@ class Executor:
         until: Callable[[], bool] | None = None,
     ) -> None:
         """Step for `seconds`, or until `until()` says so."""
-        end = self.world.time + seconds
-        while self.world.time < end and not (until is not None and until()):
+        end = self.robot.time + seconds
+        while self.robot.time < end and not (until is not None and until()):
             self.step(watch)
 
     def track(
@@ -111,12 +109,12 @@ class Executor:
         settle: float = SETTLE,
     ) -> bool:
         """Follow a trajectory; False if the arm falls far behind (it is blocked)."""
-        robot = self.world.robot
+        robot = self.robot
         self.command("arm", lambda: robot.command_arm(trajectory))
-        started = self.world.time
-        while self.world.time - started < trajectory.duration:
+        started = self.robot.time
+        while self.robot.time - started < trajectory.duration:
             self.step(watch)
-            wanted, _ = trajectory.sample(self.world.time - started)
+            wanted, _ = trajectory.sample(self.robot.time - started)
             if check_collision and np.max(np.abs(robot.arm_positions() - wanted)) > COLLISION_ERROR:
                 return False
         self.wait(settle, watch)
@@ -125,5 +123,5 @@ class Executor:
     def move_arm_to(self, q: np.ndarray | tuple[float, ...]) -> None:
         """A smooth joint move (no planning: between known free poses), then settle."""
         moves: list[ArmTrajectory] = []
-        self.command("arm", lambda: moves.append(self.world.robot.move_arm_to(q)))
+        self.command("arm", lambda: moves.append(self.robot.move_arm_to(q)))
         self.wait(moves[0].duration + SETTLE)

@@ -5,18 +5,29 @@ high for >= 1 s of simulated time, held by friction alone. Reads ground truth, f
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Protocol
 
-from spotgrasp.sim.world import World
+from spotgrasp.geometry import Pose
 
 LIFT_SUCCESS = 0.10  # m above where it lay (DESIGN §1)
 HOLD_SUCCESS = 1.0  # s held at that height (DESIGN §1)
+
+
+class Judge(Protocol):
+    """Ground truth, beside the robot a strategy drives: the world itself in-process, the
+    simulator's judge service over serve-spot."""
+
+    @property
+    def time(self) -> float: ...
+
+    def object_pose(self, name: str) -> Pose: ...
 
 
 @dataclass
 class LiftWatch:
     """Follows the target's true height while the arm lifts and holds it."""
 
-    world: World
+    judge: Judge
     name: str
     rest_z: float = 0.0
     held_since: float | None = None
@@ -24,11 +35,11 @@ class LiftWatch:
     peak: float = 0.0
 
     @classmethod
-    def start(cls, world: World, name: str) -> LiftWatch:
-        return cls(world, name, rest_z=float(world.object_pose(name).position[2]))
+    def start(cls, judge: Judge, name: str) -> LiftWatch:
+        return cls(judge, name, rest_z=float(judge.object_pose(name).position[2]))
 
     def height(self) -> float:
-        return float(self.world.object_pose(self.name).position[2]) - self.rest_z
+        return float(self.judge.object_pose(self.name).position[2]) - self.rest_z
 
     def update(self) -> None:
         """Call every physics step of the lift and the hold."""
@@ -36,8 +47,8 @@ class LiftWatch:
         self.peak = max(self.peak, height)
         if height >= LIFT_SUCCESS:
             if self.held_since is None:
-                self.held_since = self.world.time
-            self.held_for = self.world.time - self.held_since
+                self.held_since = self.judge.time
+            self.held_for = self.judge.time - self.held_since
         else:
             self.held_since, self.held_for = None, 0.0
 

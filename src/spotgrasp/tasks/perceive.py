@@ -23,8 +23,7 @@ from spotgrasp.perception.localise import LocaliserConfig, Measurement
 from spotgrasp.perception.types import SEARCH_ZOOM, BoxSource, DetectFn, Detection
 from spotgrasp.planning.grasps import MIN_POINTS, ObjectEstimate
 from spotgrasp.record import Recorder
-from spotgrasp.sim.cameras import CAMERA_NAMES, CameraFrame, CameraName
-from spotgrasp.sim.world import World
+from spotgrasp.robot import CAMERA_NAMES, CameraFrame, CameraName, Robot
 from spotgrasp.tasks.run_log import log_frame
 
 if TYPE_CHECKING:
@@ -92,9 +91,9 @@ class DetectingPerceiver:
         self.cameras = tuple(cameras)
         self.localiser = localiser or LocaliserConfig()
 
-    def __call__(self, world: World) -> ObjectEstimate | str:
-        track = ObjectTrack(world.scene.target_object.object_class, None)
-        return self.estimate(track, seen=self.observe(world, track))
+    def __call__(self, robot: Robot, target_class: str) -> ObjectEstimate | str:
+        track = ObjectTrack(target_class, None)
+        return self.estimate(track, seen=self.observe(robot, track))
 
     def charged_on(self, executor: Executor) -> DetectingPerceiver:
         """The same perceiver, its looks taking their latency on `executor`'s clock."""
@@ -108,22 +107,22 @@ class DetectingPerceiver:
             executor=executor,
         )
 
-    def observe(self, world: World, track: ObjectTrack) -> bool:
+    def observe(self, robot: Robot, track: ObjectTrack) -> bool:
         """Look once with every camera and, once the result is due, fuse what was found into
         `track`; whether any camera detected the target's class at all."""
-        look = self.expose(world, track)
+        look = self.expose(robot, track)
         if self.executor is not None:
-            self.executor.think(look.ready_at - world.time)
+            self.executor.think(look.ready_at - robot.time)
         return self.fuse(look, track)
 
-    def expose(self, world: World, track: ObjectTrack) -> Look:
+    def expose(self, robot: Robot, track: ObjectTrack) -> Look:
         """Expose every camera now and measure the target in each frame (boxes are matched to
         `track` as it is now); the result is due after the look's latency."""
         seen, measurements, spent = False, [], 0.0
         for camera in self.cameras:
             zoom = SEARCH_ZOOM if self.search else 1.0
             # the render is the camera's work, not the robot's computer's: not charged
-            frame = world.capture(camera, segmentation=self.masks, zoom=zoom)
+            frame = robot.capture(camera, segmentation=self.masks, zoom=zoom)
             started = time.perf_counter()
             detections = self.detect(frame, search=self.search)
             measurement = best_measurement(frame, detections, track, self.localiser)
@@ -137,7 +136,7 @@ class DetectingPerceiver:
             frames = len(self.cameras)
             passes = frames * (SEARCH_PASSES if self.search else 1)
             latency = self.executor.compute.look(wall=spent, frames=frames, passes=passes)
-        return Look(world.time, world.time + latency, seen, tuple(measurements))
+        return Look(robot.time, robot.time + latency, seen, tuple(measurements))
 
     @staticmethod
     def fuse(look: Look, track: ObjectTrack) -> bool:

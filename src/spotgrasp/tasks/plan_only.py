@@ -17,6 +17,7 @@ from spotgrasp.planning.base import base_goal
 from spotgrasp.planning.grasp_plan import GraspPlanner, PlanFailure
 from spotgrasp.record import Recorder
 from spotgrasp.sim.kinematics import load_arm_chain
+from spotgrasp.sim.simulated import SimulatedRobot
 from spotgrasp.sim.world import World
 from spotgrasp.tasks.run_log import RunLogger
 from spotgrasp.tasks.static_grasp import Perceiver
@@ -30,9 +31,9 @@ def plan_scene(
         run_log = RunLogger(world, recorder)
         run_log.log_setup(cameras=("wrist", "spot_left", "spot_right"))
         run_log.log_step()
-        robot = world.robot
+        robot = SimulatedRobot(world)
         base = robot.base_pose()
-        estimate = perceiver(world)
+        estimate = perceiver(robot, scene.target_object.object_class)
         out = {
             "success": False,
             "planning_time_s": 0.0,

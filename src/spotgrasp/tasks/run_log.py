@@ -46,17 +46,24 @@ def upright_turns(image_pose: Pose) -> int:
 
 
 class RunLogger:
-    """Binds a world to a recorder, so tasks log with one call per event."""
+    """Binds a world to a recorder, so tasks log with one call per event. A robot driven
+    without the world in this process (Spot over its SDK) logs with no world and no recorder:
+    events go to nowhere."""
 
-    def __init__(self, world: World, recorder: Recorder):
+    def __init__(self, world: World | None, recorder: Recorder):
+        if world is None and recorder.enabled:
+            raise ValueError("recording a run needs its simulated world in this process")
         self.world = world
         self.recorder = recorder
-        robot = world.robot
-        shapes = visual_shapes(world.sim.client, robot.body)
-        names = {index: name for name, index in robot.links.items()}
-        self._links = {names[index]: self._entity(names[index]) for index in shapes}
-        self._shapes = {self._entity(names[i]): s for i, s in shapes.items()}
-        self._rng = np.random.default_rng([world.scene.seed, RECORDING_STREAM])
+        self._links: dict[str, str] = {}
+        self._shapes: dict[str, object] = {}
+        if world is not None:
+            robot = world.robot
+            shapes = visual_shapes(world.sim.client, robot.body)
+            names = {index: name for name, index in robot.links.items()}
+            self._links = {names[index]: self._entity(names[index]) for index in shapes}
+            self._shapes = {self._entity(names[i]): s for i, s in shapes.items()}
+            self._rng = np.random.default_rng([world.scene.seed, RECORDING_STREAM])
         self._cameras: tuple[CameraName, ...] = ()
         self._logged_step: int | None = None
         self._rest_height = 0.0

@@ -1,7 +1,7 @@
 """The stationary grasp: Spot stands still; perceive, plan, reach, close, lift, hold.
 
 Description: a state machine over the robot. Perception is an input (a `Perceiver`: a callable
-that renders what it needs through the world's cameras and returns an `ObjectEstimate`, or a
+that renders what it needs through the robot's cameras and returns an `ObjectEstimate`, or a
 failure reason "not_detected" / "no_depth"), so any detector and localiser plug in.
 Randomisations: those of the scene (seed, depth noise).
 Success conditions: by physics only (tasks/outcome.py): the target rises >= 0.10 m and stays
@@ -28,17 +28,26 @@ from spotgrasp.planning import ik
 from spotgrasp.planning.grasp_plan import GraspPlan, GraspPlanner, PlanFailure
 from spotgrasp.planning.grasps import ObjectEstimate
 from spotgrasp.record import Recorder
-from spotgrasp.sim.cameras import CAMERA_NAMES
-from spotgrasp.sim.kinematics import load_arm_chain
-from spotgrasp.sim.robot import LOOK_CLOSE_POSE, LOOK_NEAR_POSE, LOOK_POSE, ArmTrajectory
+from spotgrasp.robot import (
+    CAMERA_NAMES,
+    LOOK_CLOSE_POSE,
+    LOOK_NEAR_POSE,
+    LOOK_POSE,
+    ArmTrajectory,
+    Robot,
+    load_arm_chain,
+)
+from spotgrasp.sim.simulated import SimulatedRobot
 from spotgrasp.sim.world import World
 from spotgrasp.tasks.execution import Executor, FingerWatch
-from spotgrasp.tasks.outcome import HOLD_SUCCESS, LiftWatch
+from spotgrasp.tasks.outcome import HOLD_SUCCESS, Judge, LiftWatch
 from spotgrasp.tasks.perceive import DetectingPerceiver
+from spotgrasp.tasks.run_log import RunLogger
 
 log = logging.getLogger(__name__)
 
-Perceiver = Callable[[World], ObjectEstimate | str]
+# the robot to look with and the class of the target to look for
+Perceiver = Callable[[Robot, str], ObjectEstimate | str]
 
 GRIP_FORCE = 40.0  # N: sinks the pads ~1 cm into the plush; 100 N pops rigid hulls out (FACTS §3)
 CLOSE_TIME = 1.0  # s at most for the fingers to close or open (0.085 m at 0.15 m/s: 0.57 s)
@@ -97,31 +106,35 @@ class StaticGraspResult:
 
 
 class StaticGrasp:
-    """One stationary grasp in an existing world."""
+    """One stationary grasp by a robot standing in a scene, judged by ground truth."""
 
     def __init__(
         self,
-        world: World,
+        robot: Robot,
         perceiver: Perceiver,
         *,
+        scene: SceneConfig,
+        judge: Judge,
         recorder: Recorder,
-        executor: Executor | None = None,
+        executor: Executor,
         generator: str = "pose_aware",
         max_attempts: int = MAX_ATTEMPTS,
         grip_force: float = GRIP_FORCE,
     ):
-        self.world = world
+        self.robot = robot
+        self.judge = judge
         self.recorder = recorder
-        self.executor = executor or Executor(world, recorder)
+        self.executor = executor
         if isinstance(perceiver, DetectingPerceiver):  # stand-ins in tests are free
             perceiver = perceiver.charged_on(self.executor)
         self.perceiver = perceiver
         self.generator = generator
         self.max_attempts = max_attempts
         self.grip_force = grip_force
-        self.target = world.scene.target
-        limits = ik.planning_limits(world.robot.arm_limits)
-        self.planner = GraspPlanner(load_arm_chain(), limits, seed=world.scene.seed)
+        self.target = scene.target
+        self.target_class = scene.target_object.object_class
+        limits = ik.planning_limits(robot.arm_limits)
+        self.planner = GraspPlanner(load_arm_chain(), limits, seed=scene.seed)
         self._lifted_at = 0.0
 
     def close(self) -> None:
@@ -169,14 +182,14 @@ class StaticGrasp:
         """Perceive from where the arm is, then from each LOOK_AROUND pose until the target
         is found; or why not, from the last look. With when the last look's frames were
         exposed."""
-        exposed_at = self.world.time
-        estimate = self.perceiver(self.world)
+        exposed_at = self.robot.time
+        estimate = self.perceiver(self.robot, self.target_class)
         for pose in LOOK_AROUND:
             if not isinstance(estimate, str):
                 break
             self.executor.move_arm_to(pose)
-            exposed_at = self.world.time
-            estimate = self.perceiver(self.world)
+            exposed_at = self.robot.time
+            estimate = self.perceiver(self.robot, self.target_class)
         return estimate, exposed_at
 
     def _plan(self, estimate: ObjectEstimate) -> GraspPlan | PlanFailure:
@@ -184,8 +197,8 @@ class StaticGrasp:
         started = time.perf_counter()
         plan = self.planner.plan(
             estimate,
-            base=self.world.robot.base_pose(),
-            q_now=self.world.robot.arm_positions(),
+            base=self.robot.base_pose(),
+            q_now=self.robot.arm_positions(),
             generator=self.generator,
         )
         self.executor.think(
@@ -212,7 +225,7 @@ class StaticGrasp:
     def _execute(self, plan: GraspPlan, estimate: ObjectEstimate) -> tuple[str | None, float, bool]:
         """Reach, close, lift and hold: the failure reason (None on success), the lift height,
         and whether the robot, by its own sensing, sees a reason to try again."""
-        robot = self.world.robot
+        robot = self.robot
         self.executor.command("arm", robot.open_gripper)
         self.executor.run_log.log_phase("reach")
         if not self.executor.track(plan.transit):
@@ -224,13 +237,13 @@ class StaticGrasp:
             return "collision", 0.0, True
         self.executor.run_log.log_phase("close")
         self.executor.command("arm", partial(robot.close_gripper, self.grip_force))
-        self.executor.wait(CLOSE_TIME, until=FingerWatch(self.world).stopped)
+        self.executor.wait(CLOSE_TIME, until=FingerWatch(self.robot).stopped)
         self.executor.run_log.log_phase("lift")
-        watch = LiftWatch.start(self.world, self.target)
+        watch = LiftWatch.start(self.judge, self.target)
         self.executor.track(plan.lift, watch=watch, check_collision=False)
-        self._lifted_at = self.world.time
-        end = self.world.time + HOLD_MAX
-        while self.world.time < end and watch.held_for < HOLD_SUCCESS:
+        self._lifted_at = self.robot.time
+        end = self.robot.time + HOLD_MAX
+        while self.robot.time < end and watch.held_for < HOLD_SUCCESS:
             self.executor.step(watch)
         height = watch.height()
         # The robot decides by its own sensing whether to try again; the reason is scored by
@@ -249,7 +262,7 @@ class StaticGrasp:
         Spot Arm's gaze step does the same). The views are merged: from this close the camera
         may see only part of the object. A failed look or plan keeps the first plan.
         """
-        view = self.perceiver(self.world)
+        view = self.perceiver(self.robot, self.target_class)
         if isinstance(view, str):
             return plan
         estimate = first.merged(view)
@@ -268,8 +281,8 @@ class StaticGrasp:
 
     def _back_off(self, plan: GraspPlan) -> None:
         """Open and return to the start of the transit, so a retry starts from a known pose."""
-        self.executor.command("arm", self.world.robot.open_gripper)
-        self.executor.wait(CLOSE_TIME, until=FingerWatch(self.world).stopped)
+        self.executor.command("arm", self.robot.open_gripper)
+        self.executor.wait(CLOSE_TIME, until=FingerWatch(self.robot).stopped)
         self.executor.move_arm_to(plan.transit.positions[0])
 
 
@@ -283,10 +296,17 @@ def run_static_grasp(
 ) -> StaticGraspResult:
     """`spotgrasp grasp-static`: build the scene and run one stationary grasp."""
     with World(scene) as world:
+        robot, run_log = SimulatedRobot(world), RunLogger(world, recorder)
         task = StaticGrasp(
-            world, perceiver, recorder=recorder, generator=generator, max_attempts=max_attempts
+            robot,
+            perceiver,
+            scene=scene,
+            judge=world,
+            recorder=recorder,
+            executor=Executor(robot, scene.compute, run_log),
+            generator=generator,
+            max_attempts=max_attempts,
         )
-        run_log = task.executor.run_log
         run_log.log_setup(cameras=CAMERA_NAMES)
         try:
             result = task.run()
