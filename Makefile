@@ -10,7 +10,7 @@ install: $(BIN)/spotgrasp
 
 $(BIN)/spotgrasp: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --editable '.[dev,ray]'
+	$(BIN)/python -m pip install --quiet --editable '.[dev,ray,spot]'
 	touch $@
 
 test: install

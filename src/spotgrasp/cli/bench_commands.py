@@ -27,10 +27,12 @@ from spotgrasp.cli.common import (
 )
 from spotgrasp.cli.run_commands import perceiver
 from spotgrasp.cli.sensitivity_command import bench_sensitivity_command
+from spotgrasp.cli.spot_commands import bench_spot_sdk_command
 from spotgrasp.files import write_report, write_text
 
 app = typer.Typer(invoke_without_command=True)
 app.command("sensitivity")(bench_sensitivity_command)
+app.command("spot-sdk")(bench_spot_sdk_command)
 REPORT = "dynamic_grasp"  # the dynamic benchmark's files under --out: REPORT.json, .md, .png
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Annotated
 
 import typer
@@ -190,6 +191,47 @@ def grasp_static(
     run_command(command, json_output, _render_grasp)
 
 
+def _grasp_over_spot(
+    address: str,
+    cert: Path | None,
+    recording: bool,
+    config,
+    strategy: str,
+    generator: str,
+    standoff: float,
+) -> dict:
+    """grasp-dynamic --spot: the same strategy, Spot through its SDK."""
+    from spotgrasp.spot.backend import SpotAddress, parse_address
+    from spotgrasp.spot.session import SpotUnavailable
+
+    try:
+        host, port = parse_address(address)
+    except ValueError as error:
+        raise UsageError(str(error)) from None
+    if recording:
+        raise UsageError(
+            "--record/--spawn: a run over --spot is not recorded (its world is remote)"
+        )
+    if cert is not None and not cert.is_file():
+        raise UsageError(f"--spot-cert: no such file '{cert}'")
+    from spotgrasp.deploy import grasp_over_spot
+    from spotgrasp.tasks.perceive import TrainedDetectors
+
+    where = SpotAddress(host, port, None if cert is None else str(cert))
+    try:
+        result = grasp_over_spot(
+            where,
+            config,
+            strategy=strategy,
+            detect=TrainedDetectors(),
+            generator=generator,
+            standoff=standoff,
+        )
+    except SpotUnavailable as error:
+        raise UsageError(str(error)) from None
+    return result.to_json()
+
+
 def _render_grasp(result: dict) -> str:
     if result["success"]:
         return (
@@ -216,6 +258,18 @@ def grasp_dynamic(
     spawn: SpawnOption = False,
     json_output: JsonOption = False,
     seed: SeedOption = None,
+    spot: Annotated[
+        str | None,
+        typer.Option(
+            "--spot",
+            help="HOST:PORT of a Spot (serve-spot's): drive it through bosdyn-client, "
+            "credentials from BOSDYN_CLIENT_USERNAME / BOSDYN_CLIENT_PASSWORD.",
+        ),
+    ] = None,
+    spot_cert: Annotated[
+        Path | None,
+        typer.Option("--spot-cert", help="Certificate of --spot's services (serve-spot's)."),
+    ] = None,
 ) -> None:
     """Walk to the object and grasp it: sequential, the report's two-stage, or continuous."""
 
@@ -231,6 +285,10 @@ def grasp_dynamic(
         from spotgrasp.tasks.dynamic_grasp import run_dynamic_grasp
         from spotgrasp.tasks.perceive import TrainedDetectors
 
+        if spot is not None:
+            return _grasp_over_spot(
+                spot, spot_cert, record or spawn, config, strategy, generator, standoff
+            )
         with recorder_option(record, spawn) as recorder:
             result = run_dynamic_grasp(
                 config,

@@ -1,0 +1,139 @@
+"""`spotgrasp bench spot-sdk`: the continuous grasp on benchmark scenes in-process and over
+serve-spot (a separate process, bosdyn-client over TLS on localhost), side by side: whether both
+succeed, their grasp times, and what each kind of call costs in wall time.
+
+The two runs of a scene are not bit-identical: odometry and camera poses cross the wire as
+protobuf doubles and are re-composed by the SDK's frame helpers (a last-bit difference), and a
+closed loop over a chaotic contact problem amplifies it. Success is the comparison that holds.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import secrets
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from spotgrasp.bench_dynamic import random_scene, run_trial
+from spotgrasp.config import SceneConfig, scene_yaml
+from spotgrasp.spot.backend import RoundTrips, SpotAddress
+
+STRATEGY = "continuous"
+SERVER_START = 300.0  # s for serve-spot to build its world and listen (a loaded machine)
+
+
+def served_trial(scene: SceneConfig, round_trips: RoundTrips) -> dict:
+    """One trial over serve-spot, started for it in its own process with a fresh account."""
+    from spotgrasp.deploy import grasp_over_spot
+    from spotgrasp.tasks.perceive import TrainedDetectors
+
+    account = ("bench", secrets.token_hex(8))
+    env = {**os.environ, "BOSDYN_CLIENT_USERNAME": account[0], "BOSDYN_CLIENT_PASSWORD": account[1]}
+    with tempfile.TemporaryDirectory() as folder:
+        scene_file, cert = Path(folder) / "scene.yaml", Path(folder) / "spot.pem"
+        scene_file.write_text(scene_yaml(scene))
+        command = [sys.executable, "-m", "spotgrasp", "serve-spot", "--scene", str(scene_file)]
+        server = subprocess.Popen(
+            [*command, "--cert-out", str(cert), "--json"],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.DEVNULL,
+            text=True,
+            env=env,
+        )
+        try:
+            ready = json.loads(server.stdout.readline() or "{}")
+            if "port" not in ready:
+                raise RuntimeError("serve-spot did not start")
+            address = SpotAddress("127.0.0.1", ready["port"], str(cert))
+            result = grasp_over_spot(
+                address,
+                scene,
+                strategy=STRATEGY,
+                detect=TrainedDetectors(),
+                account=account,
+                round_trips=round_trips,
+            )
+        finally:
+            server.terminate()
+            server.wait(timeout=SERVER_START)
+    return result.to_json()
+
+
+def bench_spot_sdk(*, scenes: int, seed: int) -> dict:
+    """In-process and served continuous grasps on `scenes` benchmark scenes of `seed`."""
+    from spotgrasp.tasks.perceive import TrainedDetectors
+
+    detect = TrainedDetectors()
+    round_trips = RoundTrips()
+    trials = []
+    for index in range(scenes):
+        scene = random_scene(seed, index)
+        started = time.perf_counter()
+        local = run_trial(scene, STRATEGY, detect)
+        local_wall = time.perf_counter() - started
+        started = time.perf_counter()
+        served = served_trial(scene, round_trips)
+        served_wall = time.perf_counter() - started
+        trials.append(
+            {
+                "scene": index,
+                "distance_m": local["distance_m"],
+                "in_process": _brief(local, local_wall),
+                "serve_spot": _brief(served, served_wall),
+            }
+        )
+    agree = sum(t["in_process"]["success"] == t["serve_spot"]["success"] for t in trials)
+    return {
+        "strategy": STRATEGY,
+        "seed": seed,
+        "scenes": scenes,
+        "same_success": agree,
+        "successes": {
+            "in_process": sum(t["in_process"]["success"] for t in trials),
+            "serve_spot": sum(t["serve_spot"]["success"] for t in trials),
+        },
+        "round_trips": round_trips.summary(),
+        "trials": trials,
+    }
+
+
+def _brief(result: dict, wall: float) -> dict:
+    return {
+        "success": result["success"],
+        "failure": result["failure"],
+        "grasp_time_s": result["grasp_time_s"],
+        "wall_s": round(wall, 1),
+    }
+
+
+def spot_sdk_table(report: dict) -> str:
+    """The report as Markdown: one row per scene, then the calls' round trips."""
+    lines = [
+        f"# The continuous grasp in-process and over serve-spot (seed {report['seed']})",
+        "",
+        f"Same success on {report['same_success']} of {report['scenes']} scenes; successes "
+        f"{report['successes']['in_process']} in-process, {report['successes']['serve_spot']} "
+        "over serve-spot.",
+        "",
+        "| scene | distance (m) | in-process | grasp time (s) | wall (s) | serve-spot | "
+        "grasp time (s) | wall (s) |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for t in report["trials"]:
+        a, b = t["in_process"], t["serve_spot"]
+        lines.append(
+            f"| {t['scene']} | {t['distance_m']:.2f} | {_outcome(a)} | {a['grasp_time_s']} | "
+            f"{a['wall_s']} | {_outcome(b)} | {b['grasp_time_s']} | {b['wall_s']} |"
+        )
+    lines += ["", "| call | calls | median (ms) | p90 (ms) |", "| --- | --- | --- | --- |"]
+    for method, row in report["round_trips"].items():
+        lines.append(f"| {method} | {row['calls']} | {row['median_ms']} | {row['p90_ms']} |")
+    return "\n".join(lines) + "\n"
+
+
+def _outcome(run: dict) -> str:
+    return "success" if run["success"] else f"failed: {run['failure']}"
