@@ -347,7 +347,7 @@ class Estop(estop_service_pb2_grpc.EstopServiceServicer):
         self.state.estop_checked_at = time.time()
         if request.stop_level != estop_pb2.ESTOP_LEVEL_NONE:
             self.state.estop_stopped = True
-            self.state.stop("e-stop pressed")
+            self.state.stop("e-stop at a stop level")
         else:
             self.state.estop_stopped = False
         response.status = estop_pb2.EstopCheckInResponse.STATUS_OK

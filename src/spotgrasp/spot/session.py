@@ -203,7 +203,13 @@ def served_robot(
         ],
     )
     try:
-        robot = ServedRobot(base, SimulatorLink(channel, RPC_TIMEOUT, round_trips=round_trips))
+        try:
+            robot = ServedRobot(base, SimulatorLink(channel, RPC_TIMEOUT, round_trips=round_trips))
+        except RobotLost as lost:
+            raise SpotUnavailable(
+                f"--spot: {address.host}:{address.port} serves no spotgrasp simulator (the arm "
+                f"and the clock; a real Spot's arm driver is not part of spotgrasp): {lost}"
+            ) from None
         if robot.scene_name != scene.name:
             raise ValueError(
                 f"--scene: serve-spot serves scene '{robot.scene_name}', not '{scene.name}'"
