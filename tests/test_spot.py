@@ -21,12 +21,12 @@ import torchvision  # noqa: F401 (before this process's first EGL world: after i
 from spotgrasp.config import load_scene
 from spotgrasp.spot.backend import SpotAddress
 from spotgrasp.spot.server import Account, SpotServer, serve
+from spotgrasp.spot.state import LEASE_TIMEOUT
 
 REPO = Path(__file__).resolve().parents[1]
 SCENE = REPO / "configs" / "scene.yaml"  # the bear 3 m ahead
 ACCOUNT = Account("tester", "not-a-secret")
 WALKING = 0.3  # m/s: Spot is walking
-LEASE_TIMEOUT = 1.0  # s: the served lease lapses quickly, so a dropped client is seen quickly
 SABOTAGE_WAIT = 120.0  # s of wall time for Spot to start walking (a loaded machine is slow)
 
 
@@ -50,7 +50,7 @@ def spotgrasp(*args: str, env: dict[str, str] | None = None) -> subprocess.Compl
 @pytest.fixture
 def served(account_env, tmp_path) -> Iterator[tuple[SpotServer, SpotAddress]]:
     """serve-spot in this process (its world on its own thread), for tests that look inside."""
-    server = serve(load_scene(SCENE), ACCOUNT, lease_timeout=LEASE_TIMEOUT)
+    server = serve(load_scene(SCENE), ACCOUNT)
     cert = tmp_path / "spot.pem"
     cert.write_bytes(server.certificate)
     try:
@@ -197,7 +197,7 @@ def test_a_lease_taken_mid_walk_stops_spot_and_ends_the_run(served):
     ended.set()
     assert not result["success"]
     assert result["failure"].startswith("spot_lease_lost"), result["failure"]
-    assert server.state.stopped_because == "lease taken by another client"
+    assert "lease taken by another client" in server.state.stops
     assert standing(server) < 0.05
 
 
@@ -212,10 +212,11 @@ def test_a_connection_cut_mid_walk_stops_spot_and_ends_the_run(served):
     assert not result["success"]
     assert result["failure"].startswith("spot_"), result["failure"]  # connection or lease lost
     assert time.time() - began < SABOTAGE_WAIT + 30.0  # ended, no hang
-    deadline = time.time() + 10 * LEASE_TIMEOUT
-    while server.state.stopped_because is None and time.time() < deadline:
+    deadline = time.time() + 10 * LEASE_TIMEOUT  # the server's: a few missed retains
+    lapses = {"lease not retained", "e-stop not checked in"}
+    while not lapses & set(server.state.stops) and time.time() < deadline:
         time.sleep(0.1)
-    assert server.state.stopped_because in ("lease not retained", "e-stop not checked in")
+    assert lapses & set(server.state.stops), server.state.stops
     assert standing(server) < 0.05
 
 
@@ -267,3 +268,21 @@ def test_a_plain_sdk_script_reads_odometry_and_the_front_left_fisheye(served):
         assert reply.source.HasField("kannala_brandt")
     finally:
         robot.stop_time_sync()
+
+
+def test_a_goal_slower_than_the_modelled_limits_is_refused(served):
+    """The simulated base walks at the limits its error model was measured at: a goal asking
+    for lower ones is refused, not silently walked faster."""
+    from spotgrasp.geometry import SE2
+    from spotgrasp.robot import BaseLimits, RobotLost
+    from spotgrasp.spot.backend import SpotBase, velocity_limits
+
+    _, address = served
+    base = SpotBase(address, ACCOUNT.username, ACCOUNT.password)
+    try:
+        base.command_goal(SE2(0.5, 0.0, 0.0))  # at the modelled limits: taken
+        base.params = velocity_limits(BaseLimits(forward=0.3))
+        with pytest.raises(RobotLost, match="spot_refused: UnsupportedError"):
+            base.command_goal(SE2(1.0, 0.0, 0.0))
+    finally:
+        base.close()
