@@ -286,3 +286,12 @@ def test_a_goal_slower_than_the_modelled_limits_is_refused(served):
             base.command_goal(SE2(1.0, 0.0, 0.0))
     finally:
         base.close()
+
+
+def test_a_scene_other_than_the_served_one_is_refused(served, make_scene):
+    from spotgrasp.spot.session import SpotUnavailable, served_robot
+
+    _, address = served
+    with pytest.raises(SpotUnavailable, match="serve-spot serves scene"):
+        with served_robot(address, make_scene(None)):
+            pass

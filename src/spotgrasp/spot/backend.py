@@ -37,7 +37,9 @@ log = logging.getLogger(__name__)
 
 RPC_TIMEOUT = 5.0  # s: every call's deadline; a Spot on a good link answers in milliseconds
 TIME_SYNC_TIMEOUT = 10.0  # s to establish time sync (the SDK's TimeSyncThread samples fast first)
-ESTOP_TIMEOUT = 3.0  # s without a check-in before Spot stops (EstopKeepAlive checks in at 1/3)
+# s without a check-in before Spot stops: the SDK's examples' value (EstopKeepAlive checks in
+# at a third of it)
+ESTOP_TIMEOUT = 9.0
 LEASE_INTERVAL = 1.0  # s between lease retains (the SDK's default is 2 s)
 POWER_TIMEOUT = 20.0  # s for the motors to power on (a real Spot takes a few seconds)
 # s of wall time a goal stays valid: the end time Spot requires against runaway commands. Long

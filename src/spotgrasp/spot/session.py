@@ -49,8 +49,8 @@ class ServedRobot:
 
     def __init__(self, base: SpotBase, link: SimulatorLink):
         self.base, self.link = base, link
-        described = self._guard(link.call, "Describe")
-        self.scene_name = described["scene"]
+        described = self.guarded(link.call, "Describe")
+        self.scene = (described["scene"], described["seed"])  # what serve-spot serves
         self.timestep = float(described["timestep"])
         self.arm_limits: JointLimits = joint_limits(described)
         self._state = described
@@ -58,7 +58,8 @@ class ServedRobot:
         self._last_odometry: tuple[SE2, Pose, np.ndarray] | None = None
         self._status: BaseStatus | None = None
 
-    def _guard(self, method, *args, **kwargs):
+    def guarded(self, method, *args, **kwargs):
+        """A call to the simulator's service; a failed one is a lost robot."""
         try:
             return method(*args, **kwargs)
         except grpc.RpcError as error:
@@ -68,7 +69,7 @@ class ServedRobot:
     def _sim(self, name: str, **request) -> dict:
         if self.base.lost is not None:
             raise RobotLost(self.base.lost)
-        self._state = self._guard(self.link.call, name, **request)
+        self._state = self.guarded(self.link.call, name, **request)
         return self._state
 
     # --- the clock ----------------------------------------------------------------------
@@ -128,7 +129,7 @@ class ServedRobot:
         if segmentation:
             raise ValueError("a robot over its SDK has no ground-truth masks (oracle boxes)")
         if camera == "wrist":
-            return self._guard(self.link.wrist_frame, zoom, self.time)
+            return self.guarded(self.link.wrist_frame, zoom, self.time)
         if zoom != 1.0:
             raise ValueError("Spot's cameras deliver their own size (zoom 1)")
         return self.base.capture(camera, self.time)
@@ -175,7 +176,7 @@ class ServedJudge:
         return self.robot.time
 
     def object_pose(self, name: str) -> Pose:
-        return self.robot._guard(self.robot.link.object_pose, name)
+        return self.robot.guarded(self.robot.link.object_pose, name)
 
 
 @contextmanager
@@ -210,9 +211,11 @@ def served_robot(
                 f"--spot: {address.host}:{address.port} serves no spotgrasp simulator (the arm "
                 f"and the clock; a real Spot's arm driver is not part of spotgrasp): {lost}"
             ) from None
-        if robot.scene_name != scene.name:
-            raise ValueError(
-                f"--scene: serve-spot serves scene '{robot.scene_name}', not '{scene.name}'"
+        if robot.scene != (scene.name, scene.seed):
+            served, seed = robot.scene
+            raise SpotUnavailable(
+                f"--scene: serve-spot serves scene '{served}' (seed {seed}), "
+                f"not '{scene.name}' (seed {scene.seed})"
             )
         yield robot, ServedJudge(robot)
     finally:

@@ -23,7 +23,9 @@ from spotgrasp.sim.world import World
 log = logging.getLogger(__name__)
 
 RESOURCE = "body"  # the lease resource that commands the base
-LEASE_TIMEOUT = 3.0  # s without a RetainLease before the lease is revoked (LeaseKeepAlive: 2 s)
+# s without a RetainLease before the lease is revoked: ten of the client's 1 s retains, so a
+# loaded machine (its keepalive thread starved for seconds) does not lose it
+LEASE_TIMEOUT = 10.0
 WATCH_PERIOD = 0.1  # s between the watchdog's checks
 T = TypeVar("T")
 
