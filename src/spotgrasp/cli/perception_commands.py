@@ -377,8 +377,9 @@ def dataset_generate(
         typer.Option(
             "--mix",
             help="What scenes hold: standard; cluttered (3-8 catalogue objects, nearly all in "
-            "view, fewer bears: hard negatives); far (every bear 3.5-6 m away); or junk (6-12 "
-            "unlabelled procedural shapes, nearly all in view, fewer bears).",
+            "view, fewer bears: hard negatives); far (every bear 3.5-6 m away); junk (6-12 "
+            "unlabelled procedural shapes, nearly all in view, fewer bears); or edge (bears cut "
+            "by the image border, labelled with their visible box).",
         ),
     ] = "standard",
     workers: WorkersOption = 1,

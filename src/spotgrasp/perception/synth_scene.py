@@ -41,6 +41,13 @@ MIN_SPACING = 0.25  # m between object centres
 PLACEMENT_TRIES = 25
 OBJECT_HEIGHT = 0.12  # m: typical centre height of an object above the floor
 VIEW_MARGIN = 0.15  # share of the image size an object centre may lie outside it (truncation)
+# edge mix: a bear cut by a border (top, bottom, left, right: the top most, where the look pose's
+# far range lies, issue 24), its centre from 0.3 of its apparent size outside the border to 0.45
+# inside (20-95 % of it in view); its apparent size from its 0.23 x 0.19 x 0.28 m (FACTS §3)
+EDGE_SIDES = (0.4, 0.2, 0.2, 0.2)
+EDGE_CUT = (-0.3, 0.45)
+BEAR_SIZE = 0.25  # m
+MIN_RAY_DROP = 0.02  # a ray to place a bear by must point down at least this much (unit z)
 # wrist views: joint noise around the look pose (pan j1, pitch j2/j4/j6), and accepted camera
 # pitch (z of the optical axis): from 5 deg to 58 deg down, so the floor fills the view
 ARM_JITTER = np.array([0.5, 0.3, 0.0, 0.35, 0.0, 0.6, 0.0])
@@ -68,6 +75,7 @@ class SceneMix:
     distractors: tuple[int, int]  # catalogue objects per scene, both ends included
     p_distractor_in_view: float
     bear_distance: tuple[float, float] | None = None  # m from the camera; None: the profile's
+    bear_at_edge: bool = False  # the bear in view is cut by the image border (EDGE_CUT)
     clutter: tuple[int, int] = (0, 6)  # unlabelled procedural shapes per scene, both ends included
     p_clutter_in_view: float = 0.7
 
@@ -80,6 +88,8 @@ MIXES: dict[str, SceneMix] = {
     "far": SceneMix(0.85, (0, 5), 0.75, bear_distance=(3.5, 6.0)),
     # hard negatives of another kind: the wrist model's false bears are procedural shapes
     "junk": SceneMix(0.7, (0, 5), 0.75, clutter=(6, 12), p_clutter_in_view=0.95),
+    # bears cut by the image border, labelled with their visible box (issue 24)
+    "edge": SceneMix(0.95, (0, 5), 0.75, bear_at_edge=True),
 }
 
 
@@ -220,19 +230,20 @@ def _place_things(world, camera, things, rng, distance, mix) -> None:
             xy = pose.position[:2] + along * (bear_xy - pose.position[:2])
             xy = xy + rng.uniform(-0.15, 0.15, 2)
         span = mix.bear_distance if thing.kind == "bear" and mix.bear_distance else distance
+        at_edge = in_view and thing.kind == "bear" and mix.bear_at_edge
         for _ in range(PLACEMENT_TRIES if xy is None else 0):
-            d = rng.uniform(*span) if in_view else rng.uniform(0.5, 8.0)
-            height = pose.position[2] - OBJECT_HEIGHT
-            if d <= abs(height):
+            if at_edge:
+                candidate = floor_spot_at_edge(pose, lens, distance, rng)
+            else:
+                candidate = _on_floor(pose, heading, span if in_view else None, rng)
+            if candidate is None:
                 continue
-            ground = np.sqrt(d**2 - height**2)
-            bearing = heading + rng.uniform(-1.0, 1.0) * (0.8 if in_view else np.pi)
-            candidate = pose.position[:2] + ground * np.array([np.cos(bearing), np.sin(bearing)])
             if any(np.linalg.norm(candidate - p) < MIN_SPACING for p in placed):
                 continue
             if np.hypot(*candidate) < 0.6:  # inside Spot's body
                 continue
-            if in_view and not _in_view(pose, lens, np.array([*candidate, OBJECT_HEIGHT])):
+            point = np.array([*candidate, OBJECT_HEIGHT])
+            if in_view and not at_edge and not _in_view(pose, lens, point):
                 continue
             xy = candidate
             break
@@ -246,6 +257,42 @@ def _place_things(world, camera, things, rng, distance, mix) -> None:
         placed.append(xy)
         if thing.kind == "bear":
             bear_xy = xy
+
+
+def _on_floor(pose, heading: float, span, rng: np.random.Generator) -> np.ndarray | None:
+    """A random floor spot `span` (m) from the camera and near its heading, or anywhere within
+    8 m when `span` is None (out of view); None when the draw lies under the camera."""
+    d = rng.uniform(*span) if span is not None else rng.uniform(0.5, 8.0)
+    height = pose.position[2] - OBJECT_HEIGHT
+    if d <= abs(height):
+        return None
+    ground = np.sqrt(d**2 - height**2)
+    bearing = heading + rng.uniform(-1.0, 1.0) * (0.8 if span is not None else np.pi)
+    return pose.position[:2] + ground * np.array([np.cos(bearing), np.sin(bearing)])
+
+
+def floor_spot_at_edge(pose, lens, span, rng: np.random.Generator) -> np.ndarray | None:
+    """A floor spot where a bear is cut by a random border of the image (EDGE_CUT of its
+    apparent size across it), `span` (m) from the camera; None when there is none on that ray."""
+    side = int(rng.choice(4, p=EDGE_SIDES))
+    along, cut = rng.uniform(0.1, 0.9), rng.uniform(*EDGE_CUT)
+    distance = 0.0
+    for _ in range(2):  # the apparent size needs the distance, which the ray gives
+        inward = cut * (lens.fx * BEAR_SIZE / distance if distance else 0.0)
+        u, v = along * lens.width, along * lens.height
+        pixel = [
+            (u, inward),
+            (u, lens.height - inward),
+            (inward, v),
+            (lens.width - inward, v),
+        ][side]
+        ray = pose.rotation.apply(lens.rays(np.array([pixel]))[0])
+        ray /= np.linalg.norm(ray)
+        if ray[2] > -MIN_RAY_DROP:
+            return None
+        point = pose.position + ray * (OBJECT_HEIGHT - pose.position[2]) / ray[2]
+        distance = float(np.linalg.norm(point - pose.position))
+    return point[:2] if span[0] <= distance <= span[1] else None
 
 
 def _in_view(pose, lens, point: np.ndarray) -> bool:
