@@ -207,11 +207,62 @@ def test_an_object_beside_the_depth_view_uses_the_floor_ray(make_scene):
     assert np.linalg.norm(measurement.position - truth) < 0.08
 
 
-def test_a_box_cut_off_by_the_image_border_gives_no_measurement(spot_shot):
-    _, frame, box, _ = spot_shot
-    cut = box.copy()
-    cut[3] = frame.image_intrinsics.height
-    assert measure(frame, cut, "teddy_bear") is None
+WHOLE_BOX = dataclasses.replace(LocaliserConfig(), border_margin_px=-np.inf)  # cut taken whole
+CHI2_3DOF_95 = 7.815
+
+
+def _oracle_shot(scene):
+    with World(scene) as world:
+        frame = world.capture("wrist", segmentation=True)
+        box = box_from_mask(frame.image_segmentation, world.objects["bear"])
+        return frame, box, world.object_pose("bear").position
+
+
+@pytest.fixture(scope="module")
+def top_edge_shot():
+    """configs/edge_teddy.yaml: the wrist image's top border cuts the bear's head 4 m away."""
+    return _oracle_shot(load_scene(CONFIGS / "edge_teddy.yaml"))
+
+
+def test_a_bear_cut_by_the_top_border_is_placed_from_what_is_visible(top_edge_shot):
+    """Its depth points and floor contact place it, the class's height stands in for the hidden
+    head: 1.9 cm off, inside its 95 % ellipsoid, which is taller than the cut box taken whole
+    would claim (the head's height is unseen)."""
+    frame, box, truth = top_edge_shot
+    measurement = measure(frame, box, "teddy_bear")
+    whole = measure(frame, box, "teddy_bear", WHOLE_BOX)
+    error = measurement.position - truth
+    assert measurement.cut_by == ("top",)
+    assert np.linalg.norm(error) < 0.03
+    assert error @ np.linalg.solve(measurement.covariance, error) < CHI2_3DOF_95
+    assert measurement.covariance[2, 2] > 2 * whole.covariance[2, 2]
+
+
+def test_a_cut_box_without_depth_needs_its_bottom_in_view(top_edge_shot):
+    """Without depth the floor contact places a bear whose top is cut; with its bottom at the
+    border too there is nothing to place it by."""
+    frame, box, truth = top_edge_shot
+    blind = dataclasses.replace(frame, depth_mm=np.zeros_like(frame.depth_mm))
+    fallback = measure(blind, box, "teddy_bear")
+    assert fallback.method == "floor_ray" and fallback.cut_by == ("top",)
+    assert np.linalg.norm(fallback.position - truth) < 0.06
+    no_bottom = box.copy()
+    no_bottom[3] = frame.image_intrinsics.height
+    assert measure(blind, no_bottom, "teddy_bear") is None
+
+
+def test_a_side_the_border_hides_is_completed_from_the_class_width(make_scene):
+    """The right border shows 40 % of a bear 2.6 m away: its visible points' centroid is 6.4 cm
+    off, the box completed across the hidden side from the bear's width 4 cm."""
+    bear = {"name": "bear", "class": "teddy_bear", "x": 2.8, "y": -1.3, "yaw": 0.4}
+    frame, box, truth = _oracle_shot(make_scene([bear], depth="realistic"))
+    measurement = measure(frame, box, "teddy_bear")
+    whole = measure(frame, box, "teddy_bear", WHOLE_BOX)
+    error = measurement.position - truth
+    assert measurement.cut_by == ("right",)
+    assert np.linalg.norm(error) < 0.05
+    assert np.linalg.norm(error) < np.linalg.norm(whole.position - truth) - 0.015
+    assert error @ np.linalg.solve(measurement.covariance, error) < CHI2_3DOF_95
 
 
 def test_recording_shows_rays_points_and_estimate(tmp_path):

@@ -270,6 +270,34 @@ def bench_localise(
     run_command(command, json_output, render)
 
 
+@app.command("localise-edges")
+def bench_localise_edges(
+    views: Annotated[int, typer.Option("--views", min=1, help="Views of a cut bear.")] = 100,
+    seed: Annotated[int, typer.Option("--seed", min=0)] = 0,
+    out: OutOption = Path("bench/results"),
+    json_output: JsonOption = False,
+) -> None:
+    """Localisation of a bear cut by the wrist image's border: error and covariance honesty."""
+
+    def command() -> dict:
+        from spotgrasp.perception.border_bench import bench_cut_views, cut_views_table
+        from spotgrasp.provenance import machine_info
+
+        report = bench_cut_views(
+            views=views, seed=seed, progress=lambda m: logging.info("bench: %s", m)
+        )
+        report = {**report, **machine_info()}
+        files = write_report(report, cut_views_table(report), out, "localisation_edges")
+        return {**report, "files": [str(f) for f in files]}
+
+    def render(report: dict) -> str:
+        from spotgrasp.perception.border_bench import cut_views_table
+
+        return cut_views_table(report) + "\nwritten: " + ", ".join(report["files"])
+
+    run_command(command, json_output, render)
+
+
 @app.command("shape-fit")
 def bench_shape_fit(
     scenes: Annotated[int, typer.Option("--scenes", min=1, help="Scenes per distance.")] = 16,

@@ -11,6 +11,13 @@ box's lowest ray meets the floor refines that estimate along the view (it matter
 one frame's depth noise is centimetres). Without usable depth the viewing rays through the box
 are intersected with the floor the object rests on, with a larger covariance.
 
+A box the image border cuts (perception/border.py) is measured from what is visible: its depth
+points, and its floor contact while its bottom edge is in view. What the border hides is the
+class's nominal size: its height where the top or a side is cut (at least what is seen), its
+width where a side is, each with its spread in the covariance, which so grows along what the
+border hides. The shape is fitted only to a view cut at the bottom (its top and sides seen): a
+part of the bear fits many places.
+
 The estimated point is the object's bounding-box centre (its body frame in `World.object_pose`):
 the object rests on the floor, so its centre is half its height up, and its footprint centre lies
 where the fitted surface puts it, or behind the visible surface by a fraction of that height
@@ -24,7 +31,7 @@ from typing import Literal
 
 import numpy as np
 
-from spotgrasp.geometry import Pose
+from spotgrasp.perception.border import NO_CUT, completed_box, cut_edges, cut_names
 from spotgrasp.perception.shape_fit import fit_centre, surface_model
 from spotgrasp.sim.cameras import CameraFrame
 
@@ -32,6 +39,9 @@ Method = Literal["depth", "floor_ray"]
 FLOOR_Z = 0.0  # m: the odom frame's ground plane, which every object rests on (DESIGN §3.2)
 MIN_PRIOR_SIGMA = 0.003  # m: no shape prior is known better than this, however small the object
 MIN_RAY_DROP = 0.02  # a floor ray must point down at least this much (unit-vector z) to be used
+# an object's size where the border hides it: 1-sigma of its scale (scenes and datasets draw
+# 1 +- 20 %, uniform: perception/synth_scene.SCALE_JITTER)
+HEIGHT_SPREAD = 0.12
 
 
 @dataclass(frozen=True)
@@ -43,23 +53,26 @@ class ShapePrior:
     direction. `contact_push_back`: from the nearest point where the object meets the floor.
     Calibrated once on clean renders with oracle boxes: each class at 8 yaws, 2-3 places in
     the wrist and front-left cameras' views (0.8-3.6 m), mean offset to the true centre.
+    What stands in for a part the image border hides: `height` (m, at scale 1: its bounding
+    box's) and `width_ratio`, the width of its box in an image over its height (mean and
+    1-sigma over yaw: oracle boxes, the wrist camera 2.6 m away, 16 yaws, scale 1).
     """
 
     surface_push_back: float
     contact_push_back: float
+    height: float
+    width_ratio: tuple[float, float]
     visible_top: float = 0.95  # how high the points' top percentile reaches, x the true height
     fit_shape: bool = False  # fit the class's surface where depth shows it (`shape_fit`)
 
 
 SHAPE_PRIORS: dict[str, ShapePrior] = {
-    "teddy_bear": ShapePrior(
-        surface_push_back=0.136, contact_push_back=0.105, visible_top=0.95, fit_shape=True
-    ),
-    "duck": ShapePrior(surface_push_back=0.194, contact_push_back=0.236, visible_top=0.953),
-    "mug": ShapePrior(surface_push_back=0.198, contact_push_back=0.30, visible_top=0.976),
-    "box": ShapePrior(surface_push_back=0.359, contact_push_back=0.57, visible_top=1.0),
+    "teddy_bear": ShapePrior(0.136, 0.105, 0.284, (0.70, 0.064), visible_top=0.95, fit_shape=True),
+    "duck": ShapePrior(0.194, 0.236, 0.128, (0.90, 0.12), visible_top=0.953),
+    "mug": ShapePrior(0.198, 0.30, 0.124, (0.98, 0.16), visible_top=0.976),
+    "box": ShapePrior(0.359, 0.57, 0.09, (1.91, 0.28), visible_top=1.0),
 }
-GENERIC_PRIOR = ShapePrior(surface_push_back=0.2, contact_push_back=0.3)  # an unknown label
+GENERIC_PRIOR = ShapePrior(0.2, 0.3, 0.15, (1.1, 0.3))  # an unknown label
 
 
 @dataclass(frozen=True)
@@ -73,7 +86,7 @@ class LocaliserConfig:
     min_points: int = 25  # fewer foreground points than this is "no usable depth"
     min_depth_coverage: float = 0.8  # share of the box that the depth sensor must see
     top_percentile: float = 98.0  # of the points' heights: the object's top, robust to speckle
-    border_margin_px: float = 2.0  # a box this close to the image border is cut off
+    border_margin_px: float = 2.0  # a box edge this close to the image border is hidden by it
     box_sigma_px: float = 2.0  # 1-sigma error of each box edge (detector or mask rounding)
     # 1-sigma error of the shape prior (along the view, across it, up), m per m of object height;
     # from the spread of the calibration renders.
@@ -114,6 +127,7 @@ class Measurement:
     points_odom: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))  # foreground
     yaw: float | None = None  # rad, odom: the object's heading, where its shape was fitted
     point_sigma_m: float = 0.0  # median depth noise of the foreground points
+    cut_by: tuple[str, ...] = ()  # the image borders that cut the box (`border.EDGE_NAMES`)
 
     def to_json(self) -> dict:
         return {
@@ -126,6 +140,7 @@ class Measurement:
             "range_m": round(self.range_m, 3),
             "points": len(self.points_odom),
             "yaw": None if self.yaw is None else round(self.yaw, 3),
+            "cut_by": list(self.cut_by),
         }
 
 
@@ -135,24 +150,15 @@ def measure(
     label: str,
     config: LocaliserConfig | None = None,
 ) -> Measurement | None:
-    """Localise the object in `box_xyxy` (raw image pixels).
+    """Localise the object in `box_xyxy` (raw image pixels), cut by the image border or not.
 
-    None when the box touches the image border (the object is cut off) or, without depth, when
-    its rays do not meet the floor.
+    None when, without depth, its rays do not meet the floor or the border hides its bottom.
     """
     config = config or LocaliserConfig()
     box = np.asarray(box_xyxy, dtype=float).reshape(4)
-    lens = frame.image_intrinsics
-    margin = config.border_margin_px
-    if (
-        box[0] < margin
-        or box[1] < margin
-        or box[2] > lens.width - margin
-        or box[3] > lens.height - margin
-    ):
-        return None  # cut off by the image border: neither its outline nor its centroid holds
+    cut = cut_edges(box, frame.image_intrinsics, config.border_margin_px)
     prior = config.priors.get(label, GENERIC_PRIOR)
-    fallback = floor_ray_estimate(frame, box, prior, config)
+    fallback = floor_ray_estimate(frame, box, prior, config, cut)
     reason = "depth"
     if fallback is not None and depth_coverage(frame, box, fallback.range_m) < (
         config.min_depth_coverage
@@ -161,7 +167,7 @@ def measure(
     else:
         points, sigmas = foreground_points(frame, box, config)
         if len(points) >= config.min_points:
-            estimate = surface_estimate(frame, box, label, points, sigmas, prior, config)
+            estimate = surface_estimate(frame, box, label, points, sigmas, prior, config, cut)
             return estimate if fallback is None else with_contact(estimate, fallback, config)
         reason = "no usable depth in the box"
     if fallback is None:
@@ -179,6 +185,7 @@ def measure(
         origin=frame.image_pose.position,
         range_m=fallback.range_m,
         height_m=fallback.height_m,
+        cut_by=cut_names(cut),
     )
 
 
@@ -256,20 +263,32 @@ def surface_estimate(
     sigmas: np.ndarray,
     prior: ShapePrior,
     config: LocaliserConfig,
+    cut: np.ndarray = NO_CUT,
 ) -> Measurement:
     """Centre half the object's height up: where its fitted shape puts it, else behind the
-    foreground points' centroid by the shape prior."""
+    foreground points' centroid by the shape prior; what the border `cut` hides from the class's
+    nominal size."""
     centroid = points.mean(axis=0)
     top = float(np.percentile(points[:, 2], config.top_percentile)) - FLOOR_Z
     height = max(top / prior.visible_top, 0.02)
+    bottom = _bottom_edge(frame, box)
+    height_hidden = _height_hidden(cut, 1 if bottom is None else bottom)
+    if height_hidden:  # what is seen is the least it can be
+        height = max(height, prior.height)
     origin = frame.depth_pose.position
     view = horizontal_unit(centroid - origin)
     position = np.array([*(centroid[:2] + view * prior.surface_push_back * height), height / 2])
     systematic = _prior_covariance(view, np.asarray(config.surface_prior_sigma) * height)
+    if height_hidden:
+        systematic += _height_covariance(view, prior.surface_push_back, HEIGHT_SPREAD * height)
+    if bottom is not None and cut[list(_sides(bottom))].any():
+        shift, across_var = _hidden_side(frame, box, cut, bottom, prior, position, config)
+        position += shift
+        systematic += across_var
     noise = float(np.median(sigmas))
     model = surface_model(label) if prior.fit_shape else None
     fit = None
-    if model is not None and noise < config.shape_fit_max_noise:
+    if model is not None and noise < config.shape_fit_max_noise and not height_hidden:
         fit = fit_centre(model, points, sigmas, origin, position, height)
     if fit is not None:
         along, up = config.shape_fit_noise_bias
@@ -298,6 +317,7 @@ def surface_estimate(
         points_odom=points,
         yaw=None if fit is None else fit.yaw,
         point_sigma_m=noise,
+        cut_by=cut_names(cut),
     )
 
 
@@ -344,15 +364,30 @@ class FloorRayEstimate:
 
 
 def floor_ray_estimate(
-    frame: CameraFrame, box: np.ndarray, prior: ShapePrior, config: LocaliserConfig
+    frame: CameraFrame,
+    box: np.ndarray,
+    prior: ShapePrior,
+    config: LocaliserConfig,
+    cut: np.ndarray = NO_CUT,
 ) -> FloorRayEstimate | None:
     """The object's centre from where the box's lowest viewing ray meets the floor.
 
     The box's edge whose ray points most steeply down is its bottom in an upright view (this
     works on Spot's rolled raw images too); its ray meets the floor where the object stands, and
-    the opposite edge's ray gives the height. Box-edge errors are propagated numerically.
+    the opposite edge's ray gives the height. Box-edge errors are propagated numerically. Of a
+    box the border `cut`s: None when the bottom is hidden (where it stands is unseen); a hidden
+    top or side gives the class's height (at least what is seen), a hidden side is completed
+    from its width (`border.completed_box`), each with its spread.
     """
-    centre = _floor_centre(frame.image_pose, frame, box, prior)
+    bottom = _bottom_edge(frame, box)
+    if bottom is None or cut[bottom]:
+        return None
+    height_hidden = _height_hidden(cut, bottom)
+    first = _floor_centre(frame, box, bottom, prior, height_hidden)
+    if first is None:
+        return None
+    box, sigmas = _completed(frame, box, cut, bottom, prior, first, config)
+    centre = _floor_centre(frame, box, bottom, prior, height_hidden)
     if centre is None:
         return None
     position, height = centre
@@ -360,37 +395,126 @@ def floor_ray_estimate(
     for i in range(4):
         nudged = box.copy()
         nudged[i] += 1.0
-        moved = _floor_centre(frame.image_pose, frame, nudged, prior)
+        moved = _floor_centre(frame, nudged, bottom, prior, height_hidden)
         if moved is None:
             return None
         jacobian[:, i] = moved[0] - position
     view = horizontal_unit(position - frame.image_pose.position)
-    covariance = config.box_sigma_px**2 * jacobian @ jacobian.T
+    covariance = jacobian @ np.diag(sigmas**2) @ jacobian.T
     covariance += _prior_covariance(view, np.asarray(config.contact_prior_sigma) * height)
+    if height_hidden:
+        covariance += _height_covariance(view, prior.contact_push_back, HEIGHT_SPREAD * height)
     distance = float(np.linalg.norm(position - frame.image_pose.position))
     return FloorRayEstimate(position, covariance, distance, height)
 
 
-def _floor_centre(
-    pose: Pose, frame: CameraFrame, box: np.ndarray, prior: ShapePrior
-) -> tuple[np.ndarray, float] | None:
+def _edge_rays(frame: CameraFrame, box: np.ndarray) -> np.ndarray:
+    """Unit odom rays through the midpoints of the box's edges y0, y1, x0, x1."""
     x0, y0, x1, y1 = box
     cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
     midpoints = np.array([[cx, y0], [cx, y1], [x0, cy], [x1, cy]])
-    rays = pose.rotation.apply(frame.image_intrinsics.rays(midpoints))
-    rays /= np.linalg.norm(rays, axis=1, keepdims=True)
+    rays = frame.image_pose.rotation.apply(frame.image_intrinsics.rays(midpoints))
+    return rays / np.linalg.norm(rays, axis=1, keepdims=True)
+
+
+def _bottom_edge(frame: CameraFrame, box: np.ndarray) -> int | None:
+    """The box's edge whose ray points most steeply down (its bottom upright), None when no
+    edge's ray points down enough to meet the floor."""
+    rays = _edge_rays(frame, box)
     bottom = int(np.argmin(rays[:, 2]))
+    return None if rays[bottom, 2] > -MIN_RAY_DROP else bottom
+
+
+def _floor_centre(
+    frame: CameraFrame, box: np.ndarray, bottom: int, prior: ShapePrior, height_hidden: bool
+) -> tuple[np.ndarray, float] | None:
+    rays = _edge_rays(frame, box)
     top = bottom ^ 1  # edges come in opposite pairs: (0, 1) and (2, 3)
     if rays[bottom, 2] > -MIN_RAY_DROP:
         return None
-    origin = pose.position
+    origin = frame.image_pose.position
     contact = origin + rays[bottom] * (FLOOR_Z - origin[2]) / rays[bottom, 2]
     view = horizontal_unit(contact - origin)
     normal = np.array([*view, 0.0])
     reach = np.dot(contact - origin, normal) / max(np.dot(rays[top], normal), 1e-6)
     height = max(float(origin[2] + reach * rays[top, 2]) - FLOOR_Z, 0.02)
+    if height_hidden:
+        height = max(height, prior.height)
     xy = contact[:2] + view * prior.contact_push_back * height
     return np.array([*xy, FLOOR_Z + height / 2]), height
+
+
+def _completed(
+    frame: CameraFrame,
+    box: np.ndarray,
+    cut: np.ndarray,
+    bottom: int,
+    prior: ShapePrior,
+    centre: tuple[np.ndarray, float],
+    config: LocaliserConfig,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The box completed across a hidden side for an object at `centre` (position, height),
+    and each coordinate's 1-sigma in pixels."""
+    sides = _sides(bottom)
+    lens = frame.image_intrinsics
+    focal = lens.fx if sides == (2, 3) else lens.fy
+    position, height = centre
+    px_per_m = focal / float(np.linalg.norm(position - frame.image_pose.position))
+    ratio, spread = prior.width_ratio
+    width = (ratio * height * px_per_m, float(np.hypot(spread, ratio * HEIGHT_SPREAD)) * height)
+    return completed_box(box, cut, sides, (width[0], width[1] * px_per_m), config.box_sigma_px)
+
+
+def _height_hidden(cut: np.ndarray, bottom: int) -> bool:
+    """Whether the border may hide the object's top: it cuts the box's top or a side (a side
+    cut can take the head and leave a lower part)."""
+    return bool(cut[bottom ^ 1] or cut[list(_sides(bottom))].any())
+
+
+def _sides(bottom: int) -> tuple[int, int]:
+    """The two edges across the view of a box whose bottom edge is `bottom`."""
+    return (2, 3) if bottom < 2 else (0, 1)
+
+
+def _hidden_side(
+    frame: CameraFrame,
+    box: np.ndarray,
+    cut: np.ndarray,
+    bottom: int,
+    prior: ShapePrior,
+    position: np.ndarray,
+    config: LocaliserConfig,
+) -> tuple[np.ndarray, np.ndarray]:
+    """How far a depth estimate moves across the view when the border hides a side of its box
+    (its centre lies where the completed box's does, not at the visible points'), and the
+    covariance that adds: half the completed edge's error, across the view."""
+    height = 2 * (position[2] - FLOOR_Z)
+    completed, sigmas = _completed(frame, box, cut, bottom, prior, (position, height), config)
+    origin = frame.image_pose.position
+    distance = float(np.linalg.norm(position - origin))
+    rays = [_centre_ray(frame, b) for b in (box, completed)]
+    view = horizontal_unit(position - origin)
+    across = np.array([-view[1], view[0], 0.0])
+    shift = across * float(across @ (rays[1] - rays[0])) * distance
+    lens = frame.image_intrinsics
+    focal = lens.fx if bottom < 2 else lens.fy
+    hidden = sigmas > config.box_sigma_px
+    sigma = 0.5 * float(np.max(sigmas[hidden], initial=0.0)) * distance / focal
+    return shift, sigma**2 * np.outer(across, across)
+
+
+def _centre_ray(frame: CameraFrame, box: np.ndarray) -> np.ndarray:
+    """The unit odom ray through a box's centre."""
+    centre = np.array([[(box[0] + box[2]) / 2, (box[1] + box[3]) / 2]])
+    ray = frame.image_pose.rotation.apply(frame.image_intrinsics.rays(centre))[0]
+    return ray / np.linalg.norm(ray)
+
+
+def _height_covariance(view: np.ndarray, push_back: float, sigma: float) -> np.ndarray:
+    """The centre's covariance from an unknown height (1-sigma `sigma`): it moves the centre up
+    by half of it and back along the view by `push_back` of it."""
+    slope = np.array([*(view * push_back), 0.5])
+    return sigma**2 * np.outer(slope, slope)
 
 
 def depth_coverage(frame: CameraFrame, box: np.ndarray, distance: float) -> float:
