@@ -33,7 +33,7 @@ import numpy as np
 
 from spotgrasp.perception.border import NO_CUT, completed_box, cut_edges, cut_names
 from spotgrasp.perception.shape_fit import fit_centre, surface_model
-from spotgrasp.sim.cameras import CameraFrame
+from spotgrasp.sim.cameras import CAMERAS, CameraFrame
 
 Method = Literal["depth", "floor_ray"]
 FLOOR_Z = 0.0  # m: the odom frame's ground plane, which every object rests on (DESIGN §3.2)
@@ -42,6 +42,9 @@ MIN_RAY_DROP = 0.02  # a floor ray must point down at least this much (unit-vect
 # an object's size where the border hides it: 1-sigma of its scale (scenes and datasets draw
 # 1 +- 20 %, uniform: perception/synth_scene.SCALE_JITTER)
 HEIGHT_SPREAD = 0.12
+# The depth sensor's far limit cuts an object whose points reach it within this many noise sigmas
+# (`past_depth_range`): about 3.75 m from the wrist camera, whose depth ends at 4 m (FACTS §1)
+RANGE_CUT_SIGMAS = 2.5
 
 
 @dataclass(frozen=True)
@@ -168,6 +171,7 @@ def measure(
         points, sigmas = foreground_points(frame, box, config)
         if len(points) >= config.min_points:
             estimate = surface_estimate(frame, box, label, points, sigmas, prior, config, cut)
+            estimate = past_depth_range(estimate, frame, config)
             return estimate if fallback is None else with_contact(estimate, fallback, config)
         reason = "no usable depth in the box"
     if fallback is None:
@@ -318,6 +322,28 @@ def surface_estimate(
         yaw=None if fit is None else fit.yaw,
         point_sigma_m=noise,
         cut_by=cut_names(cut),
+    )
+
+
+def past_depth_range(
+    estimate: Measurement, frame: CameraFrame, config: LocaliserConfig
+) -> Measurement:
+    """A depth estimate of an object whose points reach the depth sensor's far limit, made
+    honest: the sensor keeps only the points whose noisy depth falls inside the limit, the near
+    ones, so their centroid lies too near, by up to a noise sigma there (measured: 5-7 cm at
+    4 m from the wrist camera). That sigma more along the view lets the floor contact
+    (`with_contact`) place it along the view."""
+    far = CAMERAS[frame.camera].depth_range[1]
+    k = config.depth_noise_rel_sq
+    if estimate.range_m + RANGE_CUT_SIGMAS * k * estimate.range_m**2 < far:
+        return estimate
+    view = np.array([*horizontal_unit(estimate.position - estimate.origin), 0.0])
+    extra = (k * far**2) ** 2 * np.outer(view, view)
+    return replace(
+        estimate,
+        covariance=estimate.covariance + extra,
+        systematic=estimate.systematic + extra,  # a still object's points are cut alike
+        reason="depth cut by its far limit",
     )
 
 
