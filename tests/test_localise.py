@@ -24,6 +24,7 @@ from spotgrasp.sim.cameras import CAMERAS
 from spotgrasp.sim.robot import LOOK_CLOSE_POSE
 from spotgrasp.sim.world import World
 from spotgrasp.tasks.localise import run_localise
+from spotgrasp.tasks.perceive import trained_boxes
 
 CONFIGS = Path(__file__).resolve().parent.parent / "configs"
 LENSES = [CAMERAS["wrist"].image, CAMERAS["wrist"].depth, CAMERAS["spot_left"].image]
@@ -263,6 +264,24 @@ def test_a_side_the_border_hides_is_completed_from_the_class_width(make_scene):
     assert np.linalg.norm(error) < 0.05
     assert np.linalg.norm(error) < np.linalg.norm(whole.position - truth) - 0.015
     assert error @ np.linalg.solve(measurement.covariance, error) < CHI2_3DOF_95
+
+
+def test_localise_turns_the_wrist_camera_to_a_bear_at_the_top_edge():
+    """configs/edge_teddy.yaml, with the shipped detector: the image's top border cuts the head
+    of the bear 4 m from the wrist camera; the cut view places it, the arm turns the camera to
+    it once, the centred view holds it whole, and the fused estimate is within 5 cm (4.8 cm
+    measured: at 4 m a pixel of the box's bottom is ~3 cm of floor)."""
+    result = run_localise(
+        load_scene(CONFIGS / "edge_teddy.yaml"),
+        camera="all",
+        frames=5,
+        recorder=Recorder.disabled(),
+        boxes=trained_boxes(),
+    )
+    assert [turn["cut_by"] for turn in result["gaze_turns"]] == [["top"]]
+    wrist = [m for m in result["measurements"] if m["camera"] == "wrist"]
+    assert all(m["method"] is not None and not m["cut_by"] for m in wrist)
+    assert result["error_m"] < 0.05
 
 
 def test_recording_shows_rays_points_and_estimate(tmp_path):

@@ -1,8 +1,10 @@
 """The `localise` command's behaviour: detect, localise and fuse the target over N frames.
 
-Description: Spot stands still in the scene; each chosen camera renders N frames at the default
-camera rate; boxes of the target's class are localised (`localise.measure`) and fused
-(`fusion.ObjectTrack`); the result is scored against the true bounding-box centre.
+Description: Spot stands still in the scene; when the target's box touches the wrist image's
+border, the arm turns the wrist camera to centre it (tasks/gaze.py, the grasp's gaze); each
+chosen camera then renders N frames at the default camera rate; boxes of the target's class are
+localised (`localise.measure`) and fused (`fusion.ObjectTrack`); the result is scored against
+the true bounding-box centre.
 Randomisations: the scene's (depth noise, seed).
 Success conditions: none; it reports the estimate, its uncertainty, the truth and the error.
 Truth is read only to score (and, for oracle boxes, to label), never by the localiser.
@@ -19,6 +21,7 @@ from spotgrasp.perception.types import BoxSource
 from spotgrasp.record import Recorder
 from spotgrasp.sim.cameras import CAMERA_NAMES, CameraName
 from spotgrasp.sim.world import World
+from spotgrasp.tasks.gaze import centre_target
 from spotgrasp.tasks.run_log import RunLogger
 
 FRAME_PERIOD = 1.0 / DEFAULT_CAMERA_RATE
@@ -58,6 +61,9 @@ def run_localise(
         track = ObjectTrack(target.object_class, fusion)
         run_log = RunLogger(world, recorder)
         run_log.log_setup(cameras=cameras)
+        turns = []
+        if "wrist" in cameras:
+            turns = centre_target(world, detect, track, localiser, masks=boxes.needs_masks)
         log = []
         for step in range(frames):
             run_log.log_step()
@@ -91,6 +97,7 @@ def run_localise(
             "detector": boxes.name,
             "estimated_point": "bounding-box centre",
             "frames": frames,
+            "gaze_turns": turns,
             "renderer": world.sim.renderer,
             "truth_odom": [round(float(v), 4) for v in truth],
         }
