@@ -7,7 +7,7 @@ rejected measurements that agree with each other means the object really is else
 pushed, or the track began on an outlier), and restarts the track from them.
 
 Part of each measurement's error is a shape-prior error that repeats from frame to frame of the
-same view (`localise.ShapePrior`), so averaging frames does not shrink it: the reported covariance
+same view (`ShapePrior`), so averaging frames does not shrink it: the reported covariance
 keeps that part, pooled over the cameras that saw the object.
 """
 

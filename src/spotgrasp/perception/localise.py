@@ -11,12 +11,13 @@ box's lowest ray meets the floor refines that estimate along the view (it matter
 one frame's depth noise is centimetres). Without usable depth the viewing rays through the box
 are intersected with the floor the object rests on, with a larger covariance.
 
-A box the image border cuts (perception/border.py) is measured from what is visible: its depth
-points, and its floor contact while its bottom edge is in view. What the border hides is the
-class's nominal size: its height where the top or a side is cut (at least what is seen), its
-width where a side is, each with its spread in the covariance, which so grows along what the
-border hides. The shape is fitted only to a view cut at the bottom (its top and sides seen): a
-part of the bear fits many places.
+The floor rays are perception/floor_ray.py's, the sensor model, shape priors and class sizes
+perception/localise_config.py's. A box the image border cuts (perception/border.py) is measured from
+what is visible: its depth points, and its floor contact while its bottom edge is in view. What the
+border hides is the class's nominal size: its height where the top or a side is cut (at least what
+is seen), its width where a side is, each with its spread in the covariance, which so grows along
+what the border hides. The shape is fitted only to a view cut at the bottom (its top and sides
+seen): a part of the bear fits many places.
 
 The estimated point is the object's bounding-box centre (its body frame in `World.object_pose`):
 the object rests on the floor, so its centre is half its height up, and its footprint centre lies
@@ -31,84 +32,32 @@ from typing import Literal
 
 import numpy as np
 
-from spotgrasp.perception.border import NO_CUT, completed_box, cut_edges, cut_names
+from spotgrasp.perception.border import NO_CUT, cut_edges, cut_names
+from spotgrasp.perception.floor_ray import (
+    FloorRayEstimate,
+    bottom_edge,
+    floor_ray_estimate,
+    height_covariance,
+    hidden_side,
+    hides_height,
+    side_edges,
+)
+from spotgrasp.perception.localise_config import (
+    FLOOR_Z,
+    GENERIC_PRIOR,
+    HEIGHT_SPREAD,
+    LocaliserConfig,
+    ShapePrior,
+    horizontal_unit,
+    prior_covariance,
+)
 from spotgrasp.perception.shape_fit import fit_centre, surface_model
 from spotgrasp.sim.cameras import CAMERAS, CameraFrame
 
 Method = Literal["depth", "floor_ray"]
-FLOOR_Z = 0.0  # m: the odom frame's ground plane, which every object rests on (DESIGN §3.2)
-MIN_PRIOR_SIGMA = 0.003  # m: no shape prior is known better than this, however small the object
-MIN_RAY_DROP = 0.02  # a floor ray must point down at least this much (unit-vector z) to be used
-# an object's size where the border hides it: 1-sigma of its scale (scenes and datasets draw
-# 1 +- 20 %, uniform: perception/synth_scene.SCALE_JITTER)
-HEIGHT_SPREAD = 0.12
 # The depth sensor's far limit cuts an object whose points reach it within this many noise sigmas
 # (`past_depth_range`): about 3.75 m from the wrist camera, whose depth ends at 4 m (FACTS §1)
 RANGE_CUT_SIGMAS = 2.5
-
-
-@dataclass(frozen=True)
-class ShapePrior:
-    """Where a class's bounding-box centre lies relative to what a camera sees of it.
-
-    Both are fractions of the object's height, so they hold at any scale. `surface_push_back`:
-    from the centroid of the visible depth points to the centre, along the horizontal viewing
-    direction. `contact_push_back`: from the nearest point where the object meets the floor.
-    Calibrated once on clean renders with oracle boxes: each class at 8 yaws, 2-3 places in
-    the wrist and front-left cameras' views (0.8-3.6 m), mean offset to the true centre.
-    What stands in for a part the image border hides: `height` (m, at scale 1: its bounding
-    box's) and `width_ratio`, the width of its box in an image over its height (mean and
-    1-sigma over yaw: oracle boxes, the wrist camera 2.6 m away, 16 yaws, scale 1).
-    """
-
-    surface_push_back: float
-    contact_push_back: float
-    height: float
-    width_ratio: tuple[float, float]
-    visible_top: float = 0.95  # how high the points' top percentile reaches, x the true height
-    fit_shape: bool = False  # fit the class's surface where depth shows it (`shape_fit`)
-
-
-SHAPE_PRIORS: dict[str, ShapePrior] = {
-    "teddy_bear": ShapePrior(0.136, 0.105, 0.284, (0.70, 0.064), visible_top=0.95, fit_shape=True),
-    "duck": ShapePrior(0.194, 0.236, 0.128, (0.90, 0.12), visible_top=0.953),
-    "mug": ShapePrior(0.198, 0.30, 0.124, (0.98, 0.16), visible_top=0.976),
-    "box": ShapePrior(0.359, 0.57, 0.09, (1.91, 0.28), visible_top=1.0),
-}
-GENERIC_PRIOR = ShapePrior(0.2, 0.3, 0.15, (1.1, 0.3))  # an unknown label
-
-
-@dataclass(frozen=True)
-class LocaliserConfig:
-    """Sensor model and robustness settings; depth noise as `sim.cameras.DepthNoise` (FACTS §1)."""
-
-    depth_noise_rel_sq: float = 0.0075  # 1/m: depth sigma = k z^2, 1.5% at 2 m (FACTS §1)
-    noise_cell_px: int = 8  # correlation length of the correlated half of the depth noise
-    noise_correlated_share: float = 0.5
-    floor_margin: float = 0.015  # m: points this close to the floor (+ 2.5 sigma) are floor
-    min_points: int = 25  # fewer foreground points than this is "no usable depth"
-    min_depth_coverage: float = 0.8  # share of the box that the depth sensor must see
-    top_percentile: float = 98.0  # of the points' heights: the object's top, robust to speckle
-    border_margin_px: float = 2.0  # a box edge this close to the image border is hidden by it
-    box_sigma_px: float = 2.0  # 1-sigma error of each box edge (detector or mask rounding)
-    # 1-sigma error of the shape prior (along the view, across it, up), m per m of object height;
-    # from the spread of the calibration renders.
-    surface_prior_sigma: tuple[float, float, float] = (0.035, 0.03, 0.03)
-    contact_prior_sigma: tuple[float, float, float] = (0.15, 0.07, 0.08)
-    # The shape fit runs while the points' median depth noise is below this (a bear 1.6 m from
-    # a front camera); beyond, noise hides the shape and the fit is worse than the prior.
-    shape_fit_max_noise: float = 0.02
-    # A fitted centre lies bias x sigma^2 too near (along the view) and too low, sigma the points'
-    # median depth noise: noise and the sensor's holes take more of the far and low surface.
-    # What error stays grows with sigma too: its 1-sigma (along the view, across it, up) per m of
-    # sigma. Both calibrated on scenes apart from the benchmark's: `spotgrasp bench shape-fit`
-    # (bench/results/shape_fit.md).
-    shape_fit_noise_bias: tuple[float, float] = (40.6, 17.4)  # 1/m
-    shape_fit_sigma: tuple[float, float, float] = (0.44, 0.34, 0.29)
-    # The box's floor contact refines a depth estimate unless they disagree by more than this
-    # (chi-square, 1 dof: 3 sigma), when the object's bottom is likely hidden (`with_contact`).
-    contact_gate_chi2: float = 9.0
-    priors: dict[str, ShapePrior] = field(default_factory=lambda: dict(SHAPE_PRIORS))
 
 
 @dataclass(frozen=True)
@@ -275,18 +224,18 @@ def surface_estimate(
     centroid = points.mean(axis=0)
     top = float(np.percentile(points[:, 2], config.top_percentile)) - FLOOR_Z
     height = max(top / prior.visible_top, 0.02)
-    bottom = _bottom_edge(frame, box)
-    height_hidden = _height_hidden(cut, 1 if bottom is None else bottom)
+    bottom = bottom_edge(frame, box)
+    height_hidden = hides_height(cut, 1 if bottom is None else bottom)
     if height_hidden:  # what is seen is the least it can be
         height = max(height, prior.height)
     origin = frame.depth_pose.position
     view = horizontal_unit(centroid - origin)
     position = np.array([*(centroid[:2] + view * prior.surface_push_back * height), height / 2])
-    systematic = _prior_covariance(view, np.asarray(config.surface_prior_sigma) * height)
+    systematic = prior_covariance(view, np.asarray(config.surface_prior_sigma) * height)
     if height_hidden:
-        systematic += _height_covariance(view, prior.surface_push_back, HEIGHT_SPREAD * height)
-    if bottom is not None and cut[list(_sides(bottom))].any():
-        shift, across_var = _hidden_side(frame, box, cut, bottom, prior, position, config)
+        systematic += height_covariance(view, prior.surface_push_back, HEIGHT_SPREAD * height)
+    if bottom is not None and cut[list(side_edges(bottom))].any():
+        shift, across_var = hidden_side(frame, box, cut, bottom, prior, position, config)
         position += shift
         systematic += across_var
     noise = float(np.median(sigmas))
@@ -298,7 +247,7 @@ def surface_estimate(
         along, up = config.shape_fit_noise_bias
         height = fit.height
         position = fit.centre + noise**2 * np.array([*(view * along), up])
-        systematic = _prior_covariance(view, np.asarray(config.shape_fit_sigma) * noise)
+        systematic = prior_covariance(view, np.asarray(config.shape_fit_sigma) * noise)
     # Noise: half of it is correlated over cells of noise_cell_px^2 depth pixels.
     share = config.noise_correlated_share
     cells = max(1.0, len(points) / config.noise_cell_px**2)
@@ -381,168 +330,6 @@ def with_contact(
     )
 
 
-@dataclass(frozen=True)
-class FloorRayEstimate:
-    position: np.ndarray
-    covariance: np.ndarray
-    range_m: float
-    height_m: float
-
-
-def floor_ray_estimate(
-    frame: CameraFrame,
-    box: np.ndarray,
-    prior: ShapePrior,
-    config: LocaliserConfig,
-    cut: np.ndarray = NO_CUT,
-) -> FloorRayEstimate | None:
-    """The object's centre from where the box's lowest viewing ray meets the floor.
-
-    The box's edge whose ray points most steeply down is its bottom in an upright view (this
-    works on Spot's rolled raw images too); its ray meets the floor where the object stands, and
-    the opposite edge's ray gives the height. Box-edge errors are propagated numerically. Of a
-    box the border `cut`s: None when the bottom is hidden (where it stands is unseen); a hidden
-    top or side gives the class's height (at least what is seen), a hidden side is completed
-    from its width (`border.completed_box`), each with its spread.
-    """
-    bottom = _bottom_edge(frame, box)
-    if bottom is None or cut[bottom]:
-        return None
-    height_hidden = _height_hidden(cut, bottom)
-    first = _floor_centre(frame, box, bottom, prior, height_hidden)
-    if first is None:
-        return None
-    box, sigmas = _completed(frame, box, cut, bottom, prior, first, config)
-    centre = _floor_centre(frame, box, bottom, prior, height_hidden)
-    if centre is None:
-        return None
-    position, height = centre
-    jacobian = np.zeros((3, 4))
-    for i in range(4):
-        nudged = box.copy()
-        nudged[i] += 1.0
-        moved = _floor_centre(frame, nudged, bottom, prior, height_hidden)
-        if moved is None:
-            return None
-        jacobian[:, i] = moved[0] - position
-    view = horizontal_unit(position - frame.image_pose.position)
-    covariance = jacobian @ np.diag(sigmas**2) @ jacobian.T
-    covariance += _prior_covariance(view, np.asarray(config.contact_prior_sigma) * height)
-    if height_hidden:
-        covariance += _height_covariance(view, prior.contact_push_back, HEIGHT_SPREAD * height)
-    distance = float(np.linalg.norm(position - frame.image_pose.position))
-    return FloorRayEstimate(position, covariance, distance, height)
-
-
-def _edge_rays(frame: CameraFrame, box: np.ndarray) -> np.ndarray:
-    """Unit odom rays through the midpoints of the box's edges y0, y1, x0, x1."""
-    x0, y0, x1, y1 = box
-    cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
-    midpoints = np.array([[cx, y0], [cx, y1], [x0, cy], [x1, cy]])
-    rays = frame.image_pose.rotation.apply(frame.image_intrinsics.rays(midpoints))
-    return rays / np.linalg.norm(rays, axis=1, keepdims=True)
-
-
-def _bottom_edge(frame: CameraFrame, box: np.ndarray) -> int | None:
-    """The box's edge whose ray points most steeply down (its bottom upright), None when no
-    edge's ray points down enough to meet the floor."""
-    rays = _edge_rays(frame, box)
-    bottom = int(np.argmin(rays[:, 2]))
-    return None if rays[bottom, 2] > -MIN_RAY_DROP else bottom
-
-
-def _floor_centre(
-    frame: CameraFrame, box: np.ndarray, bottom: int, prior: ShapePrior, height_hidden: bool
-) -> tuple[np.ndarray, float] | None:
-    rays = _edge_rays(frame, box)
-    top = bottom ^ 1  # edges come in opposite pairs: (0, 1) and (2, 3)
-    if rays[bottom, 2] > -MIN_RAY_DROP:
-        return None
-    origin = frame.image_pose.position
-    contact = origin + rays[bottom] * (FLOOR_Z - origin[2]) / rays[bottom, 2]
-    view = horizontal_unit(contact - origin)
-    normal = np.array([*view, 0.0])
-    reach = np.dot(contact - origin, normal) / max(np.dot(rays[top], normal), 1e-6)
-    height = max(float(origin[2] + reach * rays[top, 2]) - FLOOR_Z, 0.02)
-    if height_hidden:
-        height = max(height, prior.height)
-    xy = contact[:2] + view * prior.contact_push_back * height
-    return np.array([*xy, FLOOR_Z + height / 2]), height
-
-
-def _completed(
-    frame: CameraFrame,
-    box: np.ndarray,
-    cut: np.ndarray,
-    bottom: int,
-    prior: ShapePrior,
-    centre: tuple[np.ndarray, float],
-    config: LocaliserConfig,
-) -> tuple[np.ndarray, np.ndarray]:
-    """The box completed across a hidden side for an object at `centre` (position, height),
-    and each coordinate's 1-sigma in pixels."""
-    sides = _sides(bottom)
-    lens = frame.image_intrinsics
-    focal = lens.fx if sides == (2, 3) else lens.fy
-    position, height = centre
-    px_per_m = focal / float(np.linalg.norm(position - frame.image_pose.position))
-    ratio, spread = prior.width_ratio
-    width = (ratio * height * px_per_m, float(np.hypot(spread, ratio * HEIGHT_SPREAD)) * height)
-    return completed_box(box, cut, sides, (width[0], width[1] * px_per_m), config.box_sigma_px)
-
-
-def _height_hidden(cut: np.ndarray, bottom: int) -> bool:
-    """Whether the border may hide the object's top: it cuts the box's top or a side (a side
-    cut can take the head and leave a lower part)."""
-    return bool(cut[bottom ^ 1] or cut[list(_sides(bottom))].any())
-
-
-def _sides(bottom: int) -> tuple[int, int]:
-    """The two edges across the view of a box whose bottom edge is `bottom`."""
-    return (2, 3) if bottom < 2 else (0, 1)
-
-
-def _hidden_side(
-    frame: CameraFrame,
-    box: np.ndarray,
-    cut: np.ndarray,
-    bottom: int,
-    prior: ShapePrior,
-    position: np.ndarray,
-    config: LocaliserConfig,
-) -> tuple[np.ndarray, np.ndarray]:
-    """How far a depth estimate moves across the view when the border hides a side of its box
-    (its centre lies where the completed box's does, not at the visible points'), and the
-    covariance that adds: half the completed edge's error, across the view."""
-    height = 2 * (position[2] - FLOOR_Z)
-    completed, sigmas = _completed(frame, box, cut, bottom, prior, (position, height), config)
-    origin = frame.image_pose.position
-    distance = float(np.linalg.norm(position - origin))
-    rays = [_centre_ray(frame, b) for b in (box, completed)]
-    view = horizontal_unit(position - origin)
-    across = np.array([-view[1], view[0], 0.0])
-    shift = across * float(across @ (rays[1] - rays[0])) * distance
-    lens = frame.image_intrinsics
-    focal = lens.fx if bottom < 2 else lens.fy
-    hidden = sigmas > config.box_sigma_px
-    sigma = 0.5 * float(np.max(sigmas[hidden], initial=0.0)) * distance / focal
-    return shift, sigma**2 * np.outer(across, across)
-
-
-def _centre_ray(frame: CameraFrame, box: np.ndarray) -> np.ndarray:
-    """The unit odom ray through a box's centre."""
-    centre = np.array([[(box[0] + box[2]) / 2, (box[1] + box[3]) / 2]])
-    ray = frame.image_pose.rotation.apply(frame.image_intrinsics.rays(centre))[0]
-    return ray / np.linalg.norm(ray)
-
-
-def _height_covariance(view: np.ndarray, push_back: float, sigma: float) -> np.ndarray:
-    """The centre's covariance from an unknown height (1-sigma `sigma`): it moves the centre up
-    by half of it and back along the view by `push_back` of it."""
-    slope = np.array([*(view * push_back), 0.5])
-    return sigma**2 * np.outer(slope, slope)
-
-
 def depth_coverage(frame: CameraFrame, box: np.ndarray, distance: float) -> float:
     """Share of the box that the depth sensor sees, for an object about `distance` away."""
     u = np.linspace(box[0], box[2], 7)
@@ -561,16 +348,3 @@ def depth_coverage(frame: CameraFrame, box: np.ndarray, distance: float) -> floa
         & (pixels[:, 1] < lens.height)
     )
     return float(np.count_nonzero(seen)) / len(grid)
-
-
-def horizontal_unit(vector: np.ndarray) -> np.ndarray:
-    """The unit vector along `vector`'s floor projection: the direction a camera looks along."""
-    flat = np.asarray(vector[:2], dtype=float)
-    return flat / max(float(np.linalg.norm(flat)), 1e-9)
-
-
-def _prior_covariance(view: np.ndarray, sigma: np.ndarray) -> np.ndarray:
-    """Diagonal covariance in (along the horizontal view, across it, up), rotated into odom."""
-    sigma = np.maximum(sigma, MIN_PRIOR_SIGMA)
-    axes = np.array([[view[0], view[1], 0.0], [-view[1], view[0], 0.0], [0.0, 0.0, 1.0]]).T
-    return axes @ np.diag(sigma**2) @ axes.T

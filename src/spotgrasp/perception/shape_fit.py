@@ -1,6 +1,6 @@
 """An object's centre from the part of its surface a depth camera sees, by fitting its shape.
 
-A shape prior (`localise.ShapePrior`) puts the centre a fixed fraction of the height behind the
+A shape prior (`ShapePrior`) puts the centre a fixed fraction of the height behind the
 visible points, whichever way the object faces; for a bear that is up to 1.5 cm off as it turns
 (its legs stick out in front). Where the depth is good enough to show the shape, the points are
 matched instead to the class's surface model, the catalogue's own mesh (what a real system would
