@@ -40,6 +40,27 @@ def test_shipped_weights_find_the_bear_in_config_scenes(scene: str, camera: str)
     assert {"camera", "detections", "latency_ms", "truth"} <= set(result)
 
 
+# Bears at the top edge of the wrist image in the look pose, 70-86 % of them in view, that the
+# shipped wrist model scores 0.09, 0.21 and 0.27, under its 0.30 operating point (issue 24)
+TOP_EDGE_BEARS = [(4.35, 0.0, 3.24), (4.35, -0.5, 1.79), (4.45, 0.0, 1.0)]
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="the shipped wrist model misses them; the fine-tune on datasets/wrist_edge is to come "
+    "(datasets/README.md): ship it only with this test passing",
+)
+@pytest.mark.parametrize(("x", "y", "yaw"), TOP_EDGE_BEARS)
+def test_a_bear_cut_by_the_top_of_the_wrist_image_is_detected(make_scene, x, y, yaw) -> None:
+    bear = {"name": "bear", "class": "teddy_bear", "x": x, "y": y, "yaw": yaw}
+    with World(make_scene([bear])) as world:
+        frame = world.capture("wrist", segmentation=True)
+        truth = box_from_mask(frame.image_segmentation, world.objects["bear"])
+    assert truth[1] == 0  # cut by the top border
+    found = [d for d in Detector.load("wrist").detect(frame) if d.label == "teddy_bear"]
+    assert any(iou_matrix(d.box_xyxy, truth)[0, 0] >= MIN_IOU for d in found), found
+
+
 def test_spot_front_camera_finds_the_bear_at_1_5_m(make_scene, tmp_path: Path) -> None:
     # Spot's front-left camera (body (0.42, 0.04, 0.02), 0.46 m up) looks 33 deg right, 20 deg
     # down (FACTS §2): a bear at (1.65, -0.75) is 1.5 m from it, near its optical axis.
