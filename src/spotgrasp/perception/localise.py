@@ -11,6 +11,14 @@ box's lowest ray meets the floor refines that estimate along the view (it matter
 one frame's depth noise is centimetres). Without usable depth the viewing rays through the box
 are intersected with the floor the object rests on, with a larger covariance.
 
+The floor rays are perception/floor_ray.py's, the sensor model, shape priors and class sizes
+perception/localise_config.py's. A box the image border cuts (perception/border.py) is measured from
+what is visible: its depth points, and its floor contact while its bottom edge is in view. What the
+border hides is the class's nominal size: its height where the top or a side is cut (at least what
+is seen), its width where a side is, each with its spread in the covariance, which so grows along
+what the border hides. The shape is fitted only to a view cut at the bottom (its top and sides
+seen): a part of the bear fits many places.
+
 The estimated point is the object's bounding-box centre (its body frame in `World.object_pose`):
 the object rests on the floor, so its centre is half its height up, and its footprint centre lies
 where the fitted surface puts it, or behind the visible surface by a fraction of that height
@@ -24,75 +32,32 @@ from typing import Literal
 
 import numpy as np
 
-from spotgrasp.geometry import Pose
+from spotgrasp.perception.border import NO_CUT, cut_edges, cut_names
+from spotgrasp.perception.floor_ray import (
+    FloorRayEstimate,
+    bottom_edge,
+    floor_ray_estimate,
+    height_covariance,
+    hidden_side,
+    hides_height,
+    side_edges,
+)
+from spotgrasp.perception.localise_config import (
+    FLOOR_Z,
+    GENERIC_PRIOR,
+    HEIGHT_SPREAD,
+    LocaliserConfig,
+    ShapePrior,
+    horizontal_unit,
+    prior_covariance,
+)
 from spotgrasp.perception.shape_fit import fit_centre, surface_model
-from spotgrasp.sim.cameras import CameraFrame
+from spotgrasp.sim.cameras import CAMERAS, CameraFrame
 
 Method = Literal["depth", "floor_ray"]
-FLOOR_Z = 0.0  # m: the odom frame's ground plane, which every object rests on (DESIGN §3.2)
-MIN_PRIOR_SIGMA = 0.003  # m: no shape prior is known better than this, however small the object
-MIN_RAY_DROP = 0.02  # a floor ray must point down at least this much (unit-vector z) to be used
-
-
-@dataclass(frozen=True)
-class ShapePrior:
-    """Where a class's bounding-box centre lies relative to what a camera sees of it.
-
-    Both are fractions of the object's height, so they hold at any scale. `surface_push_back`:
-    from the centroid of the visible depth points to the centre, along the horizontal viewing
-    direction. `contact_push_back`: from the nearest point where the object meets the floor.
-    Calibrated once on clean renders with oracle boxes: each class at 8 yaws, 2-3 places in
-    the wrist and front-left cameras' views (0.8-3.6 m), mean offset to the true centre.
-    """
-
-    surface_push_back: float
-    contact_push_back: float
-    visible_top: float = 0.95  # how high the points' top percentile reaches, x the true height
-    fit_shape: bool = False  # fit the class's surface where depth shows it (`shape_fit`)
-
-
-SHAPE_PRIORS: dict[str, ShapePrior] = {
-    "teddy_bear": ShapePrior(
-        surface_push_back=0.136, contact_push_back=0.105, visible_top=0.95, fit_shape=True
-    ),
-    "duck": ShapePrior(surface_push_back=0.194, contact_push_back=0.236, visible_top=0.953),
-    "mug": ShapePrior(surface_push_back=0.198, contact_push_back=0.30, visible_top=0.976),
-    "box": ShapePrior(surface_push_back=0.359, contact_push_back=0.57, visible_top=1.0),
-}
-GENERIC_PRIOR = ShapePrior(surface_push_back=0.2, contact_push_back=0.3)  # an unknown label
-
-
-@dataclass(frozen=True)
-class LocaliserConfig:
-    """Sensor model and robustness settings; depth noise as `sim.cameras.DepthNoise` (FACTS §1)."""
-
-    depth_noise_rel_sq: float = 0.0075  # 1/m: depth sigma = k z^2, 1.5% at 2 m (FACTS §1)
-    noise_cell_px: int = 8  # correlation length of the correlated half of the depth noise
-    noise_correlated_share: float = 0.5
-    floor_margin: float = 0.015  # m: points this close to the floor (+ 2.5 sigma) are floor
-    min_points: int = 25  # fewer foreground points than this is "no usable depth"
-    min_depth_coverage: float = 0.8  # share of the box that the depth sensor must see
-    top_percentile: float = 98.0  # of the points' heights: the object's top, robust to speckle
-    border_margin_px: float = 2.0  # a box this close to the image border is cut off
-    box_sigma_px: float = 2.0  # 1-sigma error of each box edge (detector or mask rounding)
-    # 1-sigma error of the shape prior (along the view, across it, up), m per m of object height;
-    # from the spread of the calibration renders.
-    surface_prior_sigma: tuple[float, float, float] = (0.035, 0.03, 0.03)
-    contact_prior_sigma: tuple[float, float, float] = (0.15, 0.07, 0.08)
-    # The shape fit runs while the points' median depth noise is below this (a bear 1.6 m from
-    # a front camera); beyond, noise hides the shape and the fit is worse than the prior.
-    shape_fit_max_noise: float = 0.02
-    # A fitted centre lies bias x sigma^2 too near (along the view) and too low, sigma the points'
-    # median depth noise: noise and the sensor's holes take more of the far and low surface.
-    # What error stays grows with sigma too: its 1-sigma (along the view, across it, up) per m of
-    # sigma. Both calibrated on scenes apart from the benchmark's: `spotgrasp bench shape-fit`
-    # (bench/results/shape_fit.md).
-    shape_fit_noise_bias: tuple[float, float] = (40.6, 17.4)  # 1/m
-    shape_fit_sigma: tuple[float, float, float] = (0.44, 0.34, 0.29)
-    # The box's floor contact refines a depth estimate unless they disagree by more than this
-    # (chi-square, 1 dof: 3 sigma), when the object's bottom is likely hidden (`with_contact`).
-    contact_gate_chi2: float = 9.0
-    priors: dict[str, ShapePrior] = field(default_factory=lambda: dict(SHAPE_PRIORS))
+# The depth sensor's far limit cuts an object whose points reach it within this many noise sigmas
+# (`past_depth_range`): about 3.75 m from the wrist camera, whose depth ends at 4 m (FACTS §1)
+RANGE_CUT_SIGMAS = 2.5
 
 
 @dataclass(frozen=True)
@@ -114,6 +79,7 @@ class Measurement:
     points_odom: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))  # foreground
     yaw: float | None = None  # rad, odom: the object's heading, where its shape was fitted
     point_sigma_m: float = 0.0  # median depth noise of the foreground points
+    cut_by: tuple[str, ...] = ()  # the image borders that cut the box (`border.EDGE_NAMES`)
 
     def to_json(self) -> dict:
         return {
@@ -126,6 +92,7 @@ class Measurement:
             "range_m": round(self.range_m, 3),
             "points": len(self.points_odom),
             "yaw": None if self.yaw is None else round(self.yaw, 3),
+            "cut_by": list(self.cut_by),
         }
 
 
@@ -135,24 +102,15 @@ def measure(
     label: str,
     config: LocaliserConfig | None = None,
 ) -> Measurement | None:
-    """Localise the object in `box_xyxy` (raw image pixels).
+    """Localise the object in `box_xyxy` (raw image pixels), cut by the image border or not.
 
-    None when the box touches the image border (the object is cut off) or, without depth, when
-    its rays do not meet the floor.
+    None when, without depth, its rays do not meet the floor or the border hides its bottom.
     """
     config = config or LocaliserConfig()
     box = np.asarray(box_xyxy, dtype=float).reshape(4)
-    lens = frame.image_intrinsics
-    margin = config.border_margin_px
-    if (
-        box[0] < margin
-        or box[1] < margin
-        or box[2] > lens.width - margin
-        or box[3] > lens.height - margin
-    ):
-        return None  # cut off by the image border: neither its outline nor its centroid holds
+    cut = cut_edges(box, frame.image_intrinsics, config.border_margin_px)
     prior = config.priors.get(label, GENERIC_PRIOR)
-    fallback = floor_ray_estimate(frame, box, prior, config)
+    fallback = floor_ray_estimate(frame, box, prior, config, cut)
     reason = "depth"
     if fallback is not None and depth_coverage(frame, box, fallback.range_m) < (
         config.min_depth_coverage
@@ -161,7 +119,8 @@ def measure(
     else:
         points, sigmas = foreground_points(frame, box, config)
         if len(points) >= config.min_points:
-            estimate = surface_estimate(frame, box, label, points, sigmas, prior, config)
+            estimate = surface_estimate(frame, box, label, points, sigmas, prior, config, cut)
+            estimate = past_depth_range(estimate, frame, config)
             return estimate if fallback is None else with_contact(estimate, fallback, config)
         reason = "no usable depth in the box"
     if fallback is None:
@@ -179,6 +138,7 @@ def measure(
         origin=frame.image_pose.position,
         range_m=fallback.range_m,
         height_m=fallback.height_m,
+        cut_by=cut_names(cut),
     )
 
 
@@ -256,26 +216,38 @@ def surface_estimate(
     sigmas: np.ndarray,
     prior: ShapePrior,
     config: LocaliserConfig,
+    cut: np.ndarray = NO_CUT,
 ) -> Measurement:
     """Centre half the object's height up: where its fitted shape puts it, else behind the
-    foreground points' centroid by the shape prior."""
+    foreground points' centroid by the shape prior; what the border `cut` hides from the class's
+    nominal size."""
     centroid = points.mean(axis=0)
     top = float(np.percentile(points[:, 2], config.top_percentile)) - FLOOR_Z
     height = max(top / prior.visible_top, 0.02)
+    bottom = bottom_edge(frame, box)
+    height_hidden = hides_height(cut, 1 if bottom is None else bottom)
+    if height_hidden:  # what is seen is the least it can be
+        height = max(height, prior.height)
     origin = frame.depth_pose.position
     view = horizontal_unit(centroid - origin)
     position = np.array([*(centroid[:2] + view * prior.surface_push_back * height), height / 2])
-    systematic = _prior_covariance(view, np.asarray(config.surface_prior_sigma) * height)
+    systematic = prior_covariance(view, np.asarray(config.surface_prior_sigma) * height)
+    if height_hidden:
+        systematic += height_covariance(view, prior.surface_push_back, HEIGHT_SPREAD * height)
+    if bottom is not None and cut[list(side_edges(bottom))].any():
+        shift, across_var = hidden_side(frame, box, cut, bottom, prior, position, config)
+        position += shift
+        systematic += across_var
     noise = float(np.median(sigmas))
     model = surface_model(label) if prior.fit_shape else None
     fit = None
-    if model is not None and noise < config.shape_fit_max_noise:
+    if model is not None and noise < config.shape_fit_max_noise and not height_hidden:
         fit = fit_centre(model, points, sigmas, origin, position, height)
     if fit is not None:
         along, up = config.shape_fit_noise_bias
         height = fit.height
         position = fit.centre + noise**2 * np.array([*(view * along), up])
-        systematic = _prior_covariance(view, np.asarray(config.shape_fit_sigma) * noise)
+        systematic = prior_covariance(view, np.asarray(config.shape_fit_sigma) * noise)
     # Noise: half of it is correlated over cells of noise_cell_px^2 depth pixels.
     share = config.noise_correlated_share
     cells = max(1.0, len(points) / config.noise_cell_px**2)
@@ -298,6 +270,29 @@ def surface_estimate(
         points_odom=points,
         yaw=None if fit is None else fit.yaw,
         point_sigma_m=noise,
+        cut_by=cut_names(cut),
+    )
+
+
+def past_depth_range(
+    estimate: Measurement, frame: CameraFrame, config: LocaliserConfig
+) -> Measurement:
+    """A depth estimate of an object whose points reach the depth sensor's far limit, made
+    honest: the sensor keeps only the points whose noisy depth falls inside the limit, the near
+    ones, so their centroid lies too near, by up to a noise sigma there (measured: 5-7 cm at
+    4 m from the wrist camera). That sigma more along the view lets the floor contact
+    (`with_contact`) place it along the view."""
+    far = CAMERAS[frame.camera].depth_range[1]
+    k = config.depth_noise_rel_sq
+    if estimate.range_m + RANGE_CUT_SIGMAS * k * estimate.range_m**2 < far:
+        return estimate
+    view = np.array([*horizontal_unit(estimate.position - estimate.origin), 0.0])
+    extra = (k * far**2) ** 2 * np.outer(view, view)
+    return replace(
+        estimate,
+        covariance=estimate.covariance + extra,
+        systematic=estimate.systematic + extra,  # a still object's points are cut alike
+        reason="depth cut by its far limit",
     )
 
 
@@ -335,64 +330,6 @@ def with_contact(
     )
 
 
-@dataclass(frozen=True)
-class FloorRayEstimate:
-    position: np.ndarray
-    covariance: np.ndarray
-    range_m: float
-    height_m: float
-
-
-def floor_ray_estimate(
-    frame: CameraFrame, box: np.ndarray, prior: ShapePrior, config: LocaliserConfig
-) -> FloorRayEstimate | None:
-    """The object's centre from where the box's lowest viewing ray meets the floor.
-
-    The box's edge whose ray points most steeply down is its bottom in an upright view (this
-    works on Spot's rolled raw images too); its ray meets the floor where the object stands, and
-    the opposite edge's ray gives the height. Box-edge errors are propagated numerically.
-    """
-    centre = _floor_centre(frame.image_pose, frame, box, prior)
-    if centre is None:
-        return None
-    position, height = centre
-    jacobian = np.zeros((3, 4))
-    for i in range(4):
-        nudged = box.copy()
-        nudged[i] += 1.0
-        moved = _floor_centre(frame.image_pose, frame, nudged, prior)
-        if moved is None:
-            return None
-        jacobian[:, i] = moved[0] - position
-    view = horizontal_unit(position - frame.image_pose.position)
-    covariance = config.box_sigma_px**2 * jacobian @ jacobian.T
-    covariance += _prior_covariance(view, np.asarray(config.contact_prior_sigma) * height)
-    distance = float(np.linalg.norm(position - frame.image_pose.position))
-    return FloorRayEstimate(position, covariance, distance, height)
-
-
-def _floor_centre(
-    pose: Pose, frame: CameraFrame, box: np.ndarray, prior: ShapePrior
-) -> tuple[np.ndarray, float] | None:
-    x0, y0, x1, y1 = box
-    cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
-    midpoints = np.array([[cx, y0], [cx, y1], [x0, cy], [x1, cy]])
-    rays = pose.rotation.apply(frame.image_intrinsics.rays(midpoints))
-    rays /= np.linalg.norm(rays, axis=1, keepdims=True)
-    bottom = int(np.argmin(rays[:, 2]))
-    top = bottom ^ 1  # edges come in opposite pairs: (0, 1) and (2, 3)
-    if rays[bottom, 2] > -MIN_RAY_DROP:
-        return None
-    origin = pose.position
-    contact = origin + rays[bottom] * (FLOOR_Z - origin[2]) / rays[bottom, 2]
-    view = horizontal_unit(contact - origin)
-    normal = np.array([*view, 0.0])
-    reach = np.dot(contact - origin, normal) / max(np.dot(rays[top], normal), 1e-6)
-    height = max(float(origin[2] + reach * rays[top, 2]) - FLOOR_Z, 0.02)
-    xy = contact[:2] + view * prior.contact_push_back * height
-    return np.array([*xy, FLOOR_Z + height / 2]), height
-
-
 def depth_coverage(frame: CameraFrame, box: np.ndarray, distance: float) -> float:
     """Share of the box that the depth sensor sees, for an object about `distance` away."""
     u = np.linspace(box[0], box[2], 7)
@@ -411,16 +348,3 @@ def depth_coverage(frame: CameraFrame, box: np.ndarray, distance: float) -> floa
         & (pixels[:, 1] < lens.height)
     )
     return float(np.count_nonzero(seen)) / len(grid)
-
-
-def horizontal_unit(vector: np.ndarray) -> np.ndarray:
-    """The unit vector along `vector`'s floor projection: the direction a camera looks along."""
-    flat = np.asarray(vector[:2], dtype=float)
-    return flat / max(float(np.linalg.norm(flat)), 1e-9)
-
-
-def _prior_covariance(view: np.ndarray, sigma: np.ndarray) -> np.ndarray:
-    """Diagonal covariance in (along the horizontal view, across it, up), rotated into odom."""
-    sigma = np.maximum(sigma, MIN_PRIOR_SIGMA)
-    axes = np.array([[view[0], view[1], 0.0], [-view[1], view[0], 0.0], [0.0, 0.0, 1.0]]).T
-    return axes @ np.diag(sigma**2) @ axes.T
