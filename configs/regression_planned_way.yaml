@@ -1,9 +1,8 @@
-# A servo stall that OMPL plans round, with compute charged and the gait's sway on (scene 5 of
-# `spotgrasp bench --seed 0`). The arm's straight pull towards the pre-grasp stalls, and
-# `continuous` plans the way there with an OMPL search (seeded from the scene's seed and bounded
-# by the states it checks, so the run replays: tests/test_dynamic_grasp.py). Scene 52, the stall
-# this file held before Spot's body swayed, no longer plans; configs/regression_blocked_arm.yaml,
-# where the stall was first seen, no longer stalls.
+# Scene 5 of `spotgrasp bench --seed 0`, with compute charged and the gait's sway on. The
+# continuous servo's straight pull towards the pre-grasp stalled here and an OMPL search planned
+# the way round, until boxes cut by the image's border were localised (then it lifts in 8.8 s
+# without a search). tests/test_dynamic_grasp.py replays its continuous grasp to the same grasp
+# time. No shipped scene stalls the continuous servo now.
 name: regression_planned_way
 seed: 1598663983
 robot:

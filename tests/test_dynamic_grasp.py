@@ -3,7 +3,6 @@ away, Spot walks, the bear must rise and stay held."""
 
 from __future__ import annotations
 
-import logging
 from pathlib import Path
 
 import pytest
@@ -74,13 +73,12 @@ def test_continuous_lifts_where_it_once_failed(scene_file):
 
 
 @pytest.mark.slow
-def test_the_same_seed_replays_a_planned_way_to_the_same_grasp(caplog):
-    """A stalled servo that OMPL plans round, compute charged: the seed fixes OMPL's samples and
-    its bound is states checked, not wall time, so two runs end alike, to the grasp time."""
-    with caplog.at_level(logging.DEBUG, logger="spotgrasp.planning.motion"):
-        first = grasp("regression_planned_way.yaml", "continuous")
-    searches = [r.getMessage() for r in caplog.records if r.getMessage().startswith("OMPL")]
-    assert searches, "the scene no longer makes the servo stall into an OMPL search"
+def test_the_same_seed_replays_a_grasp_to_the_same_grasp_time():
+    """Compute charged on the simulated clock, sway on, IK and OMPL seeded from the scene's seed
+    (test_motion replays OMPL's own search): two runs end alike, to the grasp time. The scene
+    (bench scene 5 of seed 0) made the servo stall into an OMPL search until boxes cut by the
+    image's border were localised; no shipped scene stalls it now."""
+    first = grasp("regression_planned_way.yaml", "continuous")
     again = grasp("regression_planned_way.yaml", "continuous")
     assert first["success"], first
     assert first["compute_profile"] == "onboard"
