@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from spotgrasp.geometry import SE2, Pose
+from spotgrasp.perception.obstacles import ObstacleMap
 from spotgrasp.planning import ik, motion
 from spotgrasp.planning.grasps import GENERATORS, GraspCandidate, ObjectEstimate, footprint
 from spotgrasp.sim.kinematics import ArmChain
@@ -60,11 +61,21 @@ def body_matrix(chain: ArmChain, body: SE2 | Pose, pose: Pose) -> np.ndarray:
 
 
 class GraspPlanner:
-    """Owns the planning scene; one `plan()` per estimate."""
+    """Owns the planning scene; one `plan()` per estimate. With `obstacles` (the run's map of
+    the other perceived objects), every estimate put into the scene brings them as they are
+    estimated now."""
 
-    def __init__(self, chain: ArmChain, limits: ik.Limits, *, seed: int = 0):
+    def __init__(
+        self,
+        chain: ArmChain,
+        limits: ik.Limits,
+        *,
+        seed: int = 0,
+        obstacles: ObstacleMap | None = None,
+    ):
         self.chain = chain
         self.limits = limits
+        self.obstacles = obstacles
         self.scene = PlanningScene()
         self.rng = np.random.default_rng(seed)
         # joint_2's axis in the body frame: reach is measured from there (FACTS §1)
@@ -74,10 +85,14 @@ class GraspPlanner:
         self.scene.close()
 
     def set_object(self, estimate: ObjectEstimate) -> None:
+        """The target, and the other objects as now estimated."""
         box = footprint(estimate.points)
         self.scene.set_object(
             centre=box.centre, half_extents=box.half_extents, yaw=box.yaw, padding=OBJECT_PADDING
         )
+        if self.obstacles is not None:
+            seen = self.obstacles.obstacles(target=estimate.position)
+            self.scene.set_obstacles((o.centre, o.half_extents) for o in seen)
 
     def plan(
         self,

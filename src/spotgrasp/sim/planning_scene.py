@@ -1,10 +1,13 @@
 """The planning scene: what the robot believes, in its own pybullet client, for collision checks.
 
-It holds the floor, Spot's body, the arm with its gripper, and the estimated target as a padded
-box — never the true world (DESIGN §1). `collision_fn` returns a plain `is_valid(q) -> bool`
-closure (pybullet-planning's factory pattern) for IK and the motion planner, which stay free of
-pybullet. Self-collision uses link pairs precomputed once: adjacent links and links that touch in
-the zero and home poses are excluded, every other pair is checked.
+It holds the floor, Spot's body, the arm with its gripper, the estimated target as a padded
+box and every other perceived object as a box grown by a clearance — never the true world
+(DESIGN §1). Spot's body and legs are not checked against the other objects: where Spot stands
+is the base goal's choice (planning/base.py), the planning scene is the arm's.
+`collision_fn` returns a plain `is_valid(q) -> bool` closure (pybullet-planning's factory
+pattern) for IK and the motion planner, which stay free of pybullet. Self-collision uses link
+pairs precomputed once: adjacent links and links that touch in the zero and home poses are
+excluded, every other pair is checked.
 """
 
 from __future__ import annotations
@@ -35,10 +38,15 @@ OBJECT_PADDING = 0.02  # m around the estimated object box: localisation error (
 # Links that may touch the target while grasping (the approach and lift segments).
 GRIPPER_LINKS = ("gripper_base_link", "left_finger_link", "right_finger_link")
 FLOOR_THICKNESS = 0.1  # m: a slab whose top is the floor plus clearance
+# m the arm, fingers and wrist camera (inside the bracelet's hull) keep from every other
+# perceived object, beyond its estimated extent: the arm's tracking error under the servo's
+# 1.5 cm arrival tolerance plus a margin for the extent seen from one side.
+OBSTACLE_CLEARANCE = 0.03
 
 
 class PlanningScene:
-    """Floor + robot + one estimated object; its base pose follows the robot's odometry."""
+    """Floor + robot + the estimated target + the other perceived objects; its base pose
+    follows the robot's odometry."""
 
     def __init__(self) -> None:
         self.sim = Sim(renderer="tiny")
@@ -62,6 +70,7 @@ class PlanningScene:
             0.0, slab, basePosition=(0.0, 0.0, FLOOR_CLEARANCE - FLOOR_THICKNESS / 2)
         )
         self.object: int | None = None
+        self.obstacles: list[int] = []
         self._legs = {self.links.get(name, -1) for name in BASE_LINKS}
         self._gripper = {self.links[name] for name in GRIPPER_LINKS}
         # Filtered in pybullet itself, so the narrow phase never computes them (~2x faster).
@@ -95,12 +104,27 @@ class PlanningScene:
         self, *, centre: np.ndarray, half_extents: np.ndarray, yaw: float, padding: float
     ) -> None:
         """The estimated target as a yawed box, grown by `padding` on every side."""
-        client = self.sim.client
         self.clear_object()
-        half = np.asarray(half_extents, dtype=float) + padding
+        self.object = self._box(centre, np.asarray(half_extents, dtype=float) + padding, yaw)
+
+    def set_obstacles(self, boxes: Iterable[tuple[np.ndarray, np.ndarray]]) -> None:
+        """The other perceived objects, each an upright (centre, half extents) box, replacing
+        the last ones; grown by OBSTACLE_CLEARANCE. Spot's body and legs ignore them."""
+        client = self.sim.client
+        for body in self.obstacles:
+            client.removeBody(body)
+        self.obstacles = []
+        for centre, half_extents in boxes:
+            body = self._box(centre, np.asarray(half_extents, dtype=float) + OBSTACLE_CLEARANCE)
+            for link in self._legs:
+                client.setCollisionFilterPair(self.robot, body, link, -1, 0)
+            self.obstacles.append(body)
+
+    def _box(self, centre: np.ndarray, half: np.ndarray, yaw: float = 0.0) -> int:
+        client = self.sim.client
         shape = client.createCollisionShape(pybullet.GEOM_BOX, halfExtents=half.tolist())
         quaternion = pybullet.getQuaternionFromEuler((0.0, 0.0, yaw))
-        self.object = client.createMultiBody(
+        return client.createMultiBody(
             0.0, shape, basePosition=list(centre), baseOrientation=quaternion
         )
 

@@ -87,13 +87,15 @@ class ComputeClock:
         log.debug("compute: %s x%g costs %.1f ms", result, count, 1e3 * seconds)
         return seconds
 
-    def look(self, *, wall: float, frames: int, passes: int) -> float:
-        """One look: `passes` detector passes over `frames` frames, each localised and fused
-        (`wall` seconds here), then one message to Spot CORE."""
+    def look(self, *, wall: float, frames: int, passes: int, boxes: int = 0) -> float:
+        """One look: `passes` detector passes over `frames` frames, each localised and fused,
+        and `boxes` other objects localised (`wall` seconds here), then one message to Spot
+        CORE."""
         if self.profile == "measured":
             return self.cost("detection", wall=wall) + self.command("hop")
         latencies = self.latencies
-        seconds = passes * latencies.detection + frames * latencies.localisation + latencies.hop
+        localised = frames + boxes
+        seconds = passes * latencies.detection + localised * latencies.localisation + latencies.hop
         return seconds * self.scale
 
     def plan(self, *, wall: float, checks: int) -> float:

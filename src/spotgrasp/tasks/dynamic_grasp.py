@@ -26,6 +26,7 @@ import numpy as np
 from spotgrasp.config import SceneConfig
 from spotgrasp.geometry import SE2, Pose
 from spotgrasp.perception.fusion import ObjectTrack
+from spotgrasp.perception.obstacles import ObstacleMap
 from spotgrasp.perception.types import DetectFn
 from spotgrasp.planning import ik, motion
 from spotgrasp.planning.base import (
@@ -50,6 +51,7 @@ from spotgrasp.sim.robot import (
 )
 from spotgrasp.sim.world import World
 from spotgrasp.tasks.execution import Executor
+from spotgrasp.tasks.outcome import DisturbanceJudge, judge_disturbance
 from spotgrasp.tasks.perceive import DetectingPerceiver
 from spotgrasp.tasks.static_grasp import StaticGrasp, StaticGraspResult
 
@@ -105,6 +107,7 @@ class DynamicGraspResult:
     compute_profile: str  # what compute cost on the clock (tasks/compute.py)
     compute_scale: float
     recording: str | None = None
+    moved_m: dict[str, float] = field(default_factory=dict)  # how far each other object moved
 
     def to_json(self) -> dict:
         goal = self.base_goal
@@ -122,6 +125,7 @@ class DynamicGraspResult:
             "grasp_generator": self.generator,
             "compute_profile": self.compute_profile,
             "compute_scale": self.compute_scale,
+            "moved_m": self.moved_m,
         }
 
 
@@ -148,7 +152,10 @@ class DynamicGrasp:
         self.clock = PhaseClock(world, on_enter=self.executor.run_log.log_phase)
         self.chain = load_arm_chain()
         self.limits = ik.planning_limits(world.robot.arm_limits)
-        self.planner = GraspPlanner(self.chain, self.limits, seed=world.scene.seed)
+        self.obstacles = ObstacleMap()  # the other objects its cameras see
+        self.planner = GraspPlanner(
+            self.chain, self.limits, seed=world.scene.seed, obstacles=self.obstacles
+        )
         self.track = ObjectTrack(world.scene.target_object.object_class, None)
         self.first_seen: float | None = None
         self.goal: SE2 | None = None
@@ -165,6 +172,7 @@ class DynamicGrasp:
             cameras=cameras,
             search=search,
             executor=self.executor,
+            obstacles=self.obstacles,
         )
 
     def first_look(self) -> ObjectEstimate | str:
@@ -412,12 +420,17 @@ def run_dynamic_grasp(
             generator=generator,
             standoff=standoff,
         )
-        task.executor.run_log.log_setup(cameras=CAMERA_NAMES)
+        run_log = task.executor.run_log
+        run_log.log_setup(cameras=CAMERA_NAMES)
+        judge = DisturbanceJudge.start(world)
         try:
             result = runners[strategy](task)
         except SimDiverged:
             result = task.finish("sim_diverged")
         finally:
             task.close()
-        task.executor.run_log.log_outcome(result.to_json())
-        return result
+        judged = judge_disturbance(result, judge)
+        if judged.failure != result.failure:
+            run_log.log_failure(judged.failure)
+        run_log.log_outcome(judged.to_json())
+        return judged

@@ -1,15 +1,20 @@
 """Success by physics (DESIGN §1): the object rose >= 0.10 m above where it lay and stayed that
-high for >= 1 s of simulated time, held by friction alone. Reads ground truth, for scoring only.
+high for >= 1 s of simulated time, held by friction alone, and no other object was pushed more
+than 5 cm (DESIGN §3.5). Reads ground truth, for scoring only.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from typing import Protocol, TypeVar
+
+import numpy as np
 
 from spotgrasp.sim.world import World
 
 LIFT_SUCCESS = 0.10  # m above where it lay (DESIGN §1)
 HOLD_SUCCESS = 1.0  # s held at that height (DESIGN §1)
+DISTURBED = 0.05  # m another object may move before the run fails (DESIGN §3.5)
 
 
 @dataclass
@@ -50,3 +55,52 @@ class LiftWatch:
         if self.success:
             return None
         return "grasp_slipped" if self.peak >= LIFT_SUCCESS / 2 else "grasp_missed"
+
+
+@dataclass(frozen=True)
+class DisturbanceJudge:
+    """How far every object other than the target moved during a run (true poses: for
+    scoring only); a run that pushed one more than DISTURBED fails (DESIGN §3.5, §6)."""
+
+    world: World
+    rest: dict[str, np.ndarray]  # name -> true centre when the run began
+
+    @classmethod
+    def start(cls, world: World) -> DisturbanceJudge:
+        others = (name for name in world.objects if name != world.scene.target)
+        return cls(world, {name: world.object_pose(name).position.copy() for name in others})
+
+    def moved(self) -> dict[str, float]:
+        """Metres each other object's centre moved since the start."""
+        return {
+            name: float(np.linalg.norm(self.world.object_pose(name).position - rest))
+            for name, rest in self.rest.items()
+        }
+
+    def failure(self) -> str | None:
+        """`disturbed_<name>` of the object moved farthest beyond DISTURBED, else None."""
+        moved = self.moved()
+        worst = max(moved, key=moved.__getitem__, default=None)
+        if worst is None or moved[worst] <= DISTURBED:
+            return None
+        return f"disturbed_{worst}"
+
+
+class JudgedResult(Protocol):
+    success: bool
+    failure: str | None
+    grasp_time_s: float | None
+    moved_m: dict[str, float]
+
+
+Result = TypeVar("Result", bound=JudgedResult)
+
+
+def judge_disturbance(result: Result, judge: DisturbanceJudge) -> Result:
+    """`result` with how far each other object moved; a success that pushed one more than
+    DISTURBED becomes a `disturbed_<name>` failure (a failed run keeps its first reason)."""
+    moved = {name: round(metres, 4) for name, metres in judge.moved().items()}
+    failure = judge.failure()
+    if not result.success or failure is None:
+        return replace(result, moved_m=moved)
+    return replace(result, success=False, failure=failure, grasp_time_s=None, moved_m=moved)

@@ -19,7 +19,8 @@ from typing import TYPE_CHECKING
 from spotgrasp.perception.data import profile_of
 from spotgrasp.perception.detector import SEARCH_GRID, Detector
 from spotgrasp.perception.fusion import ObjectTrack, best_measurement
-from spotgrasp.perception.localise import LocaliserConfig, Measurement
+from spotgrasp.perception.localise import LocaliserConfig, Measurement, measure
+from spotgrasp.perception.obstacles import ObstacleMap
 from spotgrasp.perception.types import SEARCH_ZOOM, BoxSource, DetectFn, Detection
 from spotgrasp.planning.grasps import MIN_POINTS, ObjectEstimate
 from spotgrasp.record import Recorder
@@ -63,11 +64,15 @@ class Look:
     ready_at: float
     seen: bool  # a camera detected the target's class
     measurements: tuple[Measurement, ...]  # one per camera that localised it, in odom
+    others: tuple[Measurement, ...] = ()  # the objects of other classes localised, in odom
+    obstacle_map: ObstacleMap | None = None  # where `others` are fused
 
 
 class DetectingPerceiver:
     """Detect the target's class in every camera, localise each box and fuse the views into one
     estimate with the object's depth points; or say why not ("not_detected", "no_depth").
+    Objects of other classes are localised too and fused into `obstacles` (one map for a run,
+    which its planner reads: perception/obstacles.py).
     A searching perceiver asks its detector to look harder (the first look at a scene); one
     with `masks` captures segmentation masks too, for oracle boxes (perception/oracle.py).
     Charged on an `executor`, a look takes its latency; otherwise it is free (the commands that
@@ -83,6 +88,7 @@ class DetectingPerceiver:
         search: bool = False,
         masks: bool = False,
         executor: Executor | None = None,
+        obstacles: ObstacleMap | None = None,
     ):
         self.detect = detect
         self.executor = executor
@@ -91,13 +97,17 @@ class DetectingPerceiver:
         self.recorder = recorder
         self.cameras = tuple(cameras)
         self.localiser = localiser or LocaliserConfig()
+        self.obstacles = obstacles
 
     def __call__(self, world: World) -> ObjectEstimate | str:
         track = ObjectTrack(world.scene.target_object.object_class, None)
         return self.estimate(track, seen=self.observe(world, track))
 
-    def charged_on(self, executor: Executor) -> DetectingPerceiver:
-        """The same perceiver, its looks taking their latency on `executor`'s clock."""
+    def charged_on(
+        self, executor: Executor, *, obstacles: ObstacleMap | None = None
+    ) -> DetectingPerceiver:
+        """The same perceiver, its looks taking their latency on `executor`'s clock (and its
+        other objects fused into `obstacles`, if given)."""
         return DetectingPerceiver(
             self.detect,
             recorder=self.recorder,
@@ -106,6 +116,7 @@ class DetectingPerceiver:
             search=self.search,
             masks=self.masks,
             executor=executor,
+            obstacles=obstacles or self.obstacles,
         )
 
     def observe(self, world: World, track: ObjectTrack) -> bool:
@@ -119,7 +130,7 @@ class DetectingPerceiver:
     def expose(self, world: World, track: ObjectTrack) -> Look:
         """Expose every camera now and measure the target in each frame (boxes are matched to
         `track` as it is now); the result is due after the look's latency."""
-        seen, measurements, spent = False, [], 0.0
+        seen, measurements, others, spent = False, [], [], 0.0
         for camera in self.cameras:
             zoom = SEARCH_ZOOM if self.search else 1.0
             # the render is the camera's work, not the robot's computer's: not charged
@@ -127,6 +138,8 @@ class DetectingPerceiver:
             started = time.perf_counter()
             detections = self.detect(frame, search=self.search)
             measurement = best_measurement(frame, detections, track, self.localiser)
+            if self.obstacles is not None:
+                others += self._others(frame, detections, track.label)
             spent += time.perf_counter() - started
             log_frame(self.recorder, frame, detections)
             seen |= any(d.label == track.label for d in detections)
@@ -136,15 +149,28 @@ class DetectingPerceiver:
         if self.executor is not None:
             frames = len(self.cameras)
             passes = frames * (SEARCH_PASSES if self.search else 1)
-            latency = self.executor.compute.look(wall=spent, frames=frames, passes=passes)
-        return Look(world.time, world.time + latency, seen, tuple(measurements))
+            latency = self.executor.compute.look(
+                wall=spent, frames=frames, passes=passes, boxes=len(others)
+            )
+        ready = world.time + latency
+        return Look(world.time, ready, seen, tuple(measurements), tuple(others), self.obstacles)
+
+    def _others(
+        self, frame: CameraFrame, detections: list[Detection], target_label: str
+    ) -> list[Measurement]:
+        """Every detection of another class than the target's, localised."""
+        others = (d for d in detections if d.label != target_label)
+        found = (measure(frame, d.box_xyxy, d.label, self.localiser) for d in others)
+        return [m for m in found if m is not None]
 
     @staticmethod
     def fuse(look: Look, track: ObjectTrack) -> bool:
         """Fuse a look's measurements into `track` (each dated by its frame's exposure);
-        whether the look saw the target's class."""
+        whether the look saw the target's class. The other objects go to the look's map."""
         for measurement in look.measurements:
             track.update(measurement)
+        if look.obstacle_map is not None:
+            look.obstacle_map.update(look.others)
         return look.seen
 
     @staticmethod

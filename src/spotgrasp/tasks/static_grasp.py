@@ -18,12 +18,13 @@ from __future__ import annotations
 import logging
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from functools import partial
 
 import numpy as np
 
 from spotgrasp.config import SceneConfig
+from spotgrasp.perception.obstacles import ObstacleMap
 from spotgrasp.planning import ik
 from spotgrasp.planning.grasp_plan import GraspPlan, GraspPlanner, PlanFailure
 from spotgrasp.planning.grasps import ObjectEstimate
@@ -33,7 +34,12 @@ from spotgrasp.sim.kinematics import load_arm_chain
 from spotgrasp.sim.robot import LOOK_CLOSE_POSE, LOOK_NEAR_POSE, LOOK_POSE, ArmTrajectory
 from spotgrasp.sim.world import World
 from spotgrasp.tasks.execution import Executor, FingerWatch
-from spotgrasp.tasks.outcome import HOLD_SUCCESS, LiftWatch
+from spotgrasp.tasks.outcome import (
+    HOLD_SUCCESS,
+    DisturbanceJudge,
+    LiftWatch,
+    judge_disturbance,
+)
 from spotgrasp.tasks.perceive import DetectingPerceiver
 
 log = logging.getLogger(__name__)
@@ -79,6 +85,7 @@ class StaticGraspResult:
     compute_profile: str  # what compute cost on the clock (tasks/compute.py)
     compute_scale: float
     recording: str | None = None
+    moved_m: dict[str, float] = field(default_factory=dict)  # how far each other object moved
 
     def to_json(self) -> dict:
         return {
@@ -93,6 +100,7 @@ class StaticGraspResult:
             "planning_time_s": self.planning_time_s,
             "compute_profile": self.compute_profile,
             "compute_scale": self.compute_scale,
+            "moved_m": self.moved_m,
         }
 
 
@@ -113,15 +121,19 @@ class StaticGrasp:
         self.world = world
         self.recorder = recorder
         self.executor = executor or Executor(world, recorder)
+        obstacles = None
         if isinstance(perceiver, DetectingPerceiver):  # stand-ins in tests are free
-            perceiver = perceiver.charged_on(self.executor)
+            obstacles = perceiver.obstacles or ObstacleMap()
+            perceiver = perceiver.charged_on(self.executor, obstacles=obstacles)
         self.perceiver = perceiver
         self.generator = generator
         self.max_attempts = max_attempts
         self.grip_force = grip_force
         self.target = world.scene.target
         limits = ik.planning_limits(world.robot.arm_limits)
-        self.planner = GraspPlanner(load_arm_chain(), limits, seed=world.scene.seed)
+        self.planner = GraspPlanner(
+            load_arm_chain(), limits, seed=world.scene.seed, obstacles=obstacles
+        )
         self._lifted_at = 0.0
 
     def close(self) -> None:
@@ -288,8 +300,9 @@ def run_static_grasp(
         )
         run_log = task.executor.run_log
         run_log.log_setup(cameras=CAMERA_NAMES)
+        judge = DisturbanceJudge.start(world)
         try:
-            result = task.run()
+            result = judge_disturbance(task.run(), judge)
         finally:
             task.close()
         if result.failure is not None:

@@ -1,0 +1,109 @@
+"""Everything perception sees besides the target: one track per object of another class, with
+its extent, for the planning scene and for Spot's walk (DESIGN §6: the world is not only the
+target).
+
+Each detection of a class other than the target's is localised as the target is
+(`localise.measure`) and fused into the nearest track of its class within `ASSOCIATION_M`, or
+starts a new one. An obstacle's extent is an upright square box about its fused centre: its
+half-width is how far its latest depth points reach from the centre (a camera sees one side, so
+the far side is taken to reach as far), at least half its height, grown by two standard
+deviations of the centre's horizontal error, so a far, floor-ray-placed object is a wide one and
+shrinks as Spot nears it. Ground truth never enters.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Iterable
+from dataclasses import dataclass
+
+import numpy as np
+
+from spotgrasp.perception.fusion import FusionConfig, ObjectTrack
+from spotgrasp.perception.localise import Measurement
+
+log = logging.getLogger(__name__)
+
+# m: a measurement this near a track of its class is that object. Scenes keep objects >= 0.35 m
+# apart (configs/scene.yaml), and a centre seen from afar is off by up to ~0.15 m (Table 5.3).
+ASSOCIATION_M = 0.3
+# m: an obstacle centred this near the target is the target seen under another label (a
+# misdetection), not a second object: the bear's own footprint is about 0.2 m across.
+SAME_AS_TARGET_M = 0.15
+REACH_PERCENTILE = 97.5  # of the points' horizontal distances from the centre: robust to speckle
+UNCERTAINTY_SIGMAS = 2.0  # the centre's horizontal 1-sigma error, this many times, is added
+
+
+@dataclass(frozen=True)
+class Obstacle:
+    """A perceived object that is not the target: an upright box in odom, axis-aligned."""
+
+    name: str  # label and the order first seen: box#0, duck#1
+    label: str
+    centre: np.ndarray  # m, odom: the box's centre (half its height above the floor)
+    half_extents: np.ndarray  # m: x, y, z
+
+    @property
+    def radius(self) -> float:
+        """The horizontal distance from its centre to a corner of its box."""
+        return float(np.hypot(*self.half_extents[:2]))
+
+    def to_json(self) -> dict:
+        return {
+            "name": self.name,
+            "label": self.label,
+            "centre_odom": [round(float(v), 3) for v in self.centre],
+            "half_extents_m": [round(float(v), 3) for v in self.half_extents],
+        }
+
+
+class ObstacleMap:
+    """The tracks of the objects seen that are not the target, across every look of a run."""
+
+    def __init__(self, config: FusionConfig | None = None) -> None:
+        self.config = config or FusionConfig()
+        self._tracks: list[ObjectTrack] = []
+
+    def update(self, measurements: Iterable[Measurement]) -> None:
+        """Fuse measurements of objects other than the target."""
+        for measurement in measurements:
+            self._track_for(measurement).update(measurement)
+
+    def obstacles(self, *, target: np.ndarray | None = None) -> list[Obstacle]:
+        """Every tracked object as a box; with the `target`'s estimated centre, those centred
+        on it are left out (the target under another label)."""
+        found = []
+        for index, track in enumerate(self._tracks):
+            centre = track.position
+            if target is not None and np.hypot(*(centre - target)[:2]) < SAME_AS_TARGET_M:
+                continue
+            found.append(Obstacle(f"{track.label}#{index}", track.label, *_box(track)))
+        return found
+
+    def _track_for(self, measurement: Measurement) -> ObjectTrack:
+        same = [t for t in self._tracks if t.label == measurement.label]
+        distances = [np.hypot(*(t.position - measurement.position)[:2]) for t in same]
+        if distances and min(distances) < ASSOCIATION_M:
+            return same[int(np.argmin(distances))]
+        track = ObjectTrack(measurement.label, self.config)
+        self._tracks.append(track)
+        where = ", ".join(f"{v:.2f}" for v in measurement.position)
+        log.info("perceived %s#%d at (%s)", measurement.label, len(self._tracks) - 1, where)
+        return track
+
+
+def _box(track: ObjectTrack) -> tuple[np.ndarray, np.ndarray]:
+    """The centre and half extents of a track's upright box (see the module's docstring)."""
+    centre = track.position
+    height = max(2.0 * float(centre[2]), 0.0)
+    views = [p for p in track.latest_points.values() if len(p)]
+    reach = 0.0
+    if views:
+        points = np.vstack(views)
+        height = max(height, float(np.percentile(points[:, 2], REACH_PERCENTILE)))
+        distances = np.hypot(*(points[:, :2] - centre[:2]).T)
+        reach = float(np.percentile(distances, REACH_PERCENTILE))
+    sigma = float(np.sqrt(np.linalg.eigvalsh(track.covariance[:2, :2]).max()))
+    half_width = max(reach, height / 2.0) + UNCERTAINTY_SIGMAS * sigma
+    box_centre = np.array([centre[0], centre[1], height / 2.0])
+    return box_centre, np.array([half_width, half_width, height / 2.0])

@@ -1,0 +1,115 @@
+"""The world beyond the target: other perceived objects become tracks with an extent, the arm's
+planning scene avoids them (Spot's legs do not check them), and the judge fails a run that
+pushed one more than 5 cm."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from spotgrasp.geometry import SE2
+from spotgrasp.perception.localise import Measurement
+from spotgrasp.perception.obstacles import ObstacleMap
+from spotgrasp.sim.planning_scene import PlanningScene
+from spotgrasp.sim.robot import LOOK_POSE
+from spotgrasp.sim.world import World
+from spotgrasp.tasks.dynamic_grasp import DynamicGraspResult
+from spotgrasp.tasks.outcome import DISTURBED, DisturbanceJudge, judge_disturbance
+
+
+def seen(label: str, position, *, sigma: float = 0.01, points=None) -> Measurement:
+    position = np.asarray(position, dtype=float)
+    return Measurement(
+        camera="wrist",
+        time=0.0,
+        label=label,
+        box_xyxy=np.zeros(4),
+        position=position,
+        covariance=np.eye(3) * sigma**2,
+        systematic=np.eye(3) * 1e-6,
+        method="depth",
+        reason="depth",
+        origin=np.zeros(3),
+        range_m=2.0,
+        height_m=2 * position[2],
+        points_odom=np.zeros((0, 3)) if points is None else np.asarray(points, dtype=float),
+    )
+
+
+def test_other_objects_become_one_track_each_with_their_seen_extent():
+    obstacles = ObstacleMap()
+    face = [[2.0, y, z] for y in np.linspace(-0.08, 0.08, 9) for z in (0.02, 0.05, 0.09)]
+    obstacles.update([seen("box", [2.04, 0.0, 0.045], points=face), seen("duck", [2.0, 0.5, 0.05])])
+    obstacles.update([seen("box", [2.05, 0.01, 0.045], points=face)])  # the same box again
+    found = {o.label: o for o in obstacles.obstacles()}
+    assert sorted(found) == ["box", "duck"]
+    box = found["box"]
+    assert np.allclose(box.centre[:2], [2.045, 0.005], atol=0.01)
+    # its face's points reach ~0.09 m from its centre: the box is at least that wide, not more
+    # than that plus twice its centre's error
+    assert 0.085 <= box.half_extents[0] <= 0.09 + 2 * 0.01 + 0.01
+    assert box.half_extents[2] == np.float64(box.centre[2])
+    # one labelled as something else where the target stands is the target, misdetected
+    assert [o.label for o in obstacles.obstacles(target=np.array([2.0, 0.45, 0.1]))] == ["box"]
+
+
+def test_the_arm_plans_around_a_perceived_object_but_spots_legs_ignore_it():
+    with PlanningScene() as scene:
+        scene.set_base(SE2(0.0, 0.0, 0.0))
+        free = scene.collision_fn()
+        assert free(np.asarray(LOOK_POSE))
+        scene.set_arm(LOOK_POSE)
+        tool = scene.link_position("tool_frame")
+        scene.set_obstacles([(tool, np.full(3, 0.02))])
+        assert not free(np.asarray(LOOK_POSE)), "the wrist is inside the object's clearance"
+        scene.set_obstacles([(tool + [0.0, 0.0, 0.06], np.full(3, 0.02))])
+        assert not free(np.asarray(LOOK_POSE)), "within 3 cm of the object"
+        scene.set_obstacles([(np.array([-0.2, 0.0, 0.42]), np.array([0.1, 0.1, 0.05]))])
+        body = scene.links["body"]
+        inside = scene.sim.client.getClosestPoints(scene.robot, scene.obstacles[0], 0.0, body)
+        assert inside, "the object is in Spot's body"
+        assert free(np.asarray(LOOK_POSE)), "where Spot stands is the base goal's concern"
+        scene.set_obstacles([])
+        assert free(np.asarray(LOOK_POSE))
+
+
+def _result(success: bool) -> DynamicGraspResult:
+    return DynamicGraspResult(
+        success=success,
+        strategy="continuous",
+        failure=None if success else "grasp_missed",
+        grasp_time_s=7.0 if success else None,
+        lift_height_m=0.2 if success else 0.0,
+        phases={},
+        base_goal=None,
+        base_error_m=None,
+        attempts=1,
+        generator="pose_aware",
+        compute_profile="onboard",
+        compute_scale=1.0,
+    )
+
+
+def test_the_judge_fails_a_run_that_pushed_a_box(make_scene):
+    scene = make_scene(
+        [
+            {"name": "bear", "class": "teddy_bear", "x": 3.0, "y": 0.0},
+            {"name": "box1", "class": "box", "x": 3.0, "y": -0.4},
+            {"name": "mug1", "class": "mug", "x": 2.0, "y": 1.0},
+        ]
+    )
+    with World(scene) as world:
+        judge = DisturbanceJudge.start(world)
+        assert judge_disturbance(_result(True), judge).success, "nothing moved yet"
+        # a push: the box slides ~10 cm along the floor
+        world.sim.client.resetBaseVelocity(world.objects["box1"], [0.0, -1.5, 0.0])
+        world.run(1.0)
+        judged = judge_disturbance(_result(True), judge)
+        missed = judge_disturbance(_result(False), judge)
+    out = judged.to_json()
+    assert not judged.success
+    assert judged.failure == "disturbed_box1"
+    assert judged.grasp_time_s is None
+    assert out["moved_m"]["box1"] > DISTURBED
+    assert out["moved_m"]["mug1"] < 0.005
+    assert "bear" not in out["moved_m"]
+    assert missed.failure == "grasp_missed", "a run that failed keeps its first reason"
