@@ -17,10 +17,11 @@ from spotgrasp.files import save_figure
 from spotgrasp.geometry import SE2
 from spotgrasp.planning import ik, motion
 from spotgrasp.record import Recorder
+from spotgrasp.sim.avoidance import BODY_HALF_LENGTH, BODY_HALF_WIDTH
 from spotgrasp.sim.cameras import CAMERAS
 from spotgrasp.sim.kinematics import load_arm_chain
 from spotgrasp.sim.planning_scene import PlanningScene
-from spotgrasp.sim.robot import BODY_HALF_LENGTH, BODY_HALF_WIDTH, LOOK_POSE
+from spotgrasp.sim.robot import LOOK_POSE
 from spotgrasp.sim.world import World
 from spotgrasp.tasks.static_grasp import Perceiver, run_static_grasp
 

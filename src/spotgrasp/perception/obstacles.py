@@ -9,18 +9,26 @@ half-width is how far its latest depth points reach from the centre (a camera se
 the far side is taken to reach as far), at least half its height, grown by two standard
 deviations of the centre's horizontal error, so a far, floor-ray-placed object is a wide one and
 shrinks as Spot nears it. Ground truth never enters.
+
+Only the wrist camera's views are mapped (`MAPPING_CAMERAS`): on the way to a bear the front
+cameras' grayscale detector, at its recall-first operating point (precision 0.77 on its val
+split, weights/spot.json), reads boxes and mugs at scores up to 0.96 round the bear as the arm
+reaches into their view (configs/box_on_the_way.yaml: nine objects where there is one), and
+each false object there bars a grasp. The wrist camera sees the way ahead from the look pose
+(1.5-5 m) and the bear's surroundings while it gazes at it.
 """
 
 from __future__ import annotations
 
 import logging
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
 import numpy as np
 
 from spotgrasp.perception.fusion import FusionConfig, ObjectTrack
 from spotgrasp.perception.localise import Measurement
+from spotgrasp.sim.avoidance import Keepout
 
 log = logging.getLogger(__name__)
 
@@ -30,6 +38,7 @@ ASSOCIATION_M = 0.3
 # m: an obstacle centred this near the target is the target seen under another label (a
 # misdetection), not a second object: the bear's own footprint is about 0.2 m across.
 SAME_AS_TARGET_M = 0.15
+MAPPING_CAMERAS = ("wrist",)  # whose views enter the map (see the module's docstring)
 REACH_PERCENTILE = 97.5  # of the points' horizontal distances from the centre: robust to speckle
 UNCERTAINTY_SIGMAS = 2.0  # the centre's horizontal 1-sigma error, this many times, is added
 
@@ -48,6 +57,10 @@ class Obstacle:
         """The horizontal distance from its centre to a corner of its box."""
         return float(np.hypot(*self.half_extents[:2]))
 
+    def keepout(self) -> Keepout:
+        """The object as Spot's own obstacle avoidance holds it: its box's circumcircle."""
+        return Keepout(float(self.centre[0]), float(self.centre[1]), self.radius)
+
     def to_json(self) -> dict:
         return {
             "name": self.name,
@@ -58,16 +71,32 @@ class Obstacle:
 
 
 class ObstacleMap:
-    """The tracks of the objects seen that are not the target, across every look of a run."""
+    """The tracks of the objects seen that are not the target, across every look of a run;
+    `on_update` hears of every update that fused something (to tell Spot what it sees)."""
 
-    def __init__(self, config: FusionConfig | None = None) -> None:
+    def __init__(
+        self,
+        config: FusionConfig | None = None,
+        *,
+        on_update: Callable[[ObstacleMap], None] | None = None,
+    ) -> None:
         self.config = config or FusionConfig()
+        self.on_update = on_update
         self._tracks: list[ObjectTrack] = []
 
     def update(self, measurements: Iterable[Measurement]) -> None:
         """Fuse measurements of objects other than the target."""
+        fused = False
         for measurement in measurements:
-            self._track_for(measurement).update(measurement)
+            if measurement.camera in MAPPING_CAMERAS:
+                self._track_for(measurement).update(measurement)
+                fused = True
+        if fused and self.on_update is not None:
+            self.on_update(self)
+
+    def keepouts(self, *, target: np.ndarray | None = None) -> list[Keepout]:
+        """Every obstacle (less those on the `target`) as Spot's avoidance holds it."""
+        return [o.keepout() for o in self.obstacles(target=target)]
 
     def obstacles(self, *, target: np.ndarray | None = None) -> list[Obstacle]:
         """Every tracked object as a box; with the `target`'s estimated centre, those centred

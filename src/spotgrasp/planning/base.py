@@ -6,39 +6,89 @@ pose-aware grasp reaches the bear best when its centre is ~0.85 m from Spot's ce
 (bench/results/stationary_grasp_map.md), so that is the stand-off's default. `reachable_goal`
 goes further: it tries stand-offs from that sweet spot outwards and keeps the first from which
 the arm can actually do a grasp of this object (IK, straight approach and lift, no collision).
+Every goal keeps Spot's footprint clear of the other objects perceived (by Spot's avoidance
+padding, sim/avoidance.py); where one blocks the straight approach, the approach turns about the
+object (BEARINGS) to where none does.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator, Sequence
 
 import numpy as np
 
 from spotgrasp.geometry import SE2, wrap_angle
 from spotgrasp.planning.grasp_plan import GraspPlanner
 from spotgrasp.planning.grasps import ObjectEstimate
+from spotgrasp.sim.avoidance import Keepout, footprint_clear
 from spotgrasp.sim.base_controller import BaseLimits
 
 STANDOFF = 0.85  # m from Spot's centre to the object: inside the arm's top-down reach (FACTS §5)
 REPORT_HEADING_OFFSET = 0.2  # rad: the report's turn so that the front-left camera sees (FACTS §5)
 # m: the sweet spot first, then nearer and farther (the stationary map's reachable band)
 STANDOFFS = (0.85, 0.78, 0.92, 0.7, 1.0)
+# rad about the object from the straight approach, tried in turn where another object stands on
+# a goal's footprint: up to 60 deg either way keeps the object inside the wrist camera's view.
+BEARINGS = (0.0, 0.35, -0.35, 0.7, -0.7, 1.05, -1.05)
 
 
 def base_goal(
-    base: SE2, object_xy: np.ndarray, *, standoff: float = STANDOFF, heading_offset: float = 0.0
+    base: SE2,
+    object_xy: np.ndarray,
+    *,
+    standoff: float = STANDOFF,
+    heading_offset: float = 0.0,
+    bearing: float = 0.0,
 ) -> SE2:
     """Stop `standoff` short of the object on the ray from Spot, facing it (stepping back if
-    Spot is already nearer than that)."""
+    Spot is already nearer than that); with a `bearing`, on that ray turned about the object."""
     dx, dy = float(object_xy[0] - base.x), float(object_xy[1] - base.y)
-    distance = math.hypot(dx, dy)
-    heading = math.atan2(dy, dx)
-    travel = distance - standoff
-    return SE2(
-        base.x + travel * math.cos(heading),
-        base.y + travel * math.sin(heading),
-        heading + heading_offset,
+    heading = math.atan2(dy, dx) + bearing
+    x = float(object_xy[0]) - standoff * math.cos(heading)
+    y = float(object_xy[1]) - standoff * math.sin(heading)
+    return SE2(x, y, heading + heading_offset)
+
+
+def clear_goals(
+    base: SE2,
+    object_xy: np.ndarray,
+    keepouts: Sequence[Keepout],
+    *,
+    standoffs: Sequence[float] = STANDOFFS,
+    heading_offset: float = 0.0,
+) -> Iterator[SE2]:
+    """The goals at each stand-off on the straight ray whose footprint is clear of every
+    keep-out; only where one is not, then those on the turned rays (BEARINGS)."""
+    blocked = False
+    for bearing in BEARINGS:
+        if bearing and not blocked:
+            return
+        for standoff in standoffs:
+            goal = base_goal(
+                base, object_xy, standoff=standoff, heading_offset=heading_offset, bearing=bearing
+            )
+            if footprint_clear(goal, keepouts):
+                yield goal
+            else:
+                blocked = True
+
+
+def clear_goal(
+    base: SE2,
+    object_xy: np.ndarray,
+    keepouts: Sequence[Keepout],
+    *,
+    standoff: float = STANDOFF,
+    heading_offset: float = 0.0,
+) -> SE2:
+    """The proximity rule's goal (`base_goal`), turned about the object where another object
+    stands on its footprint; the straight one where every turn is blocked too."""
+    straight = base_goal(base, object_xy, standoff=standoff, heading_offset=heading_offset)
+    goals = clear_goals(
+        base, object_xy, keepouts, standoffs=(standoff,), heading_offset=heading_offset
     )
+    return next(goals, straight)
 
 
 def reachable_goal(
@@ -49,10 +99,12 @@ def reachable_goal(
     *,
     generator: str = "pose_aware",
 ) -> SE2 | None:
-    """The shortest walk on the ray to the object that ends where a grasp is feasible; None if
-    no stand-off works (the object is, for example, too close to something)."""
-    for standoff in STANDOFFS:
-        goal = base_goal(base, estimate.position[:2], standoff=standoff)
+    """The shortest walk on the ray to the object that ends where a grasp is feasible and Spot's
+    footprint is clear of the other objects perceived; None if no stand-off works (the object
+    is, for example, too close to something)."""
+    obstacles = planner.obstacles
+    keepouts = [] if obstacles is None else obstacles.keepouts(target=estimate.position)
+    for goal in clear_goals(base, estimate.position[:2], keepouts):
         _, feasible = planner.feasible(
             estimate, base=goal, q_now=q_ref, generator=generator, enough=1
         )

@@ -22,7 +22,9 @@ Spot would have stood by the same error, however it was commanded:
   than one ordered as a goal.
 
 Once Spot is near where it is headed, the arm moving no longer changes the error (it does not
-make Spot creep on). Odometry stays true: Spot knows where it ended up.
+make Spot creep on). Odometry stays true: Spot knows where it ended up. Its own obstacle
+avoidance turns the body round the objects it has been told its cameras perceive
+(sim/avoidance.py), whatever the command.
 """
 
 from __future__ import annotations
@@ -35,6 +37,7 @@ from typing import Literal
 import numpy as np
 
 from spotgrasp.geometry import SE2, wrap_angle
+from spotgrasp.sim.avoidance import Keepout, steer
 
 TrackingNoise = Literal["none", "seed"]
 
@@ -137,6 +140,7 @@ class BaseController:
         self.velocity = np.zeros(3)  # the body's, in its frame: forward, left, yaw rate
         self._reference_velocity = np.zeros(3)
         self._velocity_command: tuple[np.ndarray, float] | None = None
+        self.keepouts: tuple[Keepout, ...] = ()  # perceived objects its avoidance walks round
 
     # --- commands -------------------------------------------------------------------------
     def command_goal(self, goal: SE2, pose: SE2) -> None:
@@ -209,7 +213,8 @@ class BaseController:
         # short), and is pulled onto the displaced reference where a new plan moved it
         intended = pace * self._displaced_velocity(pose)
         pull = self._clip(self._approach(pose, displaced))
-        self.velocity = self._slew(intended + pull, self.velocity, dt)
+        wanted = self._clip(steer(pose, intended + pull, self.keepouts))
+        self.velocity = self._slew(wanted, self.velocity, dt)
         return self.velocity
 
     def _displaced_velocity(self, pose: SE2) -> np.ndarray:

@@ -12,6 +12,7 @@ planar part (what goals are given in), `body_pose()` the whole 6-DoF odom -> bod
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -20,6 +21,7 @@ import numpy as np
 import pybullet
 
 from spotgrasp.geometry import SE2, Pose
+from spotgrasp.sim.avoidance import Keepout
 from spotgrasp.sim.base_controller import BaseController, BaseLimits, BaseStatus, TrackingNoise
 from spotgrasp.sim.client import Sim
 from spotgrasp.sim.gait import Gait
@@ -57,8 +59,6 @@ LOOK_CLOSE_POSE = (0.0, -0.9, math.pi, -2.3, 0.0, -1.3, math.pi / 2)
 # LOOK_POSE cuts its top off; checked against the segmentation mask).
 LOOK_FAR_POSE = (0.0, -0.9, math.pi, -2.55, 0.0, -0.15, math.pi / 2)
 ARM_POSES = {"home": HOME_POSE, "look": LOOK_POSE}
-# Spot's footprint from its centre (FACTS §2): the hull's nose at 0.445 m, the legs 0.5 m wide
-BODY_HALF_LENGTH, BODY_HALF_WIDTH = 0.445, 0.25
 
 BASE_MOTOR_FORCE = 1e5  # N (N m): the base and its sway follow their commands exactly
 ARM_MOVING_SPEED = 0.05  # rad/s: faster than this, the arm's motion disturbs Spot's walk
@@ -207,6 +207,11 @@ class SimRobot:
 
     def base_status(self) -> BaseStatus:
         return self.base_controller.status(self.base_pose())
+
+    def keep_clear_of(self, keepouts: Sequence[Keepout]) -> None:
+        """The objects Spot's cameras perceive, for its own obstacle avoidance (sim/avoidance.py):
+        it walks round them, whatever it is commanded."""
+        self.base_controller.keepouts = tuple(keepouts)
 
     # --- arm ----------------------------------------------------------------------------------
     def arm_positions(self) -> np.ndarray:

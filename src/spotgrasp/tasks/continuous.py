@@ -36,14 +36,10 @@ from spotgrasp.planning import ik, motion, servo
 from spotgrasp.planning.base import STANDOFF, base_goal, reachable_goal, walk_time
 from spotgrasp.planning.grasp_plan import LIFT, REACH, body_matrix
 from spotgrasp.planning.grasps import GraspCandidate, ObjectEstimate, top_part_yaw
+from spotgrasp.sim.avoidance import BODY_HALF_LENGTH, BODY_HALF_WIDTH
 from spotgrasp.sim.base_controller import NEAR_DISTANCE, BaseStatus
 from spotgrasp.sim.kinematics import ArmChain
-from spotgrasp.sim.robot import (
-    BODY_HALF_LENGTH,
-    BODY_HALF_WIDTH,
-    DEFAULT_BASE_LIMITS,
-    LOOK_POSE,
-)
+from spotgrasp.sim.robot import DEFAULT_BASE_LIMITS, LOOK_POSE
 from spotgrasp.tasks.dynamic_grasp import DynamicGrasp, DynamicGraspResult
 from spotgrasp.tasks.execution import FingerWatch
 from spotgrasp.tasks.outcome import HOLD_SUCCESS, LiftWatch

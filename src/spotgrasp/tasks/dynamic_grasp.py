@@ -33,6 +33,7 @@ from spotgrasp.planning.base import (
     REPORT_HEADING_OFFSET,
     STANDOFF,
     base_goal,
+    clear_goal,
     reachable_goal,
     walk_time,
 )
@@ -152,7 +153,7 @@ class DynamicGrasp:
         self.clock = PhaseClock(world, on_enter=self.executor.run_log.log_phase)
         self.chain = load_arm_chain()
         self.limits = ik.planning_limits(world.robot.arm_limits)
-        self.obstacles = ObstacleMap()  # the other objects its cameras see
+        self.obstacles = ObstacleMap(on_update=self._keep_clear)  # what else its cameras see
         self.planner = GraspPlanner(
             self.chain, self.limits, seed=world.scene.seed, obstacles=self.obstacles
         )
@@ -162,6 +163,11 @@ class DynamicGrasp:
 
     def close(self) -> None:
         self.planner.close()
+
+    def _keep_clear(self, obstacles: ObstacleMap) -> None:
+        """Tell Spot's own obstacle avoidance what its cameras now perceive besides the target."""
+        target = self.track.position if self.track.initialised else None
+        self.world.robot.keep_clear_of(obstacles.keepouts(target=target))
 
     def perceiver(
         self, cameras: Sequence[CameraName], *, search: bool = False
@@ -327,9 +333,11 @@ def run_two_stage(task: DynamicGrasp) -> DynamicGraspResult:
         return task.finish(estimate)
     robot = task.world.robot
     start = robot.base_pose()
-    goal = base_goal(
+    keepouts = task.obstacles.keepouts(target=estimate.position)
+    goal = clear_goal(
         start,
         estimate.position[:2],
+        keepouts,
         standoff=task.standoff,
         heading_offset=REPORT_HEADING_OFFSET,
     )

@@ -20,7 +20,7 @@ from spotgrasp.perception.data import profile_of
 from spotgrasp.perception.detector import SEARCH_GRID, Detector
 from spotgrasp.perception.fusion import ObjectTrack, best_measurement
 from spotgrasp.perception.localise import LocaliserConfig, Measurement, measure
-from spotgrasp.perception.obstacles import ObstacleMap
+from spotgrasp.perception.obstacles import MAPPING_CAMERAS, ObstacleMap
 from spotgrasp.perception.types import SEARCH_ZOOM, BoxSource, DetectFn, Detection
 from spotgrasp.planning.grasps import MIN_POINTS, ObjectEstimate
 from spotgrasp.record import Recorder
@@ -138,7 +138,7 @@ class DetectingPerceiver:
             started = time.perf_counter()
             detections = self.detect(frame, search=self.search)
             measurement = best_measurement(frame, detections, track, self.localiser)
-            if self.obstacles is not None:
+            if self.obstacles is not None and camera in MAPPING_CAMERAS:
                 others += self._others(frame, detections, track.label)
             spent += time.perf_counter() - started
             log_frame(self.recorder, frame, detections)
