@@ -28,8 +28,9 @@ STANDOFF = 0.85  # m from Spot's centre to the object: inside the arm's top-down
 REPORT_HEADING_OFFSET = 0.2  # rad: the report's turn so that the front-left camera sees (FACTS §5)
 # m: the sweet spot first, then nearer and farther (the stationary map's reachable band)
 STANDOFFS = (0.85, 0.78, 0.92, 0.7, 1.0)
-# rad about the object from the straight approach, tried in turn where another object stands on
-# a goal's footprint: up to 60 deg either way keeps the object inside the wrist camera's view.
+# rad about the object from the straight approach, tried in turn only where another object
+# stands on a straight goal's footprint: 20 deg steps, nearest first, up to 60 deg either way
+# (a choice).
 BEARINGS = (0.0, 0.35, -0.35, 0.7, -0.7, 1.05, -1.05)
 
 
