@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from spotgrasp.perception.localise import LocaliserConfig, Measurement, measure
+from spotgrasp.perception.localise import LocaliserConfig, Measurement, Registered, measure
 from spotgrasp.perception.types import Detection
 from spotgrasp.sim.cameras import CameraFrame
 
@@ -190,13 +190,19 @@ def best_measurement(
     detections: Sequence[Detection],
     track: ObjectTrack,
     config: LocaliserConfig,
+    *,
+    registered: Registered | None = None,
 ) -> Measurement | None:
     """Localise the track's class; with several boxes, the one nearest the estimate (else the
-    highest score)."""
+    highest score). `registered`: the frame's registered depth, if already computed."""
     candidates = sorted(
         (d for d in detections if d.label == track.label), key=lambda d: -float(d.score)
     )
-    measurements = [m for d in candidates if (m := measure(frame, d.box_xyxy, d.label, config))]
+    measurements = [
+        m
+        for d in candidates
+        if (m := measure(frame, d.box_xyxy, d.label, config, registered=registered))
+    ]
     if not measurements:
         return None
     if not track.initialised:

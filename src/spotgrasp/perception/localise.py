@@ -134,8 +134,11 @@ def measure(
     box_xyxy: np.ndarray,
     label: str,
     config: LocaliserConfig | None = None,
+    *,
+    registered: Registered | None = None,
 ) -> Measurement | None:
-    """Localise the object in `box_xyxy` (raw image pixels).
+    """Localise the object in `box_xyxy` (raw image pixels). `registered`: the frame's
+    `registered_depth`, when several boxes of one frame are localised (it is most of the work).
 
     None when the box touches the image border (the object is cut off) or, without depth, when
     its rays do not meet the floor.
@@ -159,7 +162,7 @@ def measure(
     ):
         reason = "box outside the depth sensor's view"
     else:
-        points, sigmas = foreground_points(frame, box, config)
+        points, sigmas = foreground_points(frame, box, config, registered=registered)
         if len(points) >= config.min_points:
             estimate = surface_estimate(frame, box, label, points, sigmas, prior, config)
             return estimate if fallback is None else with_contact(estimate, fallback, config)
@@ -182,7 +185,10 @@ def measure(
     )
 
 
-def registered_depth(frame: CameraFrame) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+Registered = tuple[np.ndarray, np.ndarray, np.ndarray]  # odom points, image pixels, depths
+
+
+def registered_depth(frame: CameraFrame) -> Registered:
     """Every valid depth pixel as an odom point, its image-sensor pixel and its depth (m)."""
     lens = frame.depth_intrinsics
     rows, cols = np.nonzero(frame.depth_mm)
@@ -196,10 +202,14 @@ def registered_depth(frame: CameraFrame) -> tuple[np.ndarray, np.ndarray, np.nda
 
 
 def foreground_points(
-    frame: CameraFrame, box: np.ndarray, config: LocaliserConfig
+    frame: CameraFrame,
+    box: np.ndarray,
+    config: LocaliserConfig,
+    *,
+    registered: Registered | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """The object's depth points in odom and each point's range sigma (m)."""
-    points, pixels, depth = registered_depth(frame)
+    points, pixels, depth = registered or registered_depth(frame)
     inside = (
         (pixels[:, 0] >= box[0])
         & (pixels[:, 0] < box[2])

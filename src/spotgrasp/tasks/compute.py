@@ -41,6 +41,11 @@ class Latencies:
     # sequential, 25 frames; p90 180 ms). The Jetson's ARM cores are taken as fast as this
     # x86 core: an estimate, and optimistic (the sweep's 2x covers a slower one).
     localisation: float = 0.04
+    # Localising one more object (another class than the target's: no shape fit) in a frame
+    # whose depth is already registered for the target: a median 3.0 ms of CPU time here (p90
+    # 3.3 ms; 36 duck, mug and box boxes in the wrist views of configs/clutter.yaml, scene.yaml
+    # and box_beside_bear.yaml), against 58 ms with its own registration. Jetson as this core.
+    other_localisation: float = 0.003
     # One ROS message between the Jetson and Spot CORE with a look's result (estimate: a local
     # Ethernet hop with serialisation, a few ms).
     hop: float = 0.005
@@ -89,13 +94,17 @@ class ComputeClock:
 
     def look(self, *, wall: float, frames: int, passes: int, boxes: int = 0) -> float:
         """One look: `passes` detector passes over `frames` frames, each localised and fused,
-        and `boxes` other objects localised (`wall` seconds here), then one message to Spot
-        CORE."""
+        and `boxes` other objects localised in them (`wall` seconds here), then one message to
+        Spot CORE."""
         if self.profile == "measured":
             return self.cost("detection", wall=wall) + self.command("hop")
         latencies = self.latencies
-        localised = frames + boxes
-        seconds = passes * latencies.detection + localised * latencies.localisation + latencies.hop
+        seconds = (
+            passes * latencies.detection
+            + frames * latencies.localisation
+            + boxes * latencies.other_localisation
+            + latencies.hop
+        )
         return seconds * self.scale
 
     def plan(self, *, wall: float, checks: int) -> float:

@@ -19,7 +19,13 @@ from typing import TYPE_CHECKING
 from spotgrasp.perception.data import profile_of
 from spotgrasp.perception.detector import SEARCH_GRID, Detector
 from spotgrasp.perception.fusion import ObjectTrack, best_measurement
-from spotgrasp.perception.localise import LocaliserConfig, Measurement, measure
+from spotgrasp.perception.localise import (
+    LocaliserConfig,
+    Measurement,
+    Registered,
+    measure,
+    registered_depth,
+)
 from spotgrasp.perception.obstacles import MAPPING_CAMERAS, ObstacleMap
 from spotgrasp.perception.types import SEARCH_ZOOM, BoxSource, DetectFn, Detection
 from spotgrasp.planning.grasps import MIN_POINTS, ObjectEstimate
@@ -137,9 +143,14 @@ class DetectingPerceiver:
             frame = world.capture(camera, segmentation=self.masks, zoom=zoom)
             started = time.perf_counter()
             detections = self.detect(frame, search=self.search)
-            measurement = best_measurement(frame, detections, track, self.localiser)
-            if self.obstacles is not None and camera in MAPPING_CAMERAS:
-                others += self._others(frame, detections, track.label)
+            mapping = self.obstacles is not None and camera in MAPPING_CAMERAS
+            # one registration of the frame's depth serves every box localised in it
+            registered = registered_depth(frame) if mapping and detections else None
+            measurement = best_measurement(
+                frame, detections, track, self.localiser, registered=registered
+            )
+            if mapping:
+                others += self._others(frame, detections, track.label, registered)
             spent += time.perf_counter() - started
             log_frame(self.recorder, frame, detections)
             seen |= any(d.label == track.label for d in detections)
@@ -156,11 +167,18 @@ class DetectingPerceiver:
         return Look(world.time, ready, seen, tuple(measurements), tuple(others), self.obstacles)
 
     def _others(
-        self, frame: CameraFrame, detections: list[Detection], target_label: str
+        self,
+        frame: CameraFrame,
+        detections: list[Detection],
+        target_label: str,
+        registered: Registered | None,
     ) -> list[Measurement]:
         """Every detection of another class than the target's, localised."""
         others = (d for d in detections if d.label != target_label)
-        found = (measure(frame, d.box_xyxy, d.label, self.localiser) for d in others)
+        found = (
+            measure(frame, d.box_xyxy, d.label, self.localiser, registered=registered)
+            for d in others
+        )
         return [m for m in found if m is not None]
 
     @staticmethod
