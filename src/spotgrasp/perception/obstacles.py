@@ -21,14 +21,16 @@ each false object there bars a grasp. The wrist camera sees the way ahead from t
 from __future__ import annotations
 
 import logging
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from spotgrasp.perception.fusion import FusionConfig, ObjectTrack
-from spotgrasp.perception.localise import Measurement
+from spotgrasp.perception.localise import LocaliserConfig, Measurement, Registered, measure
+from spotgrasp.perception.types import Detection
 from spotgrasp.sim.avoidance import Keepout
+from spotgrasp.sim.cameras import CameraFrame
 
 log = logging.getLogger(__name__)
 
@@ -88,9 +90,8 @@ class ObstacleMap:
         """Fuse measurements of objects other than the target."""
         fused = False
         for measurement in measurements:
-            if measurement.camera in MAPPING_CAMERAS:
-                self._track_for(measurement).update(measurement)
-                fused = True
+            self._track_for(measurement).update(measurement)
+            fused = True
         if fused and self.on_update is not None:
             self.on_update(self)
 
@@ -119,6 +120,21 @@ class ObstacleMap:
         where = ", ".join(f"{v:.2f}" for v in measurement.position)
         log.info("perceived %s#%d at (%s)", measurement.label, len(self._tracks) - 1, where)
         return track
+
+
+def measure_others(
+    frame: CameraFrame,
+    detections: Sequence[Detection],
+    target_label: str,
+    config: LocaliserConfig,
+    *,
+    registered: Registered | None = None,
+) -> list[Measurement]:
+    """Every detection of another class than the target's in a frame of a MAPPING_CAMERAS
+    camera, localised (with the frame's `registered` depth, if already computed)."""
+    others = (d for d in detections if d.label != target_label)
+    found = (measure(frame, d.box_xyxy, d.label, config, registered=registered) for d in others)
+    return [m for m in found if m is not None]
 
 
 def _box(track: ObjectTrack) -> tuple[np.ndarray, np.ndarray]:

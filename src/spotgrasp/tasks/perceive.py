@@ -19,14 +19,8 @@ from typing import TYPE_CHECKING
 from spotgrasp.perception.data import profile_of
 from spotgrasp.perception.detector import SEARCH_GRID, Detector
 from spotgrasp.perception.fusion import ObjectTrack, best_measurement
-from spotgrasp.perception.localise import (
-    LocaliserConfig,
-    Measurement,
-    Registered,
-    measure,
-    registered_depth,
-)
-from spotgrasp.perception.obstacles import MAPPING_CAMERAS, ObstacleMap
+from spotgrasp.perception.localise import LocaliserConfig, Measurement, registered_depth
+from spotgrasp.perception.obstacles import MAPPING_CAMERAS, ObstacleMap, measure_others
 from spotgrasp.perception.types import SEARCH_ZOOM, BoxSource, DetectFn, Detection
 from spotgrasp.planning.grasps import MIN_POINTS, ObjectEstimate
 from spotgrasp.record import Recorder
@@ -150,7 +144,9 @@ class DetectingPerceiver:
                 frame, detections, track, self.localiser, registered=registered
             )
             if mapping:
-                others += self._others(frame, detections, track.label, registered)
+                others += measure_others(
+                    frame, detections, track.label, self.localiser, registered=registered
+                )
             spent += time.perf_counter() - started
             log_frame(self.recorder, frame, detections)
             seen |= any(d.label == track.label for d in detections)
@@ -165,21 +161,6 @@ class DetectingPerceiver:
             )
         ready = world.time + latency
         return Look(world.time, ready, seen, tuple(measurements), tuple(others), self.obstacles)
-
-    def _others(
-        self,
-        frame: CameraFrame,
-        detections: list[Detection],
-        target_label: str,
-        registered: Registered | None,
-    ) -> list[Measurement]:
-        """Every detection of another class than the target's, localised."""
-        others = (d for d in detections if d.label != target_label)
-        found = (
-            measure(frame, d.box_xyxy, d.label, self.localiser, registered=registered)
-            for d in others
-        )
-        return [m for m in found if m is not None]
 
     @staticmethod
     def fuse(look: Look, track: ObjectTrack) -> bool:
