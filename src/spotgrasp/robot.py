@@ -15,17 +15,17 @@ next one: the arm half is shaped for a joint-speed driver (Kinova's `SendJointSp
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Protocol
 
 import numpy as np
 
 from spotgrasp.geometry import SE2, Pose
+from spotgrasp.sim.avoidance import BODY_HALF_LENGTH, BODY_HALF_WIDTH, Keepout
 from spotgrasp.sim.base_controller import NEAR_DISTANCE, BaseLimits, BaseStatus
 from spotgrasp.sim.cameras import CAMERA_NAMES, CameraFrame, CameraName
 from spotgrasp.sim.kinematics import ArmChain, load_arm_chain
 from spotgrasp.sim.robot import (
-    BODY_HALF_LENGTH,
-    BODY_HALF_WIDTH,
     DEFAULT_BASE_LIMITS,
     LOOK_CLOSE_POSE,
     LOOK_FAR_POSE,
@@ -53,6 +53,7 @@ __all__ = [
     "CameraFrame",
     "CameraName",
     "JointLimits",
+    "Keepout",
     "Robot",
     "RobotLost",
     "SimDiverged",
@@ -119,6 +120,12 @@ class Robot(Protocol):
 
     def base_status(self) -> BaseStatus:
         """The last goal's trajectory feedback; IDLE after a velocity command or a stop."""
+        ...
+
+    def keep_clear_of(self, keepouts: Sequence[Keepout]) -> None:
+        """What the robot's cameras perceive besides the target, for Spot's own obstacle
+        avoidance to keep its body clear of (sim/avoidance.py). The real Spot sees for itself
+        and its SDK takes no obstacles: over it this is the simulator's extension."""
         ...
 
     # --- cameras (Spot's front ones and the wrist's) --------------------------------------

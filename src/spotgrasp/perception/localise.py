@@ -101,8 +101,12 @@ def measure(
     box_xyxy: np.ndarray,
     label: str,
     config: LocaliserConfig | None = None,
+    *,
+    registered: Registered | None = None,
 ) -> Measurement | None:
     """Localise the object in `box_xyxy` (raw image pixels), cut by the image border or not.
+    `registered`: the frame's `registered_depth`, when several boxes of one frame are localised
+    (it is most of the work).
 
     None when, without depth, its rays do not meet the floor or the border hides its bottom.
     """
@@ -117,7 +121,7 @@ def measure(
     ):
         reason = "box outside the depth sensor's view"
     else:
-        points, sigmas = foreground_points(frame, box, config)
+        points, sigmas = foreground_points(frame, box, config, registered=registered)
         if len(points) >= config.min_points:
             estimate = surface_estimate(frame, box, label, points, sigmas, prior, config, cut)
             estimate = past_depth_range(estimate, frame, config)
@@ -142,7 +146,10 @@ def measure(
     )
 
 
-def registered_depth(frame: CameraFrame) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+Registered = tuple[np.ndarray, np.ndarray, np.ndarray]  # odom points, image pixels, depths
+
+
+def registered_depth(frame: CameraFrame) -> Registered:
     """Every valid depth pixel as an odom point, its image-sensor pixel and its depth (m)."""
     lens = frame.depth_intrinsics
     rows, cols = np.nonzero(frame.depth_mm)
@@ -156,10 +163,14 @@ def registered_depth(frame: CameraFrame) -> tuple[np.ndarray, np.ndarray, np.nda
 
 
 def foreground_points(
-    frame: CameraFrame, box: np.ndarray, config: LocaliserConfig
+    frame: CameraFrame,
+    box: np.ndarray,
+    config: LocaliserConfig,
+    *,
+    registered: Registered | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """The object's depth points in odom and each point's range sigma (m)."""
-    points, pixels, depth = registered_depth(frame)
+    points, pixels, depth = registered or registered_depth(frame)
     inside = (
         (pixels[:, 0] >= box[0])
         & (pixels[:, 0] < box[2])

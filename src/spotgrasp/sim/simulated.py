@@ -4,10 +4,12 @@ their cameras in a `World`, its physics stepped one control period at a time."""
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 
 from spotgrasp.geometry import SE2, Pose
+from spotgrasp.sim.avoidance import Keepout
 from spotgrasp.sim.base_controller import BaseStatus
 from spotgrasp.sim.cameras import CameraFrame, CameraName
 from spotgrasp.sim.robot import ArmTrajectory, JointLimits
@@ -65,6 +67,9 @@ class SimulatedRobot:
 
     def base_status(self) -> BaseStatus:
         return self._robot.base_status()
+
+    def keep_clear_of(self, keepouts: Sequence[Keepout]) -> None:
+        self._robot.keep_clear_of(keepouts)
 
     # --- cameras --------------------------------------------------------------------------
     def capture(

@@ -7,7 +7,7 @@ tick."""
 from __future__ import annotations
 
 import os
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 
 import bosdyn.client
@@ -22,6 +22,7 @@ from spotgrasp.robot import (
     CameraFrame,
     CameraName,
     JointLimits,
+    Keepout,
     RobotLost,
 )
 from spotgrasp.spot.backend import RPC_TIMEOUT, RoundTrips, SpotAddress, SpotBase
@@ -116,6 +117,9 @@ class ServedRobot:
     def stop_base(self) -> None:
         self.base.stop()
         self._status = None
+
+    def keep_clear_of(self, keepouts: Sequence[Keepout]) -> None:
+        self._sim("KeepClear", keepouts=[[k.x, k.y, k.radius] for k in keepouts])
 
     def base_status(self) -> BaseStatus:
         if self._status is None:

@@ -20,7 +20,7 @@ import numpy as np
 from bosdyn.api import image_pb2
 
 from spotgrasp.geometry import Pose
-from spotgrasp.robot import ArmTrajectory, CameraFrame, JointLimits
+from spotgrasp.robot import ArmTrajectory, CameraFrame, JointLimits, Keepout
 from spotgrasp.sim.world import World
 from spotgrasp.spot.convert import frame_of, frame_responses
 
@@ -54,6 +54,7 @@ class SimulatorService:
             "ServoArm": self.servo_arm,
             "Gripper": self.gripper,
             "ObjectPose": self.object_pose,
+            "KeepClear": self.keep_clear,
         }
         methods = {
             name: grpc.unary_unary_rpc_method_handler(
@@ -127,6 +128,11 @@ class SimulatorService:
             self.world.robot.close_gripper(float(request["force"]))
         else:
             self.world.robot.open_gripper()
+        return self._state()
+
+    def keep_clear(self, request: dict) -> dict:
+        """The served Spot's obstacle avoidance told what the client's cameras perceive."""
+        self.world.robot.keep_clear_of([Keepout(*k) for k in request["keepouts"]])
         return self._state()
 
     def object_pose(self, request: dict) -> dict:

@@ -26,12 +26,14 @@ import numpy as np
 from spotgrasp.config import SceneConfig
 from spotgrasp.geometry import SE2, Pose
 from spotgrasp.perception.fusion import ObjectTrack
+from spotgrasp.perception.obstacles import ObstacleMap
 from spotgrasp.perception.types import DetectFn
 from spotgrasp.planning import ik, motion
 from spotgrasp.planning.base import (
     REPORT_HEADING_OFFSET,
     STANDOFF,
     base_goal,
+    clear_goal,
     reachable_goal,
     walk_time,
 )
@@ -54,7 +56,7 @@ from spotgrasp.robot import (
 from spotgrasp.sim.simulated import SimulatedRobot
 from spotgrasp.sim.world import World
 from spotgrasp.tasks.execution import Executor
-from spotgrasp.tasks.outcome import Judge
+from spotgrasp.tasks.outcome import DisturbanceJudge, Judge, judge_disturbance, others_than_target
 from spotgrasp.tasks.perceive import DetectingPerceiver
 from spotgrasp.tasks.run_log import RunLogger
 from spotgrasp.tasks.static_grasp import StaticGrasp, StaticGraspResult
@@ -111,6 +113,7 @@ class DynamicGraspResult:
     compute_profile: str  # what compute cost on the clock (tasks/compute.py)
     compute_scale: float
     recording: str | None = None
+    moved_m: dict[str, float] = field(default_factory=dict)  # how far each other object moved
 
     def to_json(self) -> dict:
         goal = self.base_goal
@@ -128,6 +131,7 @@ class DynamicGraspResult:
             "grasp_generator": self.generator,
             "compute_profile": self.compute_profile,
             "compute_scale": self.compute_scale,
+            "moved_m": self.moved_m,
         }
 
 
@@ -160,13 +164,21 @@ class DynamicGrasp:
         self.clock = PhaseClock(robot, on_enter=run_log.log_phase)
         self.chain = load_arm_chain()
         self.limits = ik.planning_limits(robot.arm_limits)
-        self.planner = GraspPlanner(self.chain, self.limits, seed=scene.seed)
+        self.obstacles = ObstacleMap(on_update=self._keep_clear)  # what else its cameras see
+        self.planner = GraspPlanner(
+            self.chain, self.limits, seed=scene.seed, obstacles=self.obstacles
+        )
         self.track = ObjectTrack(scene.target_object.object_class, None)
         self.first_seen: float | None = None
         self.goal: SE2 | None = None
 
     def close(self) -> None:
         self.planner.close()
+
+    def _keep_clear(self, obstacles: ObstacleMap) -> None:
+        """Tell Spot's own obstacle avoidance what its cameras now perceive besides the target."""
+        target = self.track.position if self.track.initialised else None
+        self.robot.keep_clear_of(obstacles.keepouts(target=target))
 
     def perceiver(
         self, cameras: Sequence[CameraName], *, search: bool = False
@@ -177,6 +189,7 @@ class DynamicGrasp:
             cameras=cameras,
             search=search,
             executor=self.executor,
+            obstacles=self.obstacles,
         )
 
     def first_look(self) -> ObjectEstimate | str:
@@ -331,9 +344,11 @@ def run_two_stage(task: DynamicGrasp) -> DynamicGraspResult:
         return task.finish(estimate)
     robot = task.robot
     start = robot.base_pose()
-    goal = base_goal(
+    keepouts = task.obstacles.keepouts(target=estimate.position)
+    goal = clear_goal(
         start,
         estimate.position[:2],
+        keepouts,
         standoff=task.standoff,
         heading_offset=REPORT_HEADING_OFFSET,
     )
@@ -454,6 +469,7 @@ def drive_dynamic_grasp(
         standoff=standoff,
     )
     run_log.log_setup(cameras=CAMERA_NAMES)
+    disturbance = DisturbanceJudge.start(judge, others_than_target(scene))
     try:
         result = runners[strategy](task)
     except SimDiverged:
@@ -462,5 +478,8 @@ def drive_dynamic_grasp(
         result = task.finish(lost.reason)
     finally:
         task.close()
-    run_log.log_outcome(result.to_json())
-    return result
+    judged = judge_disturbance(result, disturbance)
+    if judged.failure != result.failure:
+        run_log.log_failure(judged.failure)
+    run_log.log_outcome(judged.to_json())
+    return judged

@@ -18,12 +18,13 @@ from __future__ import annotations
 import logging
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from functools import partial
 
 import numpy as np
 
 from spotgrasp.config import SceneConfig
+from spotgrasp.perception.obstacles import ObstacleMap
 from spotgrasp.planning import ik
 from spotgrasp.planning.grasp_plan import GraspPlan, GraspPlanner, PlanFailure
 from spotgrasp.planning.grasps import ObjectEstimate
@@ -40,7 +41,14 @@ from spotgrasp.robot import (
 from spotgrasp.sim.simulated import SimulatedRobot
 from spotgrasp.sim.world import World
 from spotgrasp.tasks.execution import Executor, FingerWatch
-from spotgrasp.tasks.outcome import HOLD_SUCCESS, Judge, LiftWatch
+from spotgrasp.tasks.outcome import (
+    HOLD_SUCCESS,
+    DisturbanceJudge,
+    Judge,
+    LiftWatch,
+    judge_disturbance,
+    others_than_target,
+)
 from spotgrasp.tasks.perceive import DetectingPerceiver
 from spotgrasp.tasks.run_log import RunLogger
 
@@ -88,6 +96,7 @@ class StaticGraspResult:
     compute_profile: str  # what compute cost on the clock (tasks/compute.py)
     compute_scale: float
     recording: str | None = None
+    moved_m: dict[str, float] = field(default_factory=dict)  # how far each other object moved
 
     def to_json(self) -> dict:
         return {
@@ -102,6 +111,7 @@ class StaticGraspResult:
             "planning_time_s": self.planning_time_s,
             "compute_profile": self.compute_profile,
             "compute_scale": self.compute_scale,
+            "moved_m": self.moved_m,
         }
 
 
@@ -125,8 +135,10 @@ class StaticGrasp:
         self.judge = judge
         self.recorder = recorder
         self.executor = executor
+        obstacles = None
         if isinstance(perceiver, DetectingPerceiver):  # stand-ins in tests are free
-            perceiver = perceiver.charged_on(self.executor)
+            obstacles = perceiver.obstacles or ObstacleMap()
+            perceiver = perceiver.charged_on(self.executor, obstacles=obstacles)
         self.perceiver = perceiver
         self.generator = generator
         self.max_attempts = max_attempts
@@ -134,7 +146,7 @@ class StaticGrasp:
         self.target = scene.target
         self.target_class = scene.target_object.object_class
         limits = ik.planning_limits(robot.arm_limits)
-        self.planner = GraspPlanner(load_arm_chain(), limits, seed=scene.seed)
+        self.planner = GraspPlanner(load_arm_chain(), limits, seed=scene.seed, obstacles=obstacles)
         self._lifted_at = 0.0
 
     def close(self) -> None:
@@ -308,8 +320,9 @@ def run_static_grasp(
             max_attempts=max_attempts,
         )
         run_log.log_setup(cameras=CAMERA_NAMES)
+        judge = DisturbanceJudge.start(world, others_than_target(scene))
         try:
-            result = task.run()
+            result = judge_disturbance(task.run(), judge)
         finally:
             task.close()
         if result.failure is not None:
