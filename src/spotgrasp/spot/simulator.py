@@ -11,6 +11,7 @@ repr that reads back the same), the wrist frame as Spot's own `GetImageResponse`
 from __future__ import annotations
 
 import json
+import re
 import time
 from collections.abc import Callable
 from typing import Any
@@ -25,6 +26,24 @@ from spotgrasp.sim.world import World
 from spotgrasp.spot.convert import frame_of, frame_responses
 
 SERVICE = "spotgrasp.Simulator"
+
+
+# The simulator service's JSON calls, each served by the servicer's method of the same name in
+# snake case; the wrist image travels as Spot's own GetImageResponse.
+JSON_METHODS = (
+    "Describe",
+    "Step",
+    "CommandArm",
+    "MoveArmTo",
+    "ServoArm",
+    "Gripper",
+    "ObjectPose",
+    "KeepClear",
+)
+
+
+def _snake_case(name: str) -> str:
+    return re.sub(r"(?<!^)(?=[A-Z])", "_", name).lower()
 
 
 def _json_in(data: bytes) -> Any:
@@ -46,16 +65,7 @@ class SimulatorService:
         self.world, self.now = world, now
 
     def handler(self) -> grpc.GenericRpcHandler:
-        json_methods = {
-            "Describe": self.describe,
-            "Step": self.step,
-            "CommandArm": self.command_arm,
-            "MoveArmTo": self.move_arm_to,
-            "ServoArm": self.servo_arm,
-            "Gripper": self.gripper,
-            "ObjectPose": self.object_pose,
-            "KeepClear": self.keep_clear,
-        }
+        json_methods = {name: getattr(self, _snake_case(name)) for name in JSON_METHODS}
         methods = {
             name: grpc.unary_unary_rpc_method_handler(
                 self._call(method), request_deserializer=_json_in, response_serializer=_json_out
@@ -155,15 +165,7 @@ class SimulatorLink:
             name: channel.unary_unary(
                 f"/{SERVICE}/{name}", request_serializer=_json_out, response_deserializer=_json_in
             )
-            for name in (
-                "Describe",
-                "Step",
-                "CommandArm",
-                "MoveArmTo",
-                "ServoArm",
-                "Gripper",
-                "ObjectPose",
-            )
+            for name in JSON_METHODS
         }
         self._wrist = channel.unary_unary(
             f"/{SERVICE}/WristImage",

@@ -478,7 +478,10 @@ def drive_dynamic_grasp(
         result = task.finish(lost.reason)
     finally:
         task.close()
-    judged = judge_disturbance(result, disturbance)
+    try:
+        judged = judge_disturbance(result, disturbance)
+    except RobotLost:  # the served judge went with the link: the run's own reason stands
+        judged = result
     if judged.failure != result.failure:
         run_log.log_failure(judged.failure)
     run_log.log_outcome(judged.to_json())
