@@ -26,6 +26,7 @@ import numpy as np
 from spotgrasp.config import SceneConfig, parse_scene
 from spotgrasp.executors import DEFAULT_EXECUTOR, ExecutorConfig, ResultLog, run_jobs
 from spotgrasp.files import save_figure
+from spotgrasp.provenance import machine_line
 from spotgrasp.stats import wilson_interval
 
 if TYPE_CHECKING:  # the CLI imports this module before the heavy libraries
@@ -297,8 +298,7 @@ def dynamic_table(report: dict) -> str:
     lines = [
         "# Dynamic grasp benchmark\n",
         *([] if report["complete"] else [f"**Partial: {done} of {report['scenes']} scenes.**\n"]),
-        f"{report['processor']}, {report['cpus']} CPUs (load {report['load_average_1min']}), "
-        f"commit {report['commit']}, {report['date']}.",
+        machine_line(report),
         f"`spotgrasp bench --scenes {report['scenes']} --seed {report['seed']} "
         f"{report['executor_options']}{some}`: {report['scenes']} random scenes (bear 2.5-5 m "
         "away in the wrist camera's view, random yaw, distractors), Spot's seed tracking error, "

@@ -33,6 +33,7 @@ from spotgrasp.bench_dynamic import (
 from spotgrasp.config import SceneConfig, dump_scene, parse_scene
 from spotgrasp.executors import DEFAULT_EXECUTOR, ExecutorConfig, ResultLog, run_jobs
 from spotgrasp.files import save_figure
+from spotgrasp.provenance import machine_line
 
 STRATEGY = "continuous"  # issue 23 item 5: the strategy whose headline the estimates could move
 
@@ -236,8 +237,7 @@ def sensitivity_table(report: dict) -> str:
     lines = [
         "# Sensitivity of the continuous strategy to the estimates\n",
         *([] if report["complete"] else [f"**Partial: {done} trials so far.**\n"]),
-        f"{report['processor']}, {report['cpus']} CPUs (load {report['load_average_1min']}), "
-        f"commit {report['commit']}, {report['date']}.",
+        machine_line(report),
         f"`spotgrasp bench sensitivity --scenes {report['scenes']} --seed {report['seed']} "
         f"{report['executor_options']}{some}`: the continuous strategy on the dynamic "
         "benchmark's scenes of that seed, one estimate changed at a time. Grasp time: "

@@ -20,6 +20,7 @@ from pathlib import Path
 
 from spotgrasp.bench_dynamic import random_scene, run_trial
 from spotgrasp.config import SceneConfig, scene_yaml
+from spotgrasp.provenance import machine_line
 from spotgrasp.spot.backend import RoundTrips, SpotAddress
 
 STRATEGY = "continuous"
@@ -114,6 +115,11 @@ def spot_sdk_table(report: dict) -> str:
     """The report as Markdown: one row per scene, then the calls' round trips."""
     lines = [
         f"# The continuous grasp in-process and over serve-spot (seed {report['seed']})",
+        "",
+        machine_line(report),
+        f"`spotgrasp bench spot-sdk --scenes {report['scenes']} --seed {report['seed']}`: "
+        "the dynamic benchmark's scenes, everything on as there (compute charged on the "
+        "simulated clock, sway, tracking error).",
         "",
         f"Same success on {report['same_success']} of {report['scenes']} scenes; successes "
         f"{report['successes']['in_process']} in-process, {report['successes']['serve_spot']} "

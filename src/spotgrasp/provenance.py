@@ -36,6 +36,14 @@ def machine_info() -> dict:
     }
 
 
+def machine_line(report: dict) -> str:
+    """Where and when a report ran (its `machine_info`), as its table's first line."""
+    return (
+        f"{report['processor']}, {report['cpus']} CPUs (load {report['load_average_1min']}), "
+        f"commit {report['commit']}, {report['date']}."
+    )
+
+
 def _cpu_model() -> str:
     try:
         for line in Path("/proc/cpuinfo").read_text().splitlines():
