@@ -3,7 +3,7 @@
 # servo's straight pull in joint space towards the new pre-grasp is blocked 11-22 cm short of it;
 # walking again changes nothing. `continuous` plans the arm's way there with OMPL instead.
 # Since then it no longer stalls (no OMPL search, with compute charged or not):
-# configs/regression_planned_way.yaml is the stall that OMPL plans round now.
+# configs/regression_stalled_servo.yaml is a stall that OMPL plans round now.
 name: regression_blocked_arm
 seed: 646605056
 robot:

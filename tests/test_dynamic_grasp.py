@@ -3,6 +3,7 @@ away, Spot walks, the bear must rise and stay held."""
 
 from __future__ import annotations
 
+import logging
 from pathlib import Path
 
 import pytest
@@ -73,13 +74,14 @@ def test_continuous_lifts_where_it_once_failed(scene_file):
 
 
 @pytest.mark.slow
-def test_the_same_seed_replays_a_grasp_to_the_same_grasp_time():
+def test_the_same_seed_replays_a_stalled_servo_to_the_same_grasp_time(caplog):
     """Compute charged on the simulated clock, sway on, IK and OMPL seeded from the scene's seed
-    (test_motion replays OMPL's own search): two runs end alike, to the grasp time. The scene
-    (bench scene 5 of seed 0) made the servo stall into an OMPL search until boxes cut by the
-    image's border were localised; no shipped scene stalls it now."""
-    first = grasp("regression_planned_way.yaml", "continuous")
-    again = grasp("regression_planned_way.yaml", "continuous")
+    (test_motion replays OMPL's own search): a scene whose continuous servo stalls and follows
+    an OMPL plan ends alike twice, to the grasp time."""
+    with caplog.at_level(logging.INFO, logger="spotgrasp.tasks.continuous"):
+        first = grasp("regression_stalled_servo.yaml", "continuous")
+    assert "following a planned way" in caplog.text  # the scene still stalls into a search
+    again = grasp("regression_stalled_servo.yaml", "continuous")
     assert first["success"], first
     assert first["compute_profile"] == "onboard"
     assert first == again
