@@ -1,4 +1,5 @@
-# A bear 0.9 m ahead: the arm reaches it without Spot walking. No noise. For static grasps.
+# A bear 0.9 m ahead: the arm reaches it without Spot walking. No noise. For static grasps, and
+# for the first look of a dynamic grasp turning down to a bear already near.
 # Keys and units: see configs/scene.yaml.
 name: near_teddy
 seed: 3

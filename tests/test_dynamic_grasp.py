@@ -74,6 +74,14 @@ def test_continuous_lifts_where_it_once_failed(scene_file):
 
 
 @pytest.mark.slow
+def test_a_bear_already_within_reach_is_found_and_lifted():
+    """configs/near_teddy.yaml: the bear 0.9 m ahead, under the look pose's view (it sees the
+    floor from 1.54 m): the first look turns down to the grasp region, as the static grasp's."""
+    result = grasp("near_teddy.yaml", "continuous")
+    assert result["success"], result
+
+
+@pytest.mark.slow
 def test_the_same_seed_replays_a_stalled_servo_to_the_same_grasp_time(caplog):
     """Compute charged on the simulated clock, sway on, IK and OMPL seeded from the scene's seed
     (test_motion replays OMPL's own search): a scene whose continuous servo stalls and follows

@@ -43,7 +43,9 @@ from spotgrasp.record import Recorder
 from spotgrasp.robot import (
     CAMERA_NAMES,
     DEFAULT_BASE_LIMITS,
+    LOOK_CLOSE_POSE,
     LOOK_FAR_POSE,
+    LOOK_NEAR_POSE,
     LOOK_POSE,
     ArmTrajectory,
     BaseStatus,
@@ -63,8 +65,10 @@ from spotgrasp.tasks.static_grasp import StaticGrasp, StaticGraspResult
 
 STRATEGIES = ("sequential", "two-stage", "continuous")
 # The first look: from the arm's pose as it is, then the look pose, then pitched up for far
-# objects, before the run ends "not_detected".
-FIRST_LOOKS = (None, LOOK_POSE, LOOK_FAR_POSE)
+# objects, then down at the grasp region and in front of the nose for one already near (the
+# look pose sees the floor from 1.54 m: a bear 0.9 m ahead went "not_detected"), before the run
+# ends "not_detected".
+FIRST_LOOKS = (None, LOOK_POSE, LOOK_FAR_POSE, LOOK_NEAR_POSE, LOOK_CLOSE_POSE)
 LOOK_PAUSE = 0.2  # s between looks from one pose (one camera period)
 DEPTH_STANDOFF = 2.5  # m: well inside the wrist depth sensor's 4 m range (FACTS §1)
 MAX_CORRECTIONS = 2  # sequential: short walks when the grasp is out of reach where Spot stopped
