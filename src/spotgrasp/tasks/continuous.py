@@ -33,7 +33,13 @@ import numpy as np
 
 from spotgrasp.geometry import SE2, Pose, wrap_angle
 from spotgrasp.planning import ik, motion, servo
-from spotgrasp.planning.base import STANDOFF, base_goal, reachable_goal, walk_time
+from spotgrasp.planning.base import (
+    STANDOFF,
+    base_goal,
+    clear_goal,
+    reachable_goal,
+    walk_time,
+)
 from spotgrasp.planning.grasp_plan import LIFT, REACH, body_matrix
 from spotgrasp.planning.grasps import GraspCandidate, ObjectEstimate, top_part_yaw
 from spotgrasp.planning.pace import ARRIVED, DESCEND_SPEED, LIFT_SPEED, SETTLE_MAX
@@ -71,6 +77,7 @@ REGOAL_MOVE = 0.06  # m it moves before Spot's goal is corrected while walking
 STUCK_TIME = 1.0  # s standing, the arm no nearer its pre-grasp, before a planned way or a walk
 PROGRESS = 0.01  # m (or 0.1 rad): the arm got this much nearer its pre-grasp
 STILL_SPEED = 0.03  # m/s: Spot is standing
+STILL_TURN = 0.05  # rad/s: nor turning on the spot
 BODY_CLEARANCE = 0.2  # m from Spot's footprint that the object's centre keeps (its radius 0.15)
 MAX_CORRECTIONS = 2
 ESCAPE_DEPTH = 0.01  # m into a padding (2 cm) a planned way may go near its start, going out
@@ -80,6 +87,9 @@ MAX_ATTEMPTS = 3  # grasps (closings) before giving up
 MISSED_AGAIN = 0.02  # m: a candidate this near a grasp that closed on nothing is not retried
 PUSHED = 0.05  # m (1 sigma): how far a missed grasp may have pushed the object
 TIMEOUT = 45.0  # s of simulated time after the first detection
+# m from the object: where Spot walks to look again when no goal was clear from afar (its
+# front cameras see from 2 m: FRONT_RANGE; a ring 0.8 m about the object stays ahead of its nose)
+NEARER_LOOK = 1.5
 
 
 @dataclass
@@ -130,7 +140,9 @@ class ContinuousGrasp:
             goal = base_goal(self.robot.base_pose(), self.track.position[:2])
         else:
             goal = self._reachable_goal(estimate)
-            if goal is None or not self._choose_grasp(estimate, goal):
+            if goal is None:  # nowhere clear of the others as seen from afar: look from nearer
+                goal = self._nearer_look_goal(estimate)
+            elif not self._choose_grasp(estimate, goal):
                 return task.finish("unreachable")
         self._send(goal)
         task.clock.enter("walk_and_reach")
@@ -171,7 +183,11 @@ class ContinuousGrasp:
                 if self.attempts >= MAX_ATTEMPTS:
                     return task.finish("grasp_missed", attempts=self.attempts)
                 continue
-            if self._walking() or not self._still() or (reachable and self._approaching()):
+            # Spot standing still counts as stuck even with its goal not reached: its obstacle
+            # avoidance can hold it short between two objects, "near" its goal for good
+            # (configs/clutter.yaml timed out so)
+            moving = self.executor.in_flight("spot") or not self._still()
+            if moving or (reachable and self._approaching()):
                 stuck_since = None
                 continue
             stuck_since = stuck_since or self.robot.time
@@ -220,7 +236,9 @@ class ContinuousGrasp:
         )
 
     def _still(self) -> bool:
-        return bool(np.linalg.norm(self.robot.base_velocity_odom()[:2]) < STILL_SPEED)
+        """Spot neither walks nor turns."""
+        velocity = self.robot.base_velocity_odom()
+        return bool(np.linalg.norm(velocity[:2]) < STILL_SPEED and abs(velocity[2]) < STILL_TURN)
 
     def _approaching(self) -> bool:
         """The arm is still closing on the pre-grasp: Spot standing is not yet stuck (a grasp
@@ -322,6 +340,19 @@ class ContinuousGrasp:
         )
         self._compute(started, "base_goal")
         return goal
+
+    def _nearer_look_goal(self, estimate: ObjectEstimate) -> SE2:
+        """Where to walk when no goal is clear of the other objects as seen from afar: short of
+        them, on the straight ray. Seen from 3.5 m a duck or a mug 0.65 m from the bear is held
+        as a circle of 0.2-0.3 m radius (its position's uncertainty) and a ring of them left no
+        goal (configs/clutter.yaml); on the way the looks sharpen them and `_look` moves the
+        goal to one that is clear, or, once Spot stands, the walk is corrected."""
+        obstacles = self.task.planner.obstacles
+        keepouts = [] if obstacles is None else obstacles.keepouts(target=estimate.position)
+        log.info("continuous: no goal clear of the others from here; looking from nearer")
+        return clear_goal(
+            self.robot.base_pose(), estimate.position[:2], keepouts, standoff=NEARER_LOOK
+        )
 
     def _choose_grasp(self, estimate: ObjectEstimate, base: SE2) -> bool:
         """The grasp as seen from `base` (where Spot will stand), least arm motion first,
