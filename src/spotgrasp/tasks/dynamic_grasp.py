@@ -65,10 +65,11 @@ from spotgrasp.tasks.static_grasp import StaticGrasp, StaticGraspResult
 
 STRATEGIES = ("sequential", "two-stage", "continuous")
 # The first look: from the arm's pose as it is, then the look pose, then pitched up for far
-# objects, then down at the grasp region and in front of the nose for one already near (the
-# look pose sees the floor from 1.54 m: a bear 0.9 m ahead went "not_detected"), before the run
-# ends "not_detected".
-FIRST_LOOKS = (None, LOOK_POSE, LOOK_FAR_POSE, LOOK_NEAR_POSE, LOOK_CLOSE_POSE)
+# objects; where none saw the object at all, down at the grasp region and in front of the nose
+# for one already near (the look pose sees the floor from 1.54 m: a bear 0.9 m ahead went
+# "not_detected"), before the run ends "not_detected".
+FIRST_LOOKS = (None, LOOK_POSE, LOOK_FAR_POSE)
+NEAR_LOOKS = (LOOK_NEAR_POSE, LOOK_CLOSE_POSE)
 LOOK_PAUSE = 0.2  # s between looks from one pose (one camera period)
 DEPTH_STANDOFF = 2.5  # m: well inside the wrist depth sensor's 4 m range (FACTS §1)
 MAX_CORRECTIONS = 2  # sequential: short walks when the grasp is out of reach where Spot stopped
@@ -201,11 +202,19 @@ class DynamicGrasp:
         into the run's track. "no_depth" with an initialised track means it was seen beyond the
         depth sensor's range: its floor-ray position is known. It searches each view (tiles at
         twice the pixel scale): at 4-5 m a bear is a few dozen pixels."""
+        self.clock.enter("detect")
+        estimate = self._look_from(FIRST_LOOKS)
+        if isinstance(estimate, str) and not self.track.initialised:
+            estimate = self._look_from(NEAR_LOOKS)
+        return estimate
+
+    def _look_from(self, poses: Sequence[tuple[float, ...] | None]) -> ObjectEstimate | str:
+        """A searching wrist look from each arm pose in turn (None: as it is) until one gives
+        an estimate; the last look's reason otherwise."""
         look = self.perceiver(("wrist",), search=True)
         track = self.track
-        self.clock.enter("detect")
         estimate: ObjectEstimate | str = "not_detected"
-        for pose in FIRST_LOOKS:
+        for pose in poses:
             if pose is not None and not np.allclose(self.robot.arm_positions(), pose, atol=0.01):
                 self.executor.move_arm_to(pose)
             exposed_at = self.robot.time
