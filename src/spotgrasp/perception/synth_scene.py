@@ -62,6 +62,16 @@ DIFFICULT_SIDE_PX = 6.0  # smaller ones are kept but marked difficult
 DIFFICULT_VISIBLE = 0.3  # visible box / projected 3D box area below this: heavily occluded
 PROCEDURAL_TEXTURES = 24
 DATA_TEXTURES = ("checker_blue.png", "checker_grid.jpg", "tex256.png", "uvmap.png", "colors16.png")
+# the floors and lights every detector was trained on (the wide benchmark family draws others):
+# a texture (DATA_TEXTURES or a procedural one) in P_TEXTURED_FLOOR of scenes, else plain, tinted
+# FLOOR_TINT per channel; one light a view, direction (x, y in LIGHT_XY, z in LIGHT_Z), no shadows
+P_TEXTURED_FLOOR = 0.85
+FLOOR_TINT = (0.35, 1.0)
+LIGHT_XY = (-1.0, 1.0)
+LIGHT_Z = (0.2, 1.0)
+LIGHT_AMBIENT = (0.3, 0.8)
+LIGHT_DIFFUSE = (0.2, 0.8)
+LIGHT_SPECULAR = (0.0, 0.4)
 
 
 RenderSize = Literal["sensor", "consumer"]
@@ -162,24 +172,25 @@ def render_scene(settings: SceneSettings, job: tuple[int, int]) -> tuple[str, li
             )
             things.append(_Thing(body, "clutter", None))
         textures = settings.textures
-        texture = textures[int(rng.integers(len(textures)))] if rng.random() < 0.85 else None
+        textured = rng.random() < P_TEXTURED_FLOOR  # drawn first: the datasets' draw order
+        texture = textures[int(rng.integers(len(textures)))] if textured else None
         if texture is not None:
             name, data = texture
             (Path(folder) / name).write_bytes(data)
         randomise.paint_floor(
             world,
             texture=None if texture is None else Path(folder) / texture[0],
-            rgb=tuple(rng.uniform(0.35, 1.0, 3)),
+            rgb=tuple(rng.uniform(*FLOOR_TINT, 3)),
         )
         for view in range(views):
             sim_camera: CameraName = profile.cameras[int(rng.integers(len(profile.cameras)))]
             _pose_robot(world, sim_camera, rng)
             _place_things(world, sim_camera, things, rng, profile.distance, mix)
             light = LightConfig(
-                direction=(*rng.uniform(-1.0, 1.0, 2), float(rng.uniform(0.2, 1.0))),
-                ambient=float(rng.uniform(0.3, 0.8)),
-                diffuse=float(rng.uniform(0.2, 0.8)),
-                specular=float(rng.uniform(0.0, 0.4)),
+                direction=(*rng.uniform(*LIGHT_XY, 2), float(rng.uniform(*LIGHT_Z))),
+                ambient=float(rng.uniform(*LIGHT_AMBIENT)),
+                diffuse=float(rng.uniform(*LIGHT_DIFFUSE)),
+                specular=float(rng.uniform(*LIGHT_SPECULAR)),
             )
             lens = CAMERAS[sim_camera].image_lens(sensor=settings.render == "sensor")
             image, seg = randomise.render_labelled(world, sim_camera, light, lens=lens)
