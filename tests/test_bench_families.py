@@ -3,13 +3,30 @@ comparable), the wide family keeps to its ranges, and the report counts its cate
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
+import math
 
+import numpy as np
 import pytest
 
+from spotgrasp import bench_dynamic
+from spotgrasp.bench_categories import category_breakdown, category_table, scene_categories
 from spotgrasp.bench_dynamic import random_scene
-from spotgrasp.config import dump_scene
+from spotgrasp.bench_wide import (
+    BEAR_SCALE,
+    FLOORS,
+    LIGHTS,
+    TARGET_BEARING,
+    TARGET_RANGE,
+    wide_scene,
+)
+from spotgrasp.config import FloorConfig, LightConfig, dump_scene, parse_scene
+from spotgrasp.executors import JobResult, ResumeMismatch
+from spotgrasp.geometry import SE2
+from spotgrasp.perception import synth_scene as synth
+from spotgrasp.provenance import machine_info
 
 # sha256 of json.dumps(dump_scene(random_scene(seed, index)), sort_keys=True), computed on main
 # at 374bc36 before the wide family was added. A change to the standard family's drawing fails
@@ -29,3 +46,136 @@ def _digest(scene) -> str:
 @pytest.mark.parametrize("seed, index", sorted(STANDARD_DIGESTS))
 def test_standard_scenes_are_drawn_as_before(seed, index):
     assert _digest(random_scene(seed, index)) == STANDARD_DIGESTS[(seed, index)]
+
+
+WIDE_SCENES = [wide_scene(3, i) for i in range(200)]
+
+
+def _bear_polar(scene) -> tuple[float, float]:
+    bear = scene.target_object
+    return math.hypot(bear.x, bear.y), math.atan2(bear.y, bear.x)
+
+
+def test_wide_scenes_keep_to_their_ranges():
+    for scene in WIDE_SCENES:
+        distance, bearing = _bear_polar(scene)
+        bear = scene.target_object
+        assert TARGET_RANGE[0] <= distance <= TARGET_RANGE[1]
+        assert abs(bearing) <= TARGET_BEARING
+        assert BEAR_SCALE[0] <= bear.scale <= BEAR_SCALE[1]
+        for other in scene.objects:
+            if other is not bear:
+                assert math.hypot(other.x - bear.x, other.y - bear.y) >= 0.35
+        assert scene.floor in [FloorConfig(**keys) for keys in FLOORS.values()]
+        assert scene.light in [LightConfig(**keys) for keys in LIGHTS.values()]
+    distances = [_bear_polar(s)[0] for s in WIDE_SCENES]
+    assert min(distances) < 1.7 and max(distances) > 5.8  # the whole range is drawn
+    near = [scene_categories(s)["clutter near the bear"] == "yes" for s in WIDE_SCENES]
+    assert 0.1 < np.mean(near) < 0.6
+
+
+def test_a_fraction_of_wide_scenes_has_a_box_on_the_way():
+    boxed = [s for s in WIDE_SCENES if any(o.name == "box_on_the_way" for o in s.objects)]
+    assert 0.15 < len(boxed) / len(WIDE_SCENES) < 0.4
+    assert all(scene_categories(s)["on the way"] == "yes" for s in boxed)
+
+
+def test_wide_floors_and_lights_are_outside_the_training_sets():
+    """In what the EGL renderer draws (floor tint, light direction): a floor with a channel
+    below every training tint; a light no training direction points along (x, y in LIGHT_XY,
+    z in LIGHT_Z, scaled to any length)."""
+    for keys in FLOORS.values():
+        floor = FloorConfig(**keys)
+        assert floor.texture == FloorConfig().texture and min(floor.color) < synth.FLOOR_TINT[0]
+    for keys in LIGHTS.values():
+        x, y, z = LightConfig(**keys).direction
+        assert synth.LIGHT_Z[0] * max(abs(x), abs(y)) / synth.LIGHT_XY[1] > z
+        ambient = LightConfig(**keys).ambient
+        assert not synth.LIGHT_AMBIENT[0] <= ambient <= synth.LIGHT_AMBIENT[1]
+
+
+def test_the_bearing_bound_keeps_the_bear_in_a_look_pose_view():
+    """The wide family draws no bear the strategies cannot find without turning: its centre
+    is inside the wrist image of LOOK_POSE or LOOK_FAR_POSE at every range, at the bound."""
+    from spotgrasp.sim.cameras import CAMERAS
+    from spotgrasp.sim.robot import LOOK_FAR_POSE, LOOK_POSE
+    from spotgrasp.sim.world import World
+
+    spec = CAMERAS["wrist"]
+    lens = spec.image
+    scene = parse_scene({**dump_scene(WIDE_SCENES[0]), "sim": {"renderer": "tiny"}})
+    with World(scene) as world:
+        views = []
+        for pose in (LOOK_POSE, LOOK_FAR_POSE):
+            world.robot.reset_pose(SE2(0.0, 0.0, 0.0), pose)
+            views.append(np.linalg.inv(world.robot.link_pose(spec.image_link).matrix))
+    for distance in (1.5, 2.5, 4.0, 6.0):
+        for bearing in (-TARGET_BEARING, TARGET_BEARING):
+            centre = [distance * math.cos(bearing), distance * math.sin(bearing), 0.14, 1.0]
+            seen = []
+            for view in views:
+                x, y, z = (view @ centre)[:3]
+                u, v = lens.fx * x / z + lens.cx, lens.fy * y / z + lens.cy
+                seen.append(z > 0 and 0 <= u <= lens.width and 0 <= v <= lens.height)
+            assert any(seen), (distance, math.degrees(bearing))
+
+
+def _scene(bear_xy, others=(), **keys):
+    objects = [{"name": "bear", "class": "teddy_bear", "x": bear_xy[0], "y": bear_xy[1]}]
+    objects += [{"name": f"o{i}", "class": k, "x": x, "y": y} for i, (k, x, y) in enumerate(others)]
+    return parse_scene({"name": "s", "objects": objects, "target": "bear", **keys})
+
+
+def test_the_category_table_counts_scenes_right():
+    scenes = {
+        0: _scene((2.0, 0.0)),
+        1: _scene((4.0, 0.0), [("mug", 4.0, 0.4)]),
+        2: _scene((5.5, 0.0), [("box", 2.0, 0.1)], floor=FLOORS["dark"], light=LIGHTS["grazing"]),
+    }
+    trials = [
+        {"scene": 0, "strategy": "continuous", "success": True, "grasp_time_s": 7.0},
+        {"scene": 1, "strategy": "continuous", "success": True, "grasp_time_s": 9.0},
+        {"scene": 2, "strategy": "continuous", "success": False, "grasp_time_s": None},
+    ]
+    table = category_breakdown(trials, scenes, ["continuous"])
+    assert table["range"]["< 2.5 m"]["continuous"] == {
+        "successes": 1,
+        "trials": 1,
+        "grasp_time_median_s": 7.0,
+    }
+    assert table["clutter near the bear"]["yes"]["scenes"] == 1
+    assert table["clutter near the bear"]["no"]["continuous"]["trials"] == 2
+    assert table["on the way"]["yes"]["continuous"]["successes"] == 0
+    assert table["on the way"]["no"]["continuous"]["grasp_time_median_s"] == 8.0
+    assert {label: row["scenes"] for label, row in table["floor"].items()} == {
+        "default": 2,
+        "dark": 1,
+    }
+    assert list(table["range"]) == ["< 2.5 m", "3.5-5 m", ">= 5 m"]
+    text = category_table(table, ["continuous"])
+    assert "| light | grazing | 1 | 0/1 |" in text
+    assert "| range | 3.5-5 m | 1 | 1/1, 9.00 s |" in text
+    assert "Worst for continuous: range >= 5 m (0/1)." in text
+
+
+def test_the_trials_file_and_report_record_the_family(tmp_path, monkeypatch):
+    def fake_jobs(fn, jobs, **_):
+        for job in jobs:
+            trial = {"strategy": job[3], "success": True, "grasp_time_s": 8.0, "failure": None}
+            yield JobResult(job, {"scene": job[2], **trial, "base_error_m": 0.1}, None, 1)
+
+    monkeypatch.setattr(bench_dynamic, "shipped_detectors", lambda: ({}, {"wrist": "w"}))
+    monkeypatch.setattr(bench_dynamic, "run_jobs", fake_jobs)
+    trials = tmp_path / "trials.jsonl"
+    run = functools.partial(
+        bench_dynamic.bench_dynamic, scenes=2, strategies=["continuous"], trials_file=trials
+    )
+    report = run(family="wide", seed=1)
+    header = json.loads(trials.read_text().splitlines()[0])["header"]
+    assert header["family"] == "wide" and report["family"] == "wide"
+    assert sum(r["scenes"] for r in report["categories"]["range"].values()) == 2
+    assert "`spotgrasp bench --family wide --scenes 2 --seed 1" in bench_dynamic.dynamic_table(
+        {**report, **machine_info()}
+    )
+    with pytest.raises(ResumeMismatch):
+        run(family="standard", seed=1)

@@ -2,10 +2,12 @@
 scenes, on local worker processes or a Ray cluster (executors.py); success with a 95% interval,
 grasp time, speed-up against sequential on the scenes both solved, and the failure reasons.
 
-Scenes are drawn from a seed: the bear 2.5-5 m from Spot within the wrist camera's view at a
-random yaw, two or three distractors off the walking line, Spot's seed tracking error and
-realistic depth noise. Perception is the shipped detectors; nothing reads the truth but the
-physics judge.
+Scenes are drawn from a family and a seed. The standard family (`random_scene`, the earlier
+tables' scenes): the bear 2.5-5 m from Spot within the wrist camera's view at a random yaw, two
+or three distractors off the walking line. The wide family (bench_wide.py) draws wider; its
+report breaks the results down by category of scene (bench_categories.py). Both have Spot's seed
+tracking error and realistic depth noise. Perception is the shipped detectors; nothing reads
+the truth but the physics judge.
 """
 
 from __future__ import annotations
@@ -23,6 +25,9 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from spotgrasp.bench_categories import category_breakdown, category_table
+from spotgrasp.bench_wide import DESCRIPTION as WIDE_DESCRIPTION
+from spotgrasp.bench_wide import wide_scene
 from spotgrasp.config import SceneConfig, parse_scene
 from spotgrasp.executors import DEFAULT_EXECUTOR, ExecutorConfig, ResultLog, run_jobs
 from spotgrasp.files import save_figure
@@ -41,6 +46,7 @@ DISTRACTOR_CLASSES = ("duck", "mug", "box")
 PATH_CLEARANCE = 0.6  # m between a distractor and the line Spot walks (its body is 1.1 m long)
 OBJECT_SPACING = 0.5  # m between objects (configs layout rule: >= 0.35)
 CHECKPOINT_EVERY = 30  # trials between partial reports
+STANDARD_DESCRIPTION = "bear 2.5-5 m away in the wrist camera's view, random yaw, distractors"
 
 
 def random_scene(seed: int, index: int) -> SceneConfig:
@@ -95,10 +101,23 @@ def random_scene(seed: int, index: int) -> SceneConfig:
     )
 
 
-def _run_one(detectors: dict[str, dict[str, bytes]], job: tuple[int, int, str]) -> dict:
+FAMILIES: dict[str, Callable[[int, int], SceneConfig]] = {
+    "standard": random_scene,
+    "wide": wide_scene,
+}
+DESCRIPTIONS = {"standard": STANDARD_DESCRIPTION, "wide": WIDE_DESCRIPTION}
+
+
+def family_scene(family: str, seed: int, index: int) -> SceneConfig:
+    """Scene `index` of `family`'s set drawn from `seed`."""
+    return FAMILIES[family](seed, index)
+
+
+def _run_one(detectors: dict[str, dict[str, bytes]], job: tuple[str, int, int, str]) -> dict:
     """One trial of the benchmark in a worker."""
-    seed, index, strategy = job
-    return {"scene": index, **run_shipped_trial(random_scene(seed, index), strategy, detectors)}
+    family, seed, index, strategy = job
+    scene = family_scene(family, seed, index)
+    return {"scene": index, **run_shipped_trial(scene, strategy, detectors)}
 
 
 def run_trial(
@@ -164,32 +183,34 @@ def bench_dynamic(
     scenes: int,
     strategies: Sequence[str],
     seed: int = 0,
+    family: str = "standard",
     executor: ExecutorConfig = DEFAULT_EXECUTOR,
     trials_file: Path | None = None,
     progress: Callable[[int, int], None] = lambda done, total: None,
     checkpoint: Callable[[dict], None] = lambda report: None,
 ) -> dict:
-    """Run every strategy on scenes 0..scenes-1 of `seed`; the report (JSON-able).
+    """Run every strategy on scenes 0..scenes-1 of `family` and `seed`; the report (JSON-able).
 
     Each trial is appended to `trials_file` as it finishes; the trials already there (from a
-    run of the same seed and detectors that was cut off) are kept and not run again.
+    run of the same family, seed and detectors that was cut off) are kept and not run again.
     `checkpoint` receives the report so far every CHECKPOINT_EVERY trials (`complete` false).
     """
     detectors, digests = shipped_detectors()
-    jobs = [(seed, i, s) for i in range(scenes) for s in strategies]
+    jobs = [(family, seed, i, s) for i in range(scenes) for s in strategies]
     with contextlib.ExitStack() as stack:
         log = None
         if trials_file is not None:
-            header = {"seed": seed, "detectors_sha256": digests}
+            header = {"family": family, "seed": seed, "detectors_sha256": digests}
             log = stack.enter_context(ResultLog(trials_file, header))
-        wanted = {(i, s) for _, i, s in jobs}
+        wanted = {job[2:] for job in jobs}
         earlier = {(t["scene"], t["strategy"]): t for t in log.earlier} if log else {}
         trials = [t for key, t in earlier.items() if key in wanted]
-        todo = [job for job in jobs if job[1:] not in earlier]
+        todo = [job for job in jobs if job[2:] not in earlier]
         report = functools.partial(
             _report,
             scenes=scenes,
             seed=seed,
+            family=family,
             strategies=strategies,
             executor=executor,
             detectors=digests,
@@ -200,8 +221,8 @@ def bench_dynamic(
             if result.error is None:
                 trial = result.value
             else:
-                _, index, strategy = result.job
-                failed = failed_trial(random_scene(seed, index), strategy, result.error)
+                index, strategy = result.job[2:]
+                failed = failed_trial(family_scene(family, seed, index), strategy, result.error)
                 trial = {"scene": index, **failed}
             trial = {**trial, "retried": result.attempts > 1}
             trials.append(trial)
@@ -213,15 +234,19 @@ def bench_dynamic(
     return {**report(trials), "complete": True}
 
 
-def _report(trials, *, scenes, seed, strategies, executor, detectors, resumed=0) -> dict:
+def _report(
+    trials, *, scenes, seed, strategies, executor, detectors, family="standard", resumed=0
+) -> dict:
     trials = sorted(trials, key=lambda t: (t["scene"], strategies.index(t["strategy"])))
     summary = {s: summarise([t for t in trials if t["strategy"] == s]) for s in strategies}
     if "sequential" in strategies:
         for strategy in strategies:
             summary[strategy]["vs_sequential"] = _speedup(trials, strategy)
+    drawn = {i: family_scene(family, seed, i) for i in sorted({t["scene"] for t in trials})}
     return {
         "scenes": scenes,
         "seed": seed,
+        "family": family,
         "strategies": list(strategies),
         "executor": executor.kind,
         "workers": executor.workers,
@@ -232,6 +257,7 @@ def _report(trials, *, scenes, seed, strategies, executor, detectors, resumed=0)
         "resumed": resumed,
         "retried": sum(bool(t.get("retried")) for t in trials),
         "summary": summary,
+        "categories": category_breakdown(trials, drawn, strategies),
         "trials": trials,
     }
 
@@ -295,14 +321,16 @@ def dynamic_table(report: dict) -> str:
     done = len(report["trials"]) // max(len(report["strategies"]), 1)
     chosen = report["strategies"]
     some = "" if tuple(chosen) == STRATEGIES else f" --strategies {','.join(chosen)}"
+    family = report["family"]
+    option = "" if family == "standard" else f" --family {family}"
     lines = [
         "# Dynamic grasp benchmark\n",
         *([] if report["complete"] else [f"**Partial: {done} of {report['scenes']} scenes.**\n"]),
         machine_line(report),
-        f"`spotgrasp bench --scenes {report['scenes']} --seed {report['seed']} "
-        f"{report['executor_options']}{some}`: {report['scenes']} random scenes (bear 2.5-5 m "
-        "away in the wrist camera's view, random yaw, distractors), Spot's seed tracking error, "
-        "realistic depth, the shipped detectors. Grasp time: simulated, first detection to lift.",
+        f"`spotgrasp bench{option} --scenes {report['scenes']} --seed {report['seed']} "
+        f"{report['executor_options']}{some}`: {report['scenes']} random scenes of the {family} "
+        f"family ({DESCRIPTIONS[family]}), Spot's seed tracking error, realistic depth, the "
+        "shipped detectors. Grasp time: simulated, first detection to lift.",
         f"{report['retried']} trials retried (raised or lost their worker, then ran again); "
         f"{report['resumed']} taken from an earlier run's trials (--resume).\n",
         "| strategy | success | 95% interval | grasp time median (p25-p75) | vs sequential "
@@ -331,6 +359,12 @@ def dynamic_table(report: dict) -> str:
             f"{low:.1%}-{high:.1%} | {time} | {speed} | "
             f"{'-' if error is None else f'{100 * error:.0f} cm'} | {failures} |"
         )
+    lines.append("\n## By category of scene\n")
+    lines.append(
+        "Each cell: successes/trials, median grasp time of the successes. A scene's category "
+        "is read off its scene file as drawn (bench_categories.py).\n"
+    )
+    lines.append(category_table(report["categories"], chosen))
     lines.append("\n![plots](dynamic_grasp.png)\n")
     return "\n".join(lines)
 

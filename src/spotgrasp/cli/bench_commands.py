@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import logging
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
@@ -30,10 +30,29 @@ from spotgrasp.cli.sensitivity_command import bench_sensitivity_command
 from spotgrasp.cli.spot_commands import bench_spot_sdk_command
 from spotgrasp.files import write_report, write_text
 
+if TYPE_CHECKING:
+    from spotgrasp.config import SceneConfig
+
 app = typer.Typer(invoke_without_command=True)
 app.command("sensitivity")(bench_sensitivity_command)
 app.command("spot-sdk")(bench_spot_sdk_command)
 REPORT = "dynamic_grasp"  # the dynamic benchmark's files under --out: REPORT.json, .md, .png
+FamilyOption = Annotated[
+    str,
+    typer.Option(
+        "--family",
+        help="Scene family: standard (the earlier tables' scenes) or wide (issue 24's).",
+    ),
+]
+
+
+def family_option(family: str) -> str:
+    """The --family value, checked."""
+    from spotgrasp.bench_dynamic import FAMILIES
+
+    if family not in FAMILIES:
+        raise UsageError(f"--family: expected one of {', '.join(FAMILIES)}, got '{family}'")
+    return family
 
 
 @app.callback()
@@ -44,6 +63,7 @@ def bench_dynamic_command(
         str, typer.Option("--strategies", help="Comma-separated strategies to compare.")
     ] = "sequential,two-stage,continuous",
     seed: Annotated[int, typer.Option("--seed", min=0, help="Seed of the scene set.")] = 0,
+    family: FamilyOption = "standard",
     workers: WorkersOption = 2,
     executor: ExecutorOption = "local",
     address: AddressOption = None,
@@ -52,7 +72,9 @@ def bench_dynamic_command(
     json_output: JsonOption = False,
 ) -> None:
     """Without a subcommand: the dynamic-grasp benchmark, every strategy on the same random
-    scenes (bear 2.5-5 m away, seed tracking error, realistic depth). Subcommands measure parts.
+    scenes of a family (standard: bear 2.5-5 m away; wide: 1.5-6 m, clutter, a box on the way,
+    unseen floors and lights, by category), seed tracking error, realistic depth. Subcommands
+    measure parts.
 
     Each trial is appended to OUT/dynamic_grasp.trials.jsonl as it finishes; --resume
     continues from them."""
@@ -69,6 +91,7 @@ def bench_dynamic_command(
                 f"--strategies: expected some of {', '.join(STRATEGIES)}, got '{strategies}'"
             )
         config = executor_option(executor, workers, address)
+        chosen_family = family_option(family)
         trials_file = trials_file_option(out, REPORT, resume=resume, what="dynamic-grasp")
         from spotgrasp.bench_dynamic import bench_dynamic, dynamic_table, plot_dynamic
 
@@ -83,6 +106,7 @@ def bench_dynamic_command(
                     scenes=scenes,
                     strategies=chosen,
                     seed=seed,
+                    family=chosen_family,
                     executor=config,
                     trials_file=trials_file,
                     progress=advance,
@@ -104,9 +128,12 @@ def bench_scene(
         int, typer.Argument(min=0, help="The trial's scene number (`scene` in dynamic_grasp.json).")
     ],
     seed: Annotated[int, typer.Option("--seed", min=0, help="Seed of the scene set.")] = 0,
+    family: FamilyOption = "standard",
     out: Annotated[
         Path | None,
-        typer.Option("--out", dir_okay=False, help="Scene file to write [bench_SEED_INDEX.yaml]."),
+        typer.Option(
+            "--out", dir_okay=False, help="Scene file to write [bench_SEED_INDEX.yaml, wide_...]."
+        ),
     ] = None,
     strategy: Annotated[
         str, typer.Option("--strategy", help="With --record: the trial's strategy.")
@@ -120,7 +147,7 @@ def bench_scene(
     file then only if --out is given)."""
 
     def command() -> dict:
-        from spotgrasp.bench_dynamic import random_scene
+        from spotgrasp.bench_dynamic import family_scene
         from spotgrasp.config import scene_yaml
         from spotgrasp.tasks.dynamic_grasp import STRATEGIES
 
@@ -128,7 +155,7 @@ def bench_scene(
             raise UsageError(
                 f"--strategy: expected one of {', '.join(STRATEGIES)}, got '{strategy}'"
             )
-        scene = random_scene(seed, index)
+        scene = family_scene(family_option(family), seed, index)
         path = out or (None if record else Path(f"{scene.name}.yaml"))
         if path is not None and path.exists():
             raise UsageError(f"--out: {path} exists; choose a new file name")
@@ -136,7 +163,7 @@ def bench_scene(
         if path is not None:
             write_text(path, scene_yaml(scene))
         if record is not None:
-            result["trial"] = _record_trial(seed, index, strategy, record)
+            result["trial"] = _record_trial(scene, index, strategy, record)
         return result
 
     def render(result: dict) -> str:
@@ -154,11 +181,10 @@ def bench_scene(
     run_command(command, json_output, render)
 
 
-def _record_trial(seed: int, index: int, strategy: str, record: Path) -> dict:
-    from spotgrasp.bench_dynamic import random_scene, run_trial
+def _record_trial(scene: SceneConfig, index: int, strategy: str, record: Path) -> dict:
+    from spotgrasp.bench_dynamic import run_trial
     from spotgrasp.tasks.perceive import TrainedDetectors
 
-    scene = random_scene(seed, index)
     with recorder_option(record, spawn=False) as recorder:
         return {"scene": index, **run_trial(scene, strategy, TrainedDetectors(), recorder=recorder)}
 
