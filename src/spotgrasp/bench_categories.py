@@ -17,7 +17,7 @@ from spotgrasp.bench_wide import FLOORS, LIGHTS
 from spotgrasp.config import FloorConfig, LightConfig, SceneConfig
 
 RANGE_BINS = (2.5, 3.5, 5.0)  # m: the standard family's 2.5-5 m split at 3.5, and both ends
-BEARING_BINS = (10.0, 20.0)  # deg either side of ahead
+BEARING_BINS = (7.0, 14.0)  # deg either side of ahead: thirds of the wide family's 21 deg
 SCALE_BINS = (0.9, 1.1)  # x the bear's nominal size
 NEAR_BEAR = 0.5  # m: clutter near the bear (the standard family keeps every object this apart)
 # on the way: within Spot's half-width (0.25 m) and its avoidance's 0.1 m padding
