@@ -18,6 +18,7 @@ from spotgrasp.bench_wide import (
     BEAR_SCALE,
     FLOORS,
     LIGHTS,
+    START_CLEARANCE,
     TARGET_BEARING,
     TARGET_RANGE,
     wide_scene,
@@ -66,6 +67,7 @@ def test_wide_scenes_keep_to_their_ranges():
         for other in scene.objects:
             if other is not bear:
                 assert math.hypot(other.x - bear.x, other.y - bear.y) >= 0.35
+                assert math.hypot(other.x, other.y) >= START_CLEARANCE
         assert scene.floor in [FloorConfig(**keys) for keys in FLOORS.values()]
         assert scene.light in [LightConfig(**keys) for keys in LIGHTS.values()]
     distances = [_bear_polar(s)[0] for s in WIDE_SCENES]

@@ -29,6 +29,7 @@ FIELD_RANGE = (1.2, 6.5)  # m from Spot, as the standard family's 1.2-5.5 m reac
 FIELD_BEARING = math.radians(45.0)  # as the standard family's
 PATH_CLEARANCE = 0.6  # m from the walking line for field distractors (as the standard family)
 OBJECT_SPACING = 0.35  # m between any two objects (the configs' layout rule)
+START_CLEARANCE = 0.8  # m from Spot's centre: its nose (0.445 m, sim/avoidance.py) + the spacing
 PLACEMENT_TRIES = 200
 # a box on the way: twice the catalogue's (a smaller one passes between Spot's legs, as in
 # configs/box_on_the_way.yaml), on the straight line from 1.2 m past Spot's centre (its nose is at
@@ -86,7 +87,11 @@ def wide_scene(seed: int, index: int) -> SceneConfig:
         if distractors == wanted:
             break
         xy = _distractor_spot(bear, rng)
-        if xy is None or min(np.linalg.norm(xy - p) for p in placed) < OBJECT_SPACING:
+        if (
+            xy is None
+            or np.linalg.norm(xy) < START_CLEARANCE
+            or min(np.linalg.norm(xy - p) for p in placed) < OBJECT_SPACING
+        ):
             continue
         kind = DISTRACTOR_CLASSES[int(rng.integers(len(DISTRACTOR_CLASSES)))]
         objects.append(_object(f"{kind}{len(placed)}", kind, xy, rng))
