@@ -176,6 +176,7 @@ def test_the_trials_file_and_report_record_the_family(tmp_path, monkeypatch):
     header = json.loads(trials.read_text().splitlines()[0])["header"]
     assert header["family"] == "wide" and report["family"] == "wide"
     assert sum(r["scenes"] for r in report["categories"]["range"].values()) == 2
+    assert report["scene_categories"][1] == scene_categories(wide_scene(1, 1))
     assert "`spotgrasp bench --family wide --scenes 2 --seed 1" in bench_dynamic.dynamic_table(
         {**report, **machine_info()}
     )

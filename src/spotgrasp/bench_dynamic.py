@@ -25,7 +25,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from spotgrasp.bench_categories import category_breakdown, category_table
+from spotgrasp.bench_categories import category_breakdown, category_table, scene_categories
 from spotgrasp.bench_wide import DESCRIPTION as WIDE_DESCRIPTION
 from spotgrasp.bench_wide import wide_scene
 from spotgrasp.config import SceneConfig, parse_scene
@@ -258,6 +258,7 @@ def _report(
         "retried": sum(bool(t.get("retried")) for t in trials),
         "summary": summary,
         "categories": category_breakdown(trials, drawn, strategies),
+        "scene_categories": {i: scene_categories(scene) for i, scene in drawn.items()},
         "trials": trials,
     }
 
