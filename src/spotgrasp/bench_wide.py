@@ -59,7 +59,7 @@ LIGHTS: dict[str, dict] = {
     "grazing": {"direction": (0.6, -1.0, 0.05), "ambient": 0.9, "diffuse": 0.5},
 }
 DESCRIPTION = (
-    "the wide family: bear 1.5-6 m away within 21 deg of ahead (the wrist camera's view; no "
+    "bear 1.5-6 m away within 21 deg of ahead (the wrist camera's view; no "
     "strategy turns to search), scale 0.8-1.2, random yaw; 1-4 distractors, some 0.35-0.8 m "
     "from the bear; a box on the way in some scenes; floor tints and light directions no "
     "detector was trained on"
