@@ -2,10 +2,15 @@
 
 Conventions: quaternions are (x, y, z, w) as pybullet returns them; camera optical frames have
 z out of the lens, x right, y down; pixel (u, v) has u to the right and v down.
+
+`Pose` composes, inverts and applies with scipy's own quaternion formulas written out in plain
+floats (`_unit`, `_compose`, `_rotation_matrix`): the same numbers as `Rotation`, float for float,
+without its per-object validation, which cost a dynamic trial seconds (issue 25).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Literal
 
@@ -45,23 +50,72 @@ class Pose:
     @property
     def matrix(self) -> np.ndarray:
         out = np.eye(4)
-        out[:3, :3] = self.rotation.as_matrix()
+        out[:3, :3] = _rotation_matrix(_unit(self.quaternion))
         out[:3, 3] = self.position
         return out
 
     def __matmul__(self, other: Pose) -> Pose:
+        unit = _unit(self.quaternion)
         return Pose(
-            self.position + self.rotation.apply(other.position),
-            (self.rotation * other.rotation).as_quat(),
+            self.position + _rotate(unit, other.position),
+            _unit(_compose(unit, _unit(other.quaternion))),
         )
 
     def inverse(self) -> Pose:
-        inv = self.rotation.inv()
-        return Pose(-inv.apply(self.position), inv.as_quat())
+        x, y, z, w = _unit(self.quaternion)
+        inverse = (-x, -y, -z, w)
+        return Pose(-_rotate(inverse, self.position), inverse)
 
     def apply(self, points: np.ndarray) -> np.ndarray:
         """Map points (N×3 or 3) from the child frame into the parent frame."""
-        return self.rotation.apply(points) + self.position
+        return _rotate(_unit(self.quaternion), points) + self.position
+
+
+Quaternion = tuple[float, float, float, float]  # x, y, z, w
+
+
+def _unit(quaternion: np.ndarray | Quaternion) -> Quaternion:
+    """The quaternion scaled to unit norm as `Rotation.from_quat` does (its sum order)."""
+    x, y, z, w = (float(value) for value in quaternion)
+    norm = math.sqrt(x * x + y * y + z * z + w * w)
+    return x / norm, y / norm, z / norm, w / norm
+
+
+def _compose(p: Quaternion, q: Quaternion) -> Quaternion:
+    """The rotation p after q (Hamilton product), as `Rotation.__mul__` computes it."""
+    px, py, pz, pw = p
+    qx, qy, qz, qw = q
+    return (
+        pw * qx + qw * px + (py * qz - pz * qy),
+        pw * qy + qw * py + (pz * qx - px * qz),
+        pw * qz + qw * pz + (px * qy - py * qx),
+        pw * qw - px * qx - py * qy - pz * qz,
+    )
+
+
+def _rotation_matrix(q: Quaternion) -> np.ndarray:
+    """The 3x3 matrix of a unit quaternion, as `Rotation.as_matrix` computes it."""
+    x, y, z, w = q
+    x2, y2, z2, w2 = x * x, y * y, z * z, w * w
+    xy, zw, xz, yw, yz, xw = x * y, z * w, x * z, y * w, y * z, x * w
+    return np.array(
+        [
+            [x2 - y2 - z2 + w2, 2 * (xy - zw), 2 * (xz + yw)],
+            [2 * (xy + zw), -x2 + y2 - z2 + w2, 2 * (yz - xw)],
+            [2 * (xz - yw), 2 * (yz + xw), -x2 - y2 + z2 + w2],
+        ]
+    )
+
+
+def _rotate(q: Quaternion, points: np.ndarray) -> np.ndarray:
+    """Points (N x 3 or 3) rotated by a unit quaternion, multiplied as `Rotation.apply` does."""
+    points = np.asarray(points, dtype=float)
+    matrix = _rotation_matrix(q)[None]
+    if points.ndim == 1:
+        return np.matmul(matrix, points)[0]
+    if len(points) == 1:
+        return np.matmul(matrix, points[0])
+    return np.matmul(matrix, points, axes=[(-2, -1), (-1, -2), (-1, -2)])[0]
 
 
 @dataclass(frozen=True)
