@@ -22,6 +22,7 @@ POSITION_TOLERANCE = 1e-3  # m: well inside the pads' 0.022 m width (URDF finger
 ANGLE_TOLERANCE = 0.01  # rad
 MAX_ITERATIONS = 150
 DAMPING = 0.05  # damped least squares lambda (m); keeps steps bounded near singularities
+DAMPING_TERM = DAMPING**2 * np.eye(6)  # added to J J^T before each least-squares step
 MAX_STEP = 0.3  # rad per iteration per joint
 RANDOM_SEEDS = 12  # on top of the caller's seeds
 LINE_STEP = 0.01  # m between IK solutions along straight tool segments
@@ -53,21 +54,22 @@ def planning_limits(joint_limits: JointLimits) -> Limits:
     return Limits(lower, upper, np.asarray(joint_limits.velocity), acceleration)
 
 
-def _rz(angle: float) -> np.ndarray:
-    c, s = np.cos(angle), np.sin(angle)
-    out = np.eye(4)
-    out[:2, :2] = [[c, -s], [s, c]]
-    return out
+def _rz(c: float, s: float) -> np.ndarray:
+    """The turn about z whose cosine and sine are c and s."""
+    return np.array(
+        [[c, -s, 0.0, 0.0], [s, c, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]]
+    )
 
 
 def forward_frames(chain: ArmChain, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Joint frames (7x4x4, before each joint's own rotation) and the tool frame, in the body."""
     frames = np.empty((7, 4, 4))
+    cosines, sines = np.cos(q), np.sin(q)
     t = chain.mount
     for i in range(7):
         t = t @ chain.origins[i]
         frames[i] = t
-        t = t @ _rz(q[i])
+        t = t @ _rz(cosines[i], sines[i])
     return frames, t @ chain.tool
 
 
@@ -78,9 +80,11 @@ def forward(chain: ArmChain, q: np.ndarray) -> np.ndarray:
 
 def jacobian(frames: np.ndarray, tool: np.ndarray) -> np.ndarray:
     """Geometric Jacobian (6x7): linear rows then angular rows, body frame."""
-    axes = frames[:, :3, 2]
-    lever = tool[:3, 3] - frames[:, :3, 3]
-    return np.vstack([np.cross(axes, lever).T, axes.T])
+    (ax, ay, az), (lx, ly, lz) = frames[:, :3, 2].T, (tool[:3, 3] - frames[:, :3, 3]).T
+    out = np.empty((6, 7), order="F")  # np.vstack's layout: J^T e sums as it did
+    out[0], out[1], out[2] = ay * lz - az * ly, az * lx - ax * lz, ax * ly - ay * lx  # axis x lever
+    out[3], out[4], out[5] = ax, ay, az
+    return out
 
 
 def pose_error(target: np.ndarray, tool: np.ndarray) -> np.ndarray:
@@ -110,7 +114,7 @@ def solve_one(
         ):
             return q
         j = jacobian(frames, tool)
-        step = j.T @ np.linalg.solve(j @ j.T + DAMPING**2 * np.eye(6), error)
+        step = j.T @ np.linalg.solve(j @ j.T + DAMPING_TERM, error)
         q = np.clip(q + np.clip(step, -MAX_STEP, MAX_STEP), limits.lower, limits.upper)
     return None
 

@@ -26,7 +26,7 @@ def solve_near(
         frames, tool = ik.forward_frames(chain, q)
         error = ik.pose_error(target_body, tool)
         j = ik.jacobian(frames, tool)
-        step = j.T @ np.linalg.solve(j @ j.T + ik.DAMPING**2 * np.eye(6), error)
+        step = j.T @ np.linalg.solve(j @ j.T + ik.DAMPING_TERM, error)
         q = np.clip(q + np.clip(step, -ik.MAX_STEP, ik.MAX_STEP), limits.lower, limits.upper)
     return q
 
