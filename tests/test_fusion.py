@@ -12,7 +12,7 @@ from scipy.spatial.transform import Rotation
 
 from spotgrasp.config import load_scene
 from spotgrasp.geometry import Pose
-from spotgrasp.perception.fusion import ObjectTrack
+from spotgrasp.perception.fusion import ObjectTrack, first_in_each_voxel
 from spotgrasp.perception.localise import Measurement, measure
 from spotgrasp.perception.oracle import box_from_mask
 from spotgrasp.sim.world import World
@@ -123,3 +123,14 @@ def test_track_accumulates_object_points(spot_frames):
         track.update(measure(frame, box, "teddy_bear"))
     assert set(track.latest_points) == {"spot_left"}
     assert len(track.points) >= len(track.latest_points["spot_left"]) * 0.5
+
+
+def test_voxel_thinning_keeps_the_first_point_of_each_voxel_as_np_unique_does():
+    rng = np.random.default_rng(0)
+    points = rng.normal(scale=0.02, size=(3000, 3))
+    points[rng.integers(0, 3000, 1000)] = points[rng.integers(0, 3000, 1000)]  # shared voxels
+    _, first = np.unique(np.floor(points / 0.005), axis=0, return_index=True)
+    kept = first_in_each_voxel(points, 0.005)
+    np.testing.assert_array_equal(kept, np.sort(first))
+    assert 0 < len(kept) < len(points)
+    assert len(first_in_each_voxel(points[:0], 0.005)) == 0

@@ -181,8 +181,20 @@ class ObjectTrack:
             return
         self.latest_points[measurement.camera] = measurement.points_odom
         merged = np.vstack([self._points, measurement.points_odom])
-        _, first = np.unique(np.floor(merged / self.config.voxel_m), axis=0, return_index=True)
-        self._points = merged[np.sort(first)][-self.config.max_points :]
+        kept = first_in_each_voxel(merged, self.config.voxel_m)
+        self._points = merged[kept][-self.config.max_points :]
+
+
+def first_in_each_voxel(points: np.ndarray, voxel: float) -> np.ndarray:
+    """Indices, ascending, of the first point in each occupied voxel: what
+    `np.unique(cells, axis=0, return_index=True)` gives, without its sort of whole rows as
+    records (the point cloud's largest cost per frame, issue 25)."""
+    cells = np.floor(points / voxel)
+    order = np.lexsort(cells.T)  # stable: a voxel's points stay in index order
+    ordered = cells[order]
+    starts = np.ones(len(order), dtype=bool)
+    starts[1:] = np.any(ordered[1:] != ordered[:-1], axis=1)
+    return np.sort(order[starts])
 
 
 def best_measurement(
