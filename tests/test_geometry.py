@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from spotgrasp.geometry import Pose
+from spotgrasp.geometry import SE2, Pose, conjugate, rotate, rotation_matrix, yaw_quaternion
 
 CASES = 200
 
@@ -39,3 +39,17 @@ def test_pose_maths_is_scipys_float_for_float(count):
 def test_inverse_undoes_the_pose():
     a, _ = _poses(np.random.default_rng(0))
     np.testing.assert_allclose((a @ a.inverse()).matrix, np.eye(4), atol=1e-12)
+
+
+def test_yaw_turns_are_scipys_float_for_float():
+    for yaw in np.random.default_rng(1).uniform(-7.0, 7.0, CASES):
+        turn = Rotation.from_euler("z", yaw)
+        np.testing.assert_array_equal(yaw_quaternion(yaw), turn.as_quat())
+        points = np.random.default_rng(2).normal(size=(50, 3))
+        np.testing.assert_array_equal(
+            rotate(rotation_matrix(conjugate(yaw_quaternion(yaw))), points),
+            turn.inv().apply(points),
+        )
+        np.testing.assert_array_equal(
+            SE2(1.0, 2.0, yaw).to_pose(0.5).quaternion, Pose(np.zeros(3), turn.as_quat()).quaternion
+        )

@@ -4,7 +4,7 @@ Conventions: quaternions are (x, y, z, w) as pybullet returns them; camera optic
 z out of the lens, x right, y down; pixel (u, v) has u to the right and v down.
 
 `Pose` composes, inverts and applies with scipy's own quaternion formulas written out in plain
-floats (`_unit`, `_compose`, `_rotation_matrix`): the same numbers as `Rotation`, float for float,
+floats (`rotation_matrix`, `rotate`, ...): the same numbers as `Rotation`, float for float,
 without its per-object validation, which cost a dynamic trial seconds (issue 25).
 """
 
@@ -50,25 +50,24 @@ class Pose:
     @property
     def matrix(self) -> np.ndarray:
         out = np.eye(4)
-        out[:3, :3] = _rotation_matrix(_unit(self.quaternion))
+        out[:3, :3] = rotation_matrix(_unit(self.quaternion))
         out[:3, 3] = self.position
         return out
 
     def __matmul__(self, other: Pose) -> Pose:
         unit = _unit(self.quaternion)
         return Pose(
-            self.position + _rotate(unit, other.position),
+            self.position + rotate(rotation_matrix(unit), other.position),
             _unit(_compose(unit, _unit(other.quaternion))),
         )
 
     def inverse(self) -> Pose:
-        x, y, z, w = _unit(self.quaternion)
-        inverse = (-x, -y, -z, w)
-        return Pose(-_rotate(inverse, self.position), inverse)
+        inverse = conjugate(_unit(self.quaternion))
+        return Pose(-rotate(rotation_matrix(inverse), self.position), inverse)
 
     def apply(self, points: np.ndarray) -> np.ndarray:
         """Map points (N×3 or 3) from the child frame into the parent frame."""
-        return _rotate(_unit(self.quaternion), points) + self.position
+        return rotate(rotation_matrix(_unit(self.quaternion)), points) + self.position
 
 
 Quaternion = tuple[float, float, float, float]  # x, y, z, w
@@ -93,7 +92,18 @@ def _compose(p: Quaternion, q: Quaternion) -> Quaternion:
     )
 
 
-def _rotation_matrix(q: Quaternion) -> np.ndarray:
+def conjugate(q: Quaternion) -> Quaternion:
+    """The inverse turn of a unit quaternion, as `Rotation.inv` writes it."""
+    x, y, z, w = q
+    return -x, -y, -z, w
+
+
+def yaw_quaternion(yaw: float) -> Quaternion:
+    """A turn about z, as `Rotation.from_euler("z", yaw)` writes it."""
+    return 0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2)
+
+
+def rotation_matrix(q: Quaternion) -> np.ndarray:
     """The 3x3 matrix of a unit quaternion, as `Rotation.as_matrix` computes it."""
     x, y, z, w = q
     x2, y2, z2, w2 = x * x, y * y, z * z, w * w
@@ -107,10 +117,10 @@ def _rotation_matrix(q: Quaternion) -> np.ndarray:
     )
 
 
-def _rotate(q: Quaternion, points: np.ndarray) -> np.ndarray:
-    """Points (N x 3 or 3) rotated by a unit quaternion, multiplied as `Rotation.apply` does."""
+def rotate(matrix: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Points (N x 3 or 3) turned by a `rotation_matrix`, multiplied as `Rotation.apply` does."""
     points = np.asarray(points, dtype=float)
-    matrix = _rotation_matrix(q)[None]
+    matrix = matrix[None]
     if points.ndim == 1:
         return np.matmul(matrix, points)[0]
     if len(points) == 1:
@@ -127,7 +137,7 @@ class SE2:
     yaw: float
 
     def to_pose(self, z: float = 0.0) -> Pose:
-        return Pose((self.x, self.y, z), Rotation.from_euler("z", self.yaw).as_quat())
+        return Pose((self.x, self.y, z), yaw_quaternion(self.yaw))
 
     def relative_to(self, frame: SE2) -> SE2:
         """This pose expressed in another planar frame."""

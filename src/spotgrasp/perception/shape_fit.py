@@ -18,8 +18,8 @@ from functools import cache
 
 import numpy as np
 from scipy.spatial import cKDTree
-from scipy.spatial.transform import Rotation
 
+from spotgrasp.geometry import conjugate, rotate, rotation_matrix, yaw_quaternion
 from spotgrasp.sim.cameras import DepthNoise
 from spotgrasp.sim.objects import CATALOGUE, surface_samples
 
@@ -168,11 +168,12 @@ def _align(
     """(Centre, scale) and the truncated mean squared distance after `steps` ICP steps at one
     yaw; each step solves for the centre's floor position and the size together."""
     tree = model.views[view][level]
-    odom_from_body = Rotation.from_euler("z", _yaw(azimuth, view))
+    turn = yaw_quaternion(_yaw(azimuth, view))  # body -> odom
+    odom_from_body, body_from_odom = rotation_matrix(turn), rotation_matrix(conjugate(turn))
     lift = np.array([0.0, 0.0, model.height / 2])  # the body frame rests on the floor
 
     def match(centre: np.ndarray, scale: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        distances, nearest = tree.query(odom_from_body.inv().apply(points - centre) / scale)
+        distances, nearest = tree.query(rotate(body_from_odom, points - centre) / scale)
         distances *= scale
         return distances, nearest, distances < tolerance
 
@@ -185,8 +186,8 @@ def _align(
         # Point to plane: n . (point - (x, y, 0) - scale * (rotated model point + lift)) = 0,
         # linear in x, y and scale; signed, so noise either side of a curved surface cancels.
         seen = points[inliers]
-        model_points = odom_from_body.apply(tree.data[nearest[inliers]]) + lift
-        facing = odom_from_body.apply(normals[nearest[inliers]])
+        model_points = rotate(odom_from_body, tree.data[nearest[inliers]]) + lift
+        facing = rotate(odom_from_body, normals[nearest[inliers]])
         design = np.column_stack([facing[:, :2], np.sum(facing * model_points, axis=1)])
         target = np.sum(facing * seen, axis=1)
         x, y, fitted = np.linalg.lstsq(design, target, rcond=None)[0]
