@@ -24,11 +24,22 @@ class RendererUnavailable(RuntimeError):
     """The EGL renderer was asked for explicitly but could not be loaded."""
 
 
+class _Client(BulletClient):
+    """A BulletClient that binds each pybullet function to its server once: BulletClient binds
+    it anew on every call, and a dynamic trial makes about 100 000 of them (issue 25)."""
+
+    def __getattr__(self, name: str):
+        attribute = super().__getattr__(name)
+        if name != "disconnect":  # BulletClient's own bookkeeping runs when it is called
+            self.__dict__[name] = attribute
+        return attribute
+
+
 class Sim:
     """A pybullet physics server with a fixed time step, a clock and a chosen renderer."""
 
     def __init__(self, *, timestep: float = 1.0 / 240.0, renderer: RendererChoice = "auto"):
-        self.client = BulletClient(connection_mode=pybullet.DIRECT)
+        self.client = _Client(connection_mode=pybullet.DIRECT)
         self.client.setAdditionalSearchPath(pybullet_data.getDataPath())
         self.client.setGravity(0.0, 0.0, GRAVITY)
         self.client.setTimeStep(timestep)
