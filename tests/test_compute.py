@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from spotgrasp.geometry import SE2
+from spotgrasp.inprocess.run_logger import RunLogger
 from spotgrasp.perception.fusion import ObjectTrack
 from spotgrasp.perception.oracle import oracle_detector
 from spotgrasp.record import Recorder
@@ -17,7 +18,6 @@ from spotgrasp.tasks.continuous import ContinuousGrasp
 from spotgrasp.tasks.dynamic_grasp import DynamicGrasp
 from spotgrasp.tasks.execution import Executor
 from spotgrasp.tasks.perceive import DetectingPerceiver, TrainedDetectors
-from spotgrasp.tasks.run_log import RunLogger
 
 WRIST_LOOK = ONBOARD.detection + ONBOARD.localisation + ONBOARD.hop  # one frame, one pass
 

@@ -11,6 +11,7 @@ import pytest
 
 from spotgrasp.config import load_scene
 from spotgrasp.geometry import Intrinsics, Pose, wrap_angle
+from spotgrasp.inprocess.runs import run_localise
 from spotgrasp.perception.localise import (
     LocaliserConfig,
     horizontal_unit,
@@ -23,7 +24,6 @@ from spotgrasp.record import Recorder, measurement_path, recorded_entity_paths
 from spotgrasp.sim.cameras import CAMERAS
 from spotgrasp.sim.robot import LOOK_CLOSE_POSE
 from spotgrasp.sim.world import World
-from spotgrasp.tasks.localise import run_localise
 from spotgrasp.tasks.perceive import trained_boxes
 
 CONFIGS = Path(__file__).resolve().parent.parent / "configs"

@@ -13,11 +13,11 @@ import pytest
 from rerun.chunk import RrdReader
 
 from spotgrasp.config import load_scene
+from spotgrasp.inprocess.runs import run_dynamic_grasp
 from spotgrasp.perception.types import Detection
 from spotgrasp.record import PLOTS, Recorder, metric_path, recorded_entity_paths, upright_path
 from spotgrasp.sim.cameras import CAMERA_NAMES, CAMERAS
 from spotgrasp.sim.world import World
-from spotgrasp.tasks.dynamic_grasp import run_dynamic_grasp
 from spotgrasp.tasks.perceive import TrainedDetectors
 from spotgrasp.tasks.run_log import log_frame
 

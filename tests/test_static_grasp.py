@@ -13,10 +13,9 @@ import pytest
 
 from mask_perceiver import mask_perceiver
 from spotgrasp.config import load_scene
+from spotgrasp.inprocess.runs import plan_scene, run_static_grasp
 from spotgrasp.record import Recorder
 from spotgrasp.tasks.outcome import LIFT_SUCCESS
-from spotgrasp.tasks.plan_only import plan_scene
-from spotgrasp.tasks.static_grasp import run_static_grasp
 
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 

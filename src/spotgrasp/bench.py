@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from spotgrasp.config import SceneConfig
+from spotgrasp.inprocess.runs import run_scene_tour
 from spotgrasp.provenance import machine_info
 from spotgrasp.record import Recorder
 from spotgrasp.sim.cameras import (
@@ -28,7 +29,6 @@ from spotgrasp.sim.cameras import (
     sensor_image,
 )
 from spotgrasp.sim.world import World
-from spotgrasp.tasks.scene_tour import run_scene_tour
 
 if TYPE_CHECKING:
     from spotgrasp.perception.detector import Detector

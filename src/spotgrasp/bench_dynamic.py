@@ -106,8 +106,8 @@ def run_trial(
 ) -> dict:
     """One trial's record (less its scene number); `bench scene INDEX --record` replays one
     with a recorder (recording changes nothing in the run)."""
+    from spotgrasp.inprocess.runs import run_dynamic_grasp
     from spotgrasp.record import Recorder
-    from spotgrasp.tasks.dynamic_grasp import run_dynamic_grasp
 
     result = run_dynamic_grasp(
         scene,

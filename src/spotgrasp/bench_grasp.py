@@ -15,6 +15,7 @@ from scipy.spatial.transform import Rotation
 from spotgrasp.config import SceneConfig
 from spotgrasp.files import save_figure
 from spotgrasp.geometry import SE2
+from spotgrasp.inprocess.runs import run_static_grasp
 from spotgrasp.planning import ik, motion
 from spotgrasp.record import Recorder
 from spotgrasp.sim.avoidance import BODY_HALF_LENGTH, BODY_HALF_WIDTH
@@ -23,7 +24,7 @@ from spotgrasp.sim.kinematics import load_arm_chain
 from spotgrasp.sim.planning_scene import PlanningScene
 from spotgrasp.sim.robot import LOOK_POSE
 from spotgrasp.sim.world import World
-from spotgrasp.tasks.static_grasp import Perceiver, run_static_grasp
+from spotgrasp.tasks.static_grasp import Perceiver
 
 REPORT_REACH = 1.0  # m from Spot's centre: "within approximately 1 metre" (FACTS §5)
 REPORT_EDGE_MARGIN = 0.15  # share of the image width lost at each side: no depth there (Table 5.2)

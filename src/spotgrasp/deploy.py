@@ -11,7 +11,7 @@ from spotgrasp.record import Recorder
 from spotgrasp.spot.backend import RoundTrips, SpotAddress
 from spotgrasp.spot.session import served_robot
 from spotgrasp.tasks.dynamic_grasp import DynamicGraspResult, drive_dynamic_grasp
-from spotgrasp.tasks.run_log import RunLogger
+from spotgrasp.tasks.run_log import UNRECORDED
 
 
 def grasp_over_spot(
@@ -32,7 +32,7 @@ def grasp_over_spot(
             robot,
             scene=scene,
             judge=judge,
-            run_log=RunLogger(None, Recorder.disabled()),
+            run_log=UNRECORDED,
             strategy=strategy,
             detect=detect,
             recorder=Recorder.disabled(),

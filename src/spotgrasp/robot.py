@@ -5,7 +5,8 @@ gripper and wrist camera, and the clock they run on.
 Spot's own SDK (spot/ with bosdyn-client, its arm half and clock from the simulator's service
 when the Spot is `spotgrasp serve-spot`). Tasks import the robot's vocabulary from here: the
 values it hands out (frames, statuses, trajectories), its model (the arm's chain, named arm
-poses, Spot's velocity limits and footprint), never the simulator itself.
+poses, the cameras' mounting and ranges, Spot's velocity limits and footprint), never the
+simulator itself.
 
 The clock: `time` is the robot's seconds; `step()` lets one control period pass (the simulation
 steps physics, a real robot would sleep until the next tick). Every command holds until the
@@ -23,10 +24,11 @@ import numpy as np
 from spotgrasp.geometry import SE2, Pose
 from spotgrasp.sim.avoidance import BODY_HALF_LENGTH, BODY_HALF_WIDTH, Keepout
 from spotgrasp.sim.base_controller import NEAR_DISTANCE, BaseLimits, BaseStatus
-from spotgrasp.sim.cameras import CAMERA_NAMES, CameraFrame, CameraName
+from spotgrasp.sim.cameras import CAMERA_NAMES, CAMERAS, CameraFrame, CameraName
 from spotgrasp.sim.kinematics import ArmChain, load_arm_chain
 from spotgrasp.sim.robot import (
     DEFAULT_BASE_LIMITS,
+    HOME_POSE,
     LOOK_CLOSE_POSE,
     LOOK_FAR_POSE,
     LOOK_NEAR_POSE,
@@ -39,8 +41,10 @@ from spotgrasp.sim.robot import (
 __all__ = [
     "BODY_HALF_LENGTH",
     "BODY_HALF_WIDTH",
+    "CAMERAS",
     "CAMERA_NAMES",
     "DEFAULT_BASE_LIMITS",
+    "HOME_POSE",
     "LOOK_CLOSE_POSE",
     "LOOK_FAR_POSE",
     "LOOK_NEAR_POSE",

@@ -45,7 +45,7 @@ def scene(
     def command() -> dict:
         config = load_scene_option(scene, seed)
         walk_goal = parse_goal(goal)
-        from spotgrasp.tasks.scene_tour import run_scene_tour
+        from spotgrasp.inprocess.runs import run_scene_tour
 
         with recorder_option(record, spawn) as recorder:
             result = run_scene_tour(config, duration=duration, recorder=recorder, goal=walk_goal)
@@ -82,7 +82,8 @@ def localise(
 
     def command() -> dict:
         config = load_scene_option(scene, seed)
-        from spotgrasp.tasks.localise import UnknownCamera, run_localise
+        from spotgrasp.inprocess.runs import run_localise
+        from spotgrasp.tasks.localise import UnknownCamera
         from spotgrasp.tasks.perceive import trained_boxes
 
         boxes = trained_boxes()
@@ -137,7 +138,7 @@ def plan(
     def command() -> dict:
         config = load_scene_option(scene, seed)
         _check_generator(generator)
-        from spotgrasp.tasks.plan_only import plan_scene
+        from spotgrasp.inprocess.runs import plan_scene
 
         with recorder_option(record, spawn) as recorder:
             return plan_scene(
@@ -176,7 +177,7 @@ def grasp_static(
     def command() -> dict:
         config = load_scene_option(scene, seed)
         _check_generator(generator)
-        from spotgrasp.tasks.static_grasp import run_static_grasp
+        from spotgrasp.inprocess.runs import run_static_grasp
 
         with recorder_option(record, spawn) as recorder:
             result = run_static_grasp(
@@ -282,7 +283,7 @@ def grasp_dynamic(
             )
         _check_generator(generator)
         config = load_scene_option(scene, seed)
-        from spotgrasp.tasks.dynamic_grasp import run_dynamic_grasp
+        from spotgrasp.inprocess.runs import run_dynamic_grasp
         from spotgrasp.tasks.perceive import TrainedDetectors
 
         if spot is not None:

@@ -1,5 +1,7 @@
-"""What every run logs to the recorder: the static scene once; poses, plots and trails each
-LOG_EVERY steps; every camera at its rate; the phases, the failures and the outcome as they happen.
+"""The run log of a run in this process (tasks/run_log.py's `RunLog`): the static scene once;
+poses, plots and trails each LOG_EVERY steps; every camera at its rate; the phases, the failures
+and the outcome as they happen. It reads the simulated world (its shapes, true poses, ground
+truth for the plots): it records a run, and nothing it reads reaches the robot's decisions.
 
 Frames that perception renders are logged with its detections. Between them, when recording, the
 logger renders each camera itself at its rate (a strategy stops looking while it grasps, exactly
@@ -14,13 +16,13 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from spotgrasp import __version__
-from spotgrasp.geometry import Pose
 from spotgrasp.perception.types import Detection
 from spotgrasp.record import Layout, Recorder
 from spotgrasp.sim.cameras import CAMERAS, CameraFrame, CameraName
 from spotgrasp.sim.robot import BODY_LINK, TOOL_LINK
 from spotgrasp.sim.visuals import visual_shapes
 from spotgrasp.sim.world import World
+from spotgrasp.tasks.run_log import log_frame
 
 BASE_ENTITY = "base"  # DESIGN §3.4 names Spot's body `world/robot/base`
 LOG_EVERY = 12  # physics steps between logged poses and plot samples (20 Hz at 240 Hz physics)
@@ -33,37 +35,18 @@ LIFTED = 0.02
 M_TO_MM = 1000.0
 
 
-def upright_turns(image_pose: Pose) -> int:
-    """Counter-clockwise quarter turns (np.rot90's k) that bring the world's down nearest the
-    image's down (+v). For Spot's front cameras on a body tilted less than 45 degrees this is
-    their mounting roll."""
-    down = image_pose.inverse().rotation.apply([0.0, 0.0, -1.0])[:2]  # (u, v) in the image
-    turned = [down]
-    for _ in range(3):  # each turn takes an image direction (u, v) to (v, -u)
-        u, v = turned[-1]
-        turned.append(np.array([v, -u]))
-    return int(np.argmax([d[1] for d in turned]))
-
-
 class RunLogger:
-    """Binds a world to a recorder, so tasks log with one call per event. A robot driven
-    without the world in this process (Spot over its SDK) logs with no world and no recorder:
-    events go to nowhere."""
+    """Binds a world to a recorder, so tasks log with one call per event."""
 
-    def __init__(self, world: World | None, recorder: Recorder):
-        if world is None and recorder.enabled:
-            raise ValueError("recording a run needs its simulated world in this process")
+    def __init__(self, world: World, recorder: Recorder):
         self.world = world
         self.recorder = recorder
-        self._links: dict[str, str] = {}
-        self._shapes: dict[str, object] = {}
-        if world is not None:
-            robot = world.robot
-            shapes = visual_shapes(world.sim.client, robot.body)
-            names = {index: name for name, index in robot.links.items()}
-            self._links = {names[index]: self._entity(names[index]) for index in shapes}
-            self._shapes = {self._entity(names[i]): s for i, s in shapes.items()}
-            self._rng = np.random.default_rng([world.scene.seed, RECORDING_STREAM])
+        robot = world.robot
+        shapes = visual_shapes(world.sim.client, robot.body)
+        names = {index: name for name, index in robot.links.items()}
+        self._links = {names[index]: self._entity(names[index]) for index in shapes}
+        self._shapes = {self._entity(names[i]): s for i, s in shapes.items()}
+        self._rng = np.random.default_rng([world.scene.seed, RECORDING_STREAM])
         self._cameras: tuple[CameraName, ...] = ()
         self._logged_step: int | None = None
         self._rest_height = 0.0
@@ -203,35 +186,3 @@ def _summary(result: Mapping[str, object]) -> str:
     if result["success"]:
         return f"success, grasp time {result.get('grasp_time_s')} s"
     return f"failed: {result.get('failure')}"
-
-
-def log_frame(
-    recorder: Recorder, frame: CameraFrame, detections: Sequence[Detection] | None = None
-) -> None:
-    """A camera frame (Spot's front ones also upright), and the boxes found in it when a
-    detector ran (an empty batch clears an older frame's boxes)."""
-    if not recorder.enabled:
-        return
-    spec = CAMERAS[frame.camera]
-    turns = upright_turns(frame.image_pose) if spec.rolled else None
-    recorder.log_camera(
-        frame.camera,
-        intrinsics=frame.image_intrinsics,
-        pose=frame.image_pose,
-        image=frame.image,
-        depth_mm=frame.depth_mm,
-        depth_intrinsics=frame.depth_intrinsics,
-        depth_pose=frame.depth_pose,
-        depth_range_m=spec.depth_range,
-        upright_turns=turns,
-        captured_at=frame.time,
-    )
-    if detections is not None:
-        height, width = frame.image.shape[:2]
-        recorder.log_detections(
-            frame.camera,
-            boxes_xyxy=np.array([d.box_xyxy for d in detections]).reshape(-1, 4),
-            labels=[d.label for d in detections],
-            scores=[d.score for d in detections],
-            upright=None if turns is None else (turns, width, height),
-        )

@@ -53,12 +53,10 @@ from spotgrasp.robot import (
     SimDiverged,
     load_arm_chain,
 )
-from spotgrasp.sim.simulated import SimulatedRobot
-from spotgrasp.sim.world import World
 from spotgrasp.tasks.execution import Executor
 from spotgrasp.tasks.outcome import DisturbanceJudge, Judge, judge_disturbance, others_than_target
 from spotgrasp.tasks.perceive import DetectingPerceiver
-from spotgrasp.tasks.run_log import RunLogger
+from spotgrasp.tasks.run_log import RunLog
 from spotgrasp.tasks.static_grasp import StaticGrasp, StaticGraspResult
 
 STRATEGIES = ("sequential", "two-stage", "continuous")
@@ -147,7 +145,7 @@ class DynamicGrasp:
         scene: SceneConfig,
         judge: Judge,
         recorder: Recorder,
-        run_log: RunLogger,
+        run_log: RunLog,
         strategy: str,
         generator: str = "pose_aware",
         standoff: float = STANDOFF,
@@ -413,36 +411,12 @@ def _plan_hover(
     return ArmTrajectory(trajectory.times * stretch, trajectory.positions), path.checks
 
 
-def run_dynamic_grasp(
-    scene: SceneConfig,
-    *,
-    strategy: str,
-    detect: DetectFn,
-    recorder: Recorder,
-    generator: str = "pose_aware",
-    standoff: float = STANDOFF,
-) -> DynamicGraspResult:
-    """`spotgrasp grasp-dynamic`: build the scene and run one strategy in-process."""
-    with World(scene) as world:
-        return drive_dynamic_grasp(
-            SimulatedRobot(world),
-            scene=scene,
-            judge=world,
-            run_log=RunLogger(world, recorder),
-            strategy=strategy,
-            detect=detect,
-            recorder=recorder,
-            generator=generator,
-            standoff=standoff,
-        )
-
-
 def drive_dynamic_grasp(
     robot: Robot,
     *,
     scene: SceneConfig,
     judge: Judge,
-    run_log: RunLogger,
+    run_log: RunLog,
     strategy: str,
     detect: DetectFn,
     recorder: Recorder,

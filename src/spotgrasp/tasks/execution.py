@@ -15,11 +15,19 @@ from spotgrasp.planning.pace import ARRIVED_JOINTS, SETTLE_MAX
 from spotgrasp.robot import ArmTrajectory, Robot
 from spotgrasp.tasks.compute import ComputeClock, Link
 from spotgrasp.tasks.outcome import LiftWatch
-from spotgrasp.tasks.run_log import RunLogger
+from spotgrasp.tasks.run_log import RunLog
 
 COLLISION_ERROR = 0.2  # rad of tracking error: something blocks the arm
 FINGER_WINDOW = 0.05  # s between readings of the finger opening
 FINGERS_STILL = 0.0005  # m the opening changes over a window once the fingers stop (10 mm/s)
+
+
+def let_pass(robot: Robot, seconds: float) -> None:
+    """Let `seconds` (in whole control periods) pass under the last commands, unlogged and with
+    nothing charged: a standing robot between the still frames of a command that is no
+    strategy (localise, its gaze)."""
+    for _ in range(round(seconds / robot.timestep)):
+        robot.step()
 
 
 class FingerWatch:
@@ -45,7 +53,7 @@ class Executor:
     """Steps one robot, logging it and the objects; delivers commands after their latency;
     follows and waits for arm motions."""
 
-    def __init__(self, robot: Robot, compute: ComputeConfig, run_log: RunLogger):
+    def __init__(self, robot: Robot, compute: ComputeConfig, run_log: RunLog):
         self.robot = robot
         self.run_log = run_log
         self.compute = ComputeClock(compute)

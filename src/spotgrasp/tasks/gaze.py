@@ -19,8 +19,8 @@ from spotgrasp.perception.fusion import ObjectTrack, best_measurement
 from spotgrasp.perception.localise import LocaliserConfig
 from spotgrasp.perception.types import DetectFn
 from spotgrasp.planning import ik, servo
-from spotgrasp.sim.kinematics import load_arm_chain
-from spotgrasp.sim.world import World
+from spotgrasp.robot import Robot, load_arm_chain
+from spotgrasp.tasks.execution import let_pass
 
 log = logging.getLogger(__name__)
 
@@ -33,14 +33,14 @@ MAX_POINTING_ERROR = np.radians(1.0)  # the camera's axis from the point, after 
 class WristGaze:
     """Points the wrist camera (it looks along the tool's z) at odom points."""
 
-    def __init__(self, world: World):
-        self.world = world
+    def __init__(self, robot: Robot):
+        self.robot = robot
         self.chain = load_arm_chain()
-        self.limits = ik.planning_limits(world.robot.arm_limits)
+        self.limits = ik.planning_limits(robot.arm_limits)
 
     def turn_to(self, point_odom: np.ndarray) -> bool:
         """Move the arm until the camera looks at `point_odom`; False when its joints cannot."""
-        robot = self.world.robot
+        robot = self.robot
         point = robot.body_pose().inverse().apply(point_odom)
         q = robot.arm_positions()
         for _ in range(GAZE_STEPS):
@@ -51,12 +51,12 @@ class WristGaze:
         if np.arccos(np.clip(tool[:3, 2] @ wanted, -1.0, 1.0)) > MAX_POINTING_ERROR:
             return False
         trajectory = robot.move_arm_to(q)
-        self.world.run(trajectory.duration + SETTLE_S)
+        let_pass(robot, trajectory.duration + SETTLE_S)
         return True
 
 
 def centre_target(
-    world: World,
+    robot: Robot,
     detect: DetectFn,
     track: ObjectTrack,
     localiser: LocaliserConfig,
@@ -70,10 +70,10 @@ def centre_target(
     bear); measured over 6 scenes 4.1-4.7 m away, the centred view fused with the cut one
     localised no better than the cut one alone (median 4.2 vs 3.3 cm: at that range a pixel of
     the box's bottom is ~3 cm of floor)."""
-    gaze = WristGaze(world)
+    gaze = WristGaze(robot)
     turns: list[dict] = []
     for _ in range(MAX_TURNS):
-        frame = world.capture("wrist", segmentation=masks)
+        frame = robot.capture("wrist", segmentation=masks)
         measurement = best_measurement(frame, detect(frame), track, localiser)
         if measurement is None or not measurement.cut_by:
             break

@@ -12,17 +12,20 @@ Truth is read only to score (and, for oracle boxes, to label), never by the loca
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
 from spotgrasp.config import DEFAULT_CAMERA_RATE, SceneConfig
 from spotgrasp.perception.fusion import FusionConfig, ObjectTrack, best_measurement
 from spotgrasp.perception.localise import LocaliserConfig
-from spotgrasp.perception.types import BoxSource
+from spotgrasp.perception.types import DetectFn
 from spotgrasp.record import Recorder
-from spotgrasp.sim.cameras import CAMERA_NAMES, CameraName
-from spotgrasp.sim.world import World
+from spotgrasp.robot import CAMERA_NAMES, CameraName, Robot
+from spotgrasp.tasks.execution import let_pass
 from spotgrasp.tasks.gaze import centre_target
-from spotgrasp.tasks.run_log import RunLogger
+from spotgrasp.tasks.outcome import Judge
+from spotgrasp.tasks.run_log import RunLog
 
 FRAME_PERIOD = 1.0 / DEFAULT_CAMERA_RATE
 
@@ -42,65 +45,61 @@ def cameras_for(choice: str) -> tuple[CameraName, ...]:
     return (choice,)  # type: ignore[return-value]
 
 
-def run_localise(
-    scene: SceneConfig,
+def localise_target(
+    robot: Robot,
     *,
-    camera: str,
-    frames: int,
+    scene: SceneConfig,
+    judge: Judge,
+    run_log: RunLog,
     recorder: Recorder,
-    boxes: BoxSource,
+    detect: DetectFn,
+    cameras: Sequence[CameraName],
+    frames: int,
+    masks: bool = False,
     localiser: LocaliserConfig | None = None,
     fusion: FusionConfig | None = None,
 ) -> dict:
-    """Localise the scene's target from `frames` frames of each chosen camera; a JSON-able dict."""
-    cameras = cameras_for(camera)
+    """Localise the scene's target from `frames` frames of each of `cameras` (`masks`: capture
+    segmentation, for oracle boxes); a JSON-able dict, scored against the judge's truth."""
     localiser = localiser or LocaliserConfig()
-    with World(scene) as world:
-        detect = boxes.make(world)
-        target = scene.target_object
-        track = ObjectTrack(target.object_class, fusion)
-        run_log = RunLogger(world, recorder)
-        run_log.log_setup(cameras=cameras)
-        turns = []
-        if "wrist" in cameras:
-            turns = centre_target(world, detect, track, localiser, masks=boxes.needs_masks)
-        log = []
-        for step in range(frames):
-            run_log.log_step()
-            for name in cameras:
-                frame = world.capture(name, segmentation=boxes.needs_masks)
-                detections = detect(frame)
-                run_log.log_frame(frame, detections)
-                measurement = best_measurement(frame, detections, track, localiser)
-                if measurement is None:
-                    log.append({"camera": name, "frame": step, "method": None})
-                    continue
-                accepted = track.update(measurement)
-                log.append({**measurement.to_json(), "frame": step, "accepted": accepted})
-                recorder.log_measurement(
-                    target.name,
-                    camera=name,
-                    origin=measurement.origin,
-                    position=measurement.position,
-                    points=measurement.points_odom,
-                    accepted=accepted,
-                )
-                recorder.log_estimate(
-                    target.name, position=track.position, covariance=track.covariance
-                )
-            world.run(FRAME_PERIOD)
-        truth = world.object_pose(target.name).position
-        run_log.log_outcome(_outcome(track, truth, frames))
-        result = {
-            "camera": camera,
-            "target": target.name,
-            "detector": boxes.name,
-            "estimated_point": "bounding-box centre",
-            "frames": frames,
-            "gaze_turns": turns,
-            "renderer": world.sim.renderer,
-            "truth_odom": [round(float(v), 4) for v in truth],
-        }
+    target = scene.target_object
+    track = ObjectTrack(target.object_class, fusion)
+    run_log.log_setup(cameras=cameras)
+    turns = []
+    if "wrist" in cameras:
+        turns = centre_target(robot, detect, track, localiser, masks=masks)
+    log = []
+    for step in range(frames):
+        run_log.log_step()
+        for name in cameras:
+            frame = robot.capture(name, segmentation=masks)
+            detections = detect(frame)
+            run_log.log_frame(frame, detections)
+            measurement = best_measurement(frame, detections, track, localiser)
+            if measurement is None:
+                log.append({"camera": name, "frame": step, "method": None})
+                continue
+            accepted = track.update(measurement)
+            log.append({**measurement.to_json(), "frame": step, "accepted": accepted})
+            recorder.log_measurement(
+                target.name,
+                camera=name,
+                origin=measurement.origin,
+                position=measurement.position,
+                points=measurement.points_odom,
+                accepted=accepted,
+            )
+            recorder.log_estimate(target.name, position=track.position, covariance=track.covariance)
+        let_pass(robot, FRAME_PERIOD)
+    truth = judge.object_pose(target.name).position
+    run_log.log_outcome(_outcome(track, truth, frames))
+    result = {
+        "target": target.name,
+        "estimated_point": "bounding-box centre",
+        "frames": frames,
+        "gaze_turns": turns,
+        "truth_odom": [round(float(v), 4) for v in truth],
+    }
     if not track.initialised:
         return {
             **result,

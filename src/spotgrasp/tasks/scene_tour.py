@@ -15,10 +15,8 @@ from dataclasses import dataclass, field
 from spotgrasp.config import SceneConfig
 from spotgrasp.geometry import SE2
 from spotgrasp.record import Recorder
-from spotgrasp.sim.cameras import CAMERA_NAMES, CameraName
-from spotgrasp.sim.robot import HOME_POSE, LOOK_POSE
-from spotgrasp.sim.world import World
-from spotgrasp.tasks.run_log import RunLogger
+from spotgrasp.robot import CAMERA_NAMES, HOME_POSE, LOOK_POSE, CameraName, Robot
+from spotgrasp.tasks.run_log import RunLog
 
 DEFAULT_WALK = 1.0  # m straight ahead when no goal is given
 # what the recording's outcome panel shows of a tour
@@ -61,47 +59,54 @@ class TourResult:
         }
 
 
-def run_scene_tour(
-    scene: SceneConfig, *, duration: float, recorder: Recorder, goal: SE2 | None = None
+def tour_scene(
+    robot: Robot,
+    *,
+    scene: SceneConfig,
+    run_log: RunLog,
+    recorder: Recorder,
+    duration: float,
+    renderer: str,
+    setup_started: float,
+    goal: SE2 | None = None,
 ) -> TourResult:
-    """Build the scene, walk to `goal` (default: 1 m ahead) moving the arm, render, record."""
-    started = time.perf_counter()
-    with World(scene) as world:
-        start = world.robot.base_pose()
-        goal = goal or start.compose(SE2(DEFAULT_WALK, 0.0, 0.0))
-        run_log = RunLogger(world, recorder)
-        run_log.log_setup(cameras=CAMERA_NAMES)
-        recorder.log_base_goal(goal.to_pose())
-        rates = {name: getattr(scene.cameras, name) for name in CAMERA_NAMES}
-        next_frame = {name: world.time for name in CAMERA_NAMES if rates[name] > 0}
-        frames = dict.fromkeys(next_frame, 0)
-        world.robot.command_base_goal(goal)
-        arm_moves = [HOME_POSE, LOOK_POSE]
-        running = time.perf_counter()
-        end = world.time + duration
-        while world.time < end:
-            if arm_moves and world.robot.arm_done():
-                world.robot.move_arm_to(arm_moves.pop(0))
-            for name in _due(next_frame, world.time):
-                run_log.log_frame(world.capture(name))
-                frames[name] += 1
-                next_frame[name] += 1.0 / rates[name]
-            run_log.log_step()  # after the frames: it renders only those not rendered here
-            world.step()
-        result = TourResult(
-            scene=scene.name,
-            duration_s=duration,
-            steps=world.sim.steps,
-            goal=goal,
-            final_pose=world.robot.base_pose(),
-            base_status=world.robot.base_status().value,
-            frames=frames,
-            renderer=world.sim.renderer,
-            setup_time_s=running - started,
-            wall_time_s=time.perf_counter() - running,
-        )
-        run_log.log_outcome({k: v for k, v in result.to_json().items() if k in OUTCOME_KEYS})
-        return result
+    """Walk to `goal` (default: 1 m ahead) moving the arm, render every camera at its rate,
+    record. `renderer` renders the robot's cameras; `setup_started`: the `perf_counter` when
+    building the robot began (the result's setup time runs from it)."""
+    start = robot.base_pose()
+    goal = goal or start.compose(SE2(DEFAULT_WALK, 0.0, 0.0))
+    run_log.log_setup(cameras=CAMERA_NAMES)
+    recorder.log_base_goal(goal.to_pose())
+    rates = {name: getattr(scene.cameras, name) for name in CAMERA_NAMES}
+    next_frame = {name: robot.time for name in CAMERA_NAMES if rates[name] > 0}
+    frames = dict.fromkeys(next_frame, 0)
+    robot.command_base_goal(goal)
+    arm_moves = [HOME_POSE, LOOK_POSE]
+    running = time.perf_counter()
+    end = robot.time + duration
+    while robot.time < end:
+        if arm_moves and robot.arm_done():
+            robot.move_arm_to(arm_moves.pop(0))
+        for name in _due(next_frame, robot.time):
+            run_log.log_frame(robot.capture(name))
+            frames[name] += 1
+            next_frame[name] += 1.0 / rates[name]
+        run_log.log_step()  # after the frames: it renders only those not rendered here
+        robot.step()
+    result = TourResult(
+        scene=scene.name,
+        duration_s=duration,
+        steps=robot.steps,
+        goal=goal,
+        final_pose=robot.base_pose(),
+        base_status=robot.base_status().value,
+        frames=frames,
+        renderer=renderer,
+        setup_time_s=running - setup_started,
+        wall_time_s=time.perf_counter() - running,
+    )
+    run_log.log_outcome({k: v for k, v in result.to_json().items() if k in OUTCOME_KEYS})
+    return result
 
 
 def _due(next_frame: dict[CameraName, float], now: float) -> list[CameraName]:

@@ -38,8 +38,6 @@ from spotgrasp.robot import (
     Robot,
     load_arm_chain,
 )
-from spotgrasp.sim.simulated import SimulatedRobot
-from spotgrasp.sim.world import World
 from spotgrasp.tasks.execution import Executor, FingerWatch
 from spotgrasp.tasks.outcome import (
     HOLD_SUCCESS,
@@ -50,7 +48,7 @@ from spotgrasp.tasks.outcome import (
     others_than_target,
 )
 from spotgrasp.tasks.perceive import DetectingPerceiver
-from spotgrasp.tasks.run_log import RunLogger
+from spotgrasp.tasks.run_log import RunLog
 
 log = logging.getLogger(__name__)
 
@@ -298,34 +296,35 @@ class StaticGrasp:
         self.executor.move_arm_to(plan.transit.positions[0])
 
 
-def run_static_grasp(
-    scene: SceneConfig,
+def drive_static_grasp(
+    robot: Robot,
     *,
+    scene: SceneConfig,
+    judge: Judge,
+    run_log: RunLog,
     perceiver: Perceiver,
     recorder: Recorder,
     generator: str = "pose_aware",
     max_attempts: int = MAX_ATTEMPTS,
 ) -> StaticGraspResult:
-    """`spotgrasp grasp-static`: build the scene and run one stationary grasp."""
-    with World(scene) as world:
-        robot, run_log = SimulatedRobot(world), RunLogger(world, recorder)
-        task = StaticGrasp(
-            robot,
-            perceiver,
-            scene=scene,
-            judge=world,
-            recorder=recorder,
-            executor=Executor(robot, scene.compute, run_log),
-            generator=generator,
-            max_attempts=max_attempts,
-        )
-        run_log.log_setup(cameras=CAMERA_NAMES)
-        judge = DisturbanceJudge.start(world, others_than_target(scene))
-        try:
-            result = judge_disturbance(task.run(), judge)
-        finally:
-            task.close()
-        if result.failure is not None:
-            run_log.log_failure(result.failure)
-        run_log.log_outcome(result.to_json())
-        return result
+    """One stationary grasp by any robot standing in `scene`, judged by `judge`."""
+    task = StaticGrasp(
+        robot,
+        perceiver,
+        scene=scene,
+        judge=judge,
+        recorder=recorder,
+        executor=Executor(robot, scene.compute, run_log),
+        generator=generator,
+        max_attempts=max_attempts,
+    )
+    run_log.log_setup(cameras=CAMERA_NAMES)
+    disturbance = DisturbanceJudge.start(judge, others_than_target(scene))
+    try:
+        result = judge_disturbance(task.run(), disturbance)
+    finally:
+        task.close()
+    if result.failure is not None:
+        run_log.log_failure(result.failure)
+    run_log.log_outcome(result.to_json())
+    return result
