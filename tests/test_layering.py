@@ -1,0 +1,82 @@
+"""The tasks drive a `Robot` (spotgrasp/robot.py) and never reach past it (DESIGN §1): no module
+under tasks/ imports the simulator, pybullet, the Spot backend or a layer above the tasks. Every
+import is read from the source (ast), those inside functions and TYPE_CHECKING blocks too."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+PACKAGE = Path(__file__).resolve().parents[1] / "src" / "spotgrasp"
+TASKS = sorted((PACKAGE / "tasks").glob("*.py"))
+# what a task may not import: the simulator and the Spot backend (the robot's implementations),
+# the layers above the tasks (the commands, the compositions; the benchmarks are bench*), and
+# pybullet's own modules
+FORBIDDEN_PARTS = {"sim", "spot", "cli", "deploy", "inprocess"}
+FORBIDDEN_LIBRARIES = {"pybullet", "pybullet_data", "pybullet_utils"}
+
+
+def imported_modules(source: str, module: str) -> set[str]:
+    """Every module `source` (the text of module `module`, dotted) imports, relative ones
+    resolved; `from a import b` names both `a` and `a.b`."""
+    package = module.rsplit(".", 1)[0]
+    found: set[str] = set()
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.Import):
+            found.update(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                anchor = package.rsplit(".", node.level - 1)[0] if node.level > 1 else package
+                base = f"{anchor}.{base}" if base else anchor
+            found.add(base)
+            found.update(f"{base}.{alias.name}" for alias in node.names)
+    return found
+
+
+def forbidden(name: str) -> bool:
+    """Whether a task may not import the module `name`."""
+    top, _, rest = name.partition(".")
+    if top != "spotgrasp":
+        return top in FORBIDDEN_LIBRARIES
+    part = rest.partition(".")[0]
+    return part in FORBIDDEN_PARTS or part.startswith("bench")
+
+
+def forbidden_imports(source: str, module: str) -> list[str]:
+    """What `source`, the text of module `module`, imports that a task may not."""
+    return sorted(name for name in imported_modules(source, module) if forbidden(name))
+
+
+@pytest.mark.parametrize(
+    "source",
+    [
+        "from spotgrasp.sim.world import World",
+        "import pybullet as p",
+        "from ..sim import simulated",
+        "from .. import sim",
+        "def f():\n    from spotgrasp.spot.backend import SpotRobot",
+        "if TYPE_CHECKING:\n    from spotgrasp.sim.cameras import CameraFrame",
+        "from spotgrasp.inprocess.runs import run_dynamic_grasp",
+        "from spotgrasp.bench_dynamic import run_trial",
+    ],
+)
+def test_the_check_sees_a_task_reaching_into_the_simulator(source):
+    assert forbidden_imports(source, "spotgrasp.tasks.example")
+
+
+def test_the_check_lets_the_robots_vocabulary_through():
+    source = "from spotgrasp.robot import HOME_POSE, Robot\nfrom . import outcome\nimport numpy"
+    assert forbidden_imports(source, "spotgrasp.tasks.example") == []
+
+
+def test_no_task_imports_the_simulator_pybullet_spot_or_a_layer_above():
+    assert len(TASKS) > 5, f"no task modules found under {PACKAGE / 'tasks'}"
+    offenders = {
+        path.name: bad
+        for path in TASKS
+        if (bad := forbidden_imports(path.read_text(), f"spotgrasp.tasks.{path.stem}"))
+    }
+    assert offenders == {}
