@@ -9,10 +9,11 @@ from pathlib import Path
 import pytest
 
 from spotgrasp.config import load_scene
+from spotgrasp.inprocess.runs import run_dynamic_grasp
 from spotgrasp.record import Recorder
 from spotgrasp.sim.base_controller import POSITION_GAIN
 from spotgrasp.tasks.continuous import SLOW_BASE
-from spotgrasp.tasks.dynamic_grasp import STRATEGIES, run_dynamic_grasp
+from spotgrasp.tasks.dynamic_grasp import STRATEGIES
 from spotgrasp.tasks.outcome import LIFT_SUCCESS
 from spotgrasp.tasks.perceive import TrainedDetectors
 
