@@ -103,15 +103,20 @@ def reachable_goal(
     """The shortest walk on the ray to the object that ends where a grasp is feasible and Spot's
     footprint is clear of the other objects perceived; None if no stand-off works (the object
     is, for example, too close to something)."""
-    obstacles = planner.obstacles
-    keepouts = [] if obstacles is None else obstacles.keepouts(target=estimate.position)
-    for goal in clear_goals(base, estimate.position[:2], keepouts):
+    for goal in clear_goals(base, estimate.position[:2], perceived_keepouts(planner, estimate)):
         _, feasible = planner.feasible(
             estimate, base=goal, q_now=q_ref, generator=generator, enough=1
         )
         if feasible:
             return goal
     return None
+
+
+def perceived_keepouts(planner: GraspPlanner, estimate: ObjectEstimate) -> list[Keepout]:
+    """The objects the planner knows of besides the estimated target, as Spot's avoidance
+    holds them."""
+    obstacles = planner.obstacles
+    return [] if obstacles is None else obstacles.keepouts(target=estimate.position)
 
 
 def walk_time(start: SE2, goal: SE2, limits: BaseLimits) -> float:

@@ -37,6 +37,7 @@ from spotgrasp.planning.base import (
     STANDOFF,
     base_goal,
     clear_goal,
+    perceived_keepouts,
     reachable_goal,
     walk_time,
 )
@@ -347,8 +348,7 @@ class ContinuousGrasp:
         as a circle of 0.2-0.3 m radius (its position's uncertainty) and a ring of them left no
         goal (configs/clutter.yaml); on the way the looks sharpen them and `_look` moves the
         goal to one that is clear, or, once Spot stands, the walk is corrected."""
-        obstacles = self.task.planner.obstacles
-        keepouts = [] if obstacles is None else obstacles.keepouts(target=estimate.position)
+        keepouts = perceived_keepouts(self.task.planner, estimate)
         log.info("continuous: no goal clear of the others from here; looking from nearer")
         return clear_goal(
             self.robot.base_pose(), estimate.position[:2], keepouts, standoff=NEARER_LOOK
