@@ -5,7 +5,9 @@ when the task is done."""
 
 from __future__ import annotations
 
+import contextlib
 import time
+from collections.abc import Iterator
 
 from spotgrasp.config import SceneConfig
 from spotgrasp.geometry import SE2
@@ -29,17 +31,27 @@ from spotgrasp.tasks.static_grasp import (
 )
 
 
+@contextlib.contextmanager
+def simulated(
+    scene: SceneConfig, recorder: Recorder
+) -> Iterator[tuple[World, SimulatedRobot, RunLogger]]:
+    """The scene's world (a task's judge), the robot it drives, and the run logger on
+    `recorder`; the world closes when the task is done."""
+    with World(scene) as world:
+        yield world, SimulatedRobot(world), RunLogger(world, recorder)
+
+
 def run_scene_tour(
     scene: SceneConfig, *, duration: float, recorder: Recorder, goal: SE2 | None = None
 ) -> TourResult:
     """`spotgrasp scene`: build the scene, walk to `goal` (default: 1 m ahead) moving the arm,
     render every camera at its rate, record."""
     started = time.perf_counter()
-    with World(scene) as world:
+    with simulated(scene, recorder) as (world, robot, run_log):
         return tour_scene(
-            SimulatedRobot(world),
+            robot,
             scene=scene,
-            run_log=RunLogger(world, recorder),
+            run_log=run_log,
             recorder=recorder,
             duration=duration,
             renderer=world.sim.renderer,
@@ -61,12 +73,12 @@ def run_localise(
     """`spotgrasp localise`: the scene's target from `frames` frames of each chosen camera
     (`wrist`, `spot_left`, `spot_right` or `all`); a JSON-able dict."""
     cameras = cameras_for(camera)
-    with World(scene) as world:
+    with simulated(scene, recorder) as (world, robot, run_log):
         result = localise_target(
-            SimulatedRobot(world),
+            robot,
             scene=scene,
             judge=world,
-            run_log=RunLogger(world, recorder),
+            run_log=run_log,
             recorder=recorder,
             detect=boxes.make(world),
             cameras=cameras,
@@ -83,12 +95,12 @@ def plan_scene(
 ) -> dict:
     """`spotgrasp plan`: perceive, choose the grasp and plan the arm where Spot stands (and the
     base goal when out of reach), executing nothing."""
-    with World(scene) as world:
+    with simulated(scene, recorder) as (_, robot, run_log):
         return plan_from_here(
-            SimulatedRobot(world),
+            robot,
             scene=scene,
             perceiver=perceiver,
-            run_log=RunLogger(world, recorder),
+            run_log=run_log,
             recorder=recorder,
             generator=generator,
         )
@@ -103,12 +115,12 @@ def run_static_grasp(
     max_attempts: int = MAX_ATTEMPTS,
 ) -> StaticGraspResult:
     """`spotgrasp grasp-static`: build the scene and run one stationary grasp."""
-    with World(scene) as world:
+    with simulated(scene, recorder) as (world, robot, run_log):
         return drive_static_grasp(
-            SimulatedRobot(world),
+            robot,
             scene=scene,
             judge=world,
-            run_log=RunLogger(world, recorder),
+            run_log=run_log,
             perceiver=perceiver,
             recorder=recorder,
             generator=generator,
@@ -126,12 +138,12 @@ def run_dynamic_grasp(
     standoff: float = STANDOFF,
 ) -> DynamicGraspResult:
     """`spotgrasp grasp-dynamic`: build the scene and run one strategy in-process."""
-    with World(scene) as world:
+    with simulated(scene, recorder) as (world, robot, run_log):
         return drive_dynamic_grasp(
-            SimulatedRobot(world),
+            robot,
             scene=scene,
             judge=world,
-            run_log=RunLogger(world, recorder),
+            run_log=run_log,
             strategy=strategy,
             detect=detect,
             recorder=recorder,
