@@ -16,8 +16,6 @@ from spotgrasp.bench_categories import category_breakdown, category_table, scene
 from spotgrasp.bench_dynamic import random_scene
 from spotgrasp.bench_wide import (
     BEAR_SCALE,
-    FLOORS,
-    LIGHTS,
     START_CLEARANCE,
     TARGET_BEARING,
     TARGET_RANGE,
@@ -27,6 +25,7 @@ from spotgrasp.config import FloorConfig, LightConfig, dump_scene, parse_scene
 from spotgrasp.executors import JobResult, ResumeMismatch
 from spotgrasp.geometry import SE2
 from spotgrasp.perception import synth_scene as synth
+from spotgrasp.perception.synth_scene import UNSEEN_FLOORS, UNSEEN_LIGHTS
 from spotgrasp.provenance import machine_info
 
 # sha256 of json.dumps(dump_scene(random_scene(seed, index)), sort_keys=True), computed on main
@@ -68,8 +67,8 @@ def test_wide_scenes_keep_to_their_ranges():
             if other is not bear:
                 assert math.hypot(other.x - bear.x, other.y - bear.y) >= 0.35
                 assert math.hypot(other.x, other.y) >= START_CLEARANCE
-        assert scene.floor in [FloorConfig(**keys) for keys in FLOORS.values()]
-        assert scene.light in [LightConfig(**keys) for keys in LIGHTS.values()]
+        assert scene.floor in [FloorConfig(**keys) for keys in UNSEEN_FLOORS.values()]
+        assert scene.light in [LightConfig(**keys) for keys in UNSEEN_LIGHTS.values()]
     distances = [_bear_polar(s)[0] for s in WIDE_SCENES]
     assert min(distances) < 1.7 and max(distances) > 5.8  # the whole range is drawn
     near = [scene_categories(s)["clutter near the bear"] == "yes" for s in WIDE_SCENES]
@@ -86,10 +85,10 @@ def test_wide_floors_and_lights_are_outside_the_training_sets():
     """In what the EGL renderer draws (floor tint, light direction): a floor with a channel
     below every training tint; a light no training direction points along (x, y in LIGHT_XY,
     z in LIGHT_Z, scaled to any length)."""
-    for keys in FLOORS.values():
+    for keys in UNSEEN_FLOORS.values():
         floor = FloorConfig(**keys)
         assert floor.texture == FloorConfig().texture and min(floor.color) < synth.FLOOR_TINT[0]
-    for keys in LIGHTS.values():
+    for keys in UNSEEN_LIGHTS.values():
         x, y, z = LightConfig(**keys).direction
         assert synth.LIGHT_Z[0] * max(abs(x), abs(y)) / synth.LIGHT_XY[1] > z
         ambient = LightConfig(**keys).ambient
@@ -132,7 +131,12 @@ def test_the_category_table_counts_scenes_right():
     scenes = {
         0: _scene((2.0, 0.0)),
         1: _scene((4.0, 0.0), [("mug", 4.0, 0.4)]),
-        2: _scene((5.5, 0.0), [("box", 2.0, 0.1)], floor=FLOORS["dark"], light=LIGHTS["grazing"]),
+        2: _scene(
+            (5.5, 0.0),
+            [("box", 2.0, 0.1)],
+            floor=UNSEEN_FLOORS["dark"],
+            light=UNSEEN_LIGHTS["grazing"],
+        ),
     }
     trials = [
         {"scene": 0, "strategy": "continuous", "success": True, "grasp_time_s": 7.0},

@@ -23,6 +23,7 @@ from spotgrasp.perception.data import (
     write_annotation,
 )
 from spotgrasp.perception.synth import GENERATION_LOG, generate_dataset
+from spotgrasp.perception.synth_scene import UNSEEN_FLOORS
 from spotgrasp.perception.voc_dataset import VocDetection
 
 BOX_TOLERANCE_PX = 1.5  # boxes are measured at full resolution, masks stored at input size
@@ -139,6 +140,21 @@ def test_far_scenes_hold_far_bears_only(tmp_path: Path) -> None:
         if obj.name == TARGET_CLASS
     ]
     assert bears and min(bears) >= 3.3, bears
+
+
+def test_unseen_looks_paint_an_unseen_floor(tmp_path: Path) -> None:
+    """Under `looks="unseen"` the floor in view (the image's bottom fifth, less the objects)
+    has the hue of one of UNSEEN_FLOORS in every image (the light scales, not tints, it)."""
+    summary = generate_dataset(tmp_path, "wrist", 8, seed=5, looks="unseen")
+    assert summary["looks"] == "unseen"
+    hues = np.array([c["color"] for c in UNSEEN_FLOORS.values()])
+    hues /= hues.sum(axis=1, keepdims=True)
+    for path in (tmp_path / "JPEGImages").glob("*.jpg"):
+        image = cv2.imread(str(path))[:, :, ::-1].astype(float)
+        mask = cv2.imread(str(tmp_path / "SegmentationObject" / f"{path.stem}.png"), -1)
+        bottom = image.shape[0] * 4 // 5
+        floor = np.median(image[bottom:][mask[bottom:] == 0], axis=0)
+        assert np.abs(hues - floor / floor.sum()).sum(axis=1).min() < 0.12, (path.stem, floor)
 
 
 def test_spot_images_are_grayscale_portrait(tmp_path: Path) -> None:

@@ -13,8 +13,8 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from spotgrasp.bench_wide import FLOORS, LIGHTS
 from spotgrasp.config import FloorConfig, LightConfig, SceneConfig
+from spotgrasp.perception.synth_scene import UNSEEN_FLOORS, UNSEEN_LIGHTS
 
 RANGE_BINS = (2.5, 3.5, 5.0)  # m: the standard family's 2.5-5 m split at 3.5, and both ends
 BEARING_BINS = (7.0, 14.0)  # deg either side of ahead: thirds of the wide family's 21 deg
@@ -37,8 +37,8 @@ LABELS: dict[str, list[str]] = {
     "bearing": _bins(BEARING_BINS, " deg"),
     "clutter near the bear": ["no", "yes"],
     "on the way": ["no", "yes"],
-    "floor": ["default", *FLOORS, "other"],
-    "light": ["default", *LIGHTS, "other"],
+    "floor": ["default", *UNSEEN_FLOORS, "other"],
+    "light": ["default", *UNSEEN_LIGHTS, "other"],
     "scale": _bins(SCALE_BINS, ""),
 }
 CATEGORIES = tuple(LABELS)
@@ -58,8 +58,8 @@ def scene_categories(scene: SceneConfig) -> dict[str, str]:
         "bearing": _bin(bearing, BEARING_BINS, " deg"),
         "clutter near the bear": "yes" if nearest < NEAR_BEAR else "no",
         "on the way": "yes" if any(_on_the_way(o, bear) for o in others) else "no",
-        "floor": _member(scene.floor, FloorConfig, FLOORS),
-        "light": _member(scene.light, LightConfig, LIGHTS),
+        "floor": _member(scene.floor, FloorConfig, UNSEEN_FLOORS),
+        "light": _member(scene.light, LightConfig, UNSEEN_LIGHTS),
         "scale": _bin(target.scale, SCALE_BINS, ""),
     }
 

@@ -14,6 +14,7 @@ import math
 import numpy as np
 
 from spotgrasp.config import OBJECT_CLASSES, SceneConfig, parse_scene
+from spotgrasp.perception.synth_scene import UNSEEN_FLOORS, UNSEEN_LIGHTS
 
 TARGET_RANGE = (1.5, 6.0)  # m from Spot's centre (issue 24)
 # the bear's centre stays inside the wrist image of a look pose (LOOK_POSE or LOOK_FAR_POSE) to
@@ -39,25 +40,6 @@ BOX_SCALE = 2.0
 BOX_FROM_SPOT = 1.2
 BOX_FROM_BEAR = 1.2
 BOX_OFFSET = 0.1
-# Floors and lights outside the detectors' training sets, in what the EGL renderer (the one the
-# datasets and the benchmark render with) draws: it ignores floor textures and the light's
-# ambient, diffuse, specular and shadow settings (measured), so the datasets' floors were the
-# plane's checker tinted 0.35-1.0 per channel and their lights differed only in direction, from
-# 8 deg or more above the horizon (perception/synth_scene.py). Each floor here has a channel
-# below that tint; each light comes from nearer the horizon (and is dimmer or brighter than any
-# training light, for the TinyRenderer, which draws those settings).
-FLOORS: dict[str, dict] = {
-    "dark": {"color": (0.15, 0.15, 0.17)},
-    "brown": {"color": (0.55, 0.33, 0.18)},  # near the bear's own colour
-    "green": {"color": (0.25, 0.55, 0.25)},
-    "blue": {"color": (0.2, 0.3, 0.7)},
-}
-LIGHTS: dict[str, dict] = {
-    "low_ahead": {"direction": (1.0, 0.0, 0.1), "ambient": 0.2, "diffuse": 0.7},
-    "low_side": {"direction": (0.2, 1.0, 0.1), "ambient": 0.2, "diffuse": 0.7},
-    "low_behind": {"direction": (-1.0, -0.3, 0.12), "ambient": 0.9, "diffuse": 0.5},
-    "grazing": {"direction": (0.6, -1.0, 0.05), "ambient": 0.9, "diffuse": 0.5},
-}
 DESCRIPTION = (
     "bear 1.5-6 m away within 21 deg of ahead (the wrist camera's view; no "
     "strategy turns to search), scale 0.8-1.2, random yaw; 1-4 distractors, some 0.35-0.8 m "
@@ -97,8 +79,8 @@ def wide_scene(seed: int, index: int) -> SceneConfig:
         objects.append(_object(f"{kind}{len(placed)}", kind, xy, rng))
         placed.append(xy)
         distractors += 1
-    floor = list(FLOORS)[int(rng.integers(len(FLOORS)))]
-    light = list(LIGHTS)[int(rng.integers(len(LIGHTS)))]
+    floor = list(UNSEEN_FLOORS)[int(rng.integers(len(UNSEEN_FLOORS)))]
+    light = list(UNSEEN_LIGHTS)[int(rng.integers(len(UNSEEN_LIGHTS)))]
     return parse_scene(
         {
             "name": f"wide_{seed}_{index}",
@@ -106,8 +88,8 @@ def wide_scene(seed: int, index: int) -> SceneConfig:
             "objects": objects,
             "target": "bear",
             "noise": {"base_tracking": "seed", "depth": "realistic"},
-            "floor": FLOORS[floor],
-            "light": LIGHTS[light],
+            "floor": UNSEEN_FLOORS[floor],
+            "light": UNSEEN_LIGHTS[light],
         }
     )
 

@@ -392,6 +392,15 @@ def dataset_generate(
             "robot renders it (scene key cameras.images), to compare the two.",
         ),
     ] = "sensor",
+    looks: Annotated[
+        str,
+        typer.Option(
+            "--looks",
+            help="training: the floors and lights the detectors train on; unseen: floor tints "
+            "and light directions outside them (the wide benchmark family's), for a held-out "
+            "split beyond the training looks.",
+        ),
+    ] = "training",
     executor: ExecutorOption = "local",
     address: AddressOption = None,
     resume: Annotated[
@@ -424,6 +433,8 @@ def dataset_generate(
             raise UsageError(f"--mix: expected one of {', '.join(MIXES)}, got '{mix}'")
         if render_at not in ("sensor", "consumer"):
             raise UsageError(f"--render: expected sensor or consumer, got '{render_at}'")
+        if looks not in ("training", "unseen"):
+            raise UsageError(f"--looks: expected training or unseen, got '{looks}'")
         fractions = (0.0, 0.0, 1.0) if test_only else (0.0, 1.0, 0.0) if val_only else FRACTIONS
         with progress_bar(f"render {kind}") as advance:
             try:
@@ -436,6 +447,7 @@ def dataset_generate(
                     size=image_size,
                     mix=mix,
                     render=render_at,
+                    looks=looks,
                     executor=config,
                     progress=advance,
                 )

@@ -31,6 +31,7 @@ from spotgrasp.perception.data import (
 from spotgrasp.perception.synth_scene import (
     MIXES,
     VIEWS_PER_SCENE,
+    Looks,
     RenderSize,
     Sample,
     SceneSettings,
@@ -57,6 +58,7 @@ def generate_dataset(
     size: tuple[int, int] | None = None,
     mix: str = "standard",
     render: RenderSize = "sensor",
+    looks: Looks = "training",
     executor: ExecutorConfig = ONE_WORKER,
     progress: Callable[[int, int], None] | None = None,
 ) -> dict:
@@ -69,7 +71,9 @@ def generate_dataset(
     profile's input size, to reproduce a model trained before its profile changed. `render`:
     each image rendered at the sensor's resolution and shrunk to the input size (what a real
     camera's pipeline does), or at the size the simulated robot renders it
-    (`cameras.images: consumer`), to check that the two look alike to a detector."""
+    (`cameras.images: consumer`), to check that the two look alike to a detector. `looks`: the
+    floors and lights the detectors train on, or the unseen ones (UNSEEN_FLOORS, UNSEEN_LIGHTS)
+    for a held-out split beyond them."""
     profile = PROFILES[camera] if size is None else replace(PROFILES[camera], input_size=size)
     for sub in ("JPEGImages", "Annotations", "SegmentationObject"):
         (out / sub).mkdir(parents=True, exist_ok=True)
@@ -81,6 +85,7 @@ def generate_dataset(
         "size": profile.input_size,
         "mix": mix,
         "render": render,
+        "looks": looks,
     }
     with ResultLog(out / GENERATION_LOG, header) as scenes_log:
         ids = [image_id for scene in scenes_log.earlier for image_id in scene["ids"]]
@@ -91,7 +96,7 @@ def generate_dataset(
             for index in range(math.ceil(images / VIEWS_PER_SCENE))
             if index not in done
         ]
-        settings = SceneSettings(profile, MIXES[mix], seed, make_textures(seed), render)
+        settings = SceneSettings(profile, MIXES[mix], seed, make_textures(seed), render, looks)
         failed = []
         if progress is not None:
             progress(len(ids), images)
@@ -124,6 +129,7 @@ def generate_dataset(
         wall_time=time.perf_counter() - start,
         renderer=",".join(sorted(renderers)),
         render=render,
+        looks=looks,
     )
 
 
@@ -139,6 +145,7 @@ def finish_dataset(
     wall_time: float,
     renderer: str,
     render: RenderSize = "sensor",
+    looks: Looks = "training",
 ) -> dict:
     """Split the images (a permutation drawn from the seed) and write dataset.json.
 
@@ -168,6 +175,7 @@ def finish_dataset(
         "instances": counts,
         "renderer": renderer,
         "render": render,
+        "looks": looks,
         "wall_time_s": round(wall_time, 1),
     }
     write_text(out / "dataset.json", json.dumps(summary, indent=2) + "\n")  # marks it complete

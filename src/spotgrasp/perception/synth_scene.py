@@ -72,9 +72,30 @@ LIGHT_Z = (0.2, 1.0)
 LIGHT_AMBIENT = (0.3, 0.8)
 LIGHT_DIFFUSE = (0.2, 0.8)
 LIGHT_SPECULAR = (0.0, 0.4)
+# Floors and lights outside those training sets (the wide benchmark family's, and `dataset
+# generate --looks unseen`'s), in what the EGL renderer (the one the datasets and the benchmark
+# render with) draws: it ignores floor textures and the light's ambient, diffuse, specular and
+# shadow settings (measured), so the training floors were the plane's checker tinted 0.35-1.0
+# per channel and their lights differed only in direction, from 8 deg or more above the horizon.
+# Each floor here has a channel below that tint; each light comes from nearer the horizon (and is
+# dimmer or brighter than any training light, for the TinyRenderer, which draws those settings).
+UNSEEN_FLOORS: dict[str, dict] = {
+    "dark": {"color": (0.15, 0.15, 0.17)},
+    "brown": {"color": (0.55, 0.33, 0.18)},  # near the bear's own colour
+    "green": {"color": (0.25, 0.55, 0.25)},
+    "blue": {"color": (0.2, 0.3, 0.7)},
+}
+UNSEEN_LIGHTS: dict[str, dict] = {
+    "low_ahead": {"direction": (1.0, 0.0, 0.1), "ambient": 0.2, "diffuse": 0.7},
+    "low_side": {"direction": (0.2, 1.0, 0.1), "ambient": 0.2, "diffuse": 0.7},
+    "low_behind": {"direction": (-1.0, -0.3, 0.12), "ambient": 0.9, "diffuse": 0.5},
+    "grazing": {"direction": (0.6, -1.0, 0.05), "ambient": 0.9, "diffuse": 0.5},
+}
 
 
 RenderSize = Literal["sensor", "consumer"]
+# the floors and lights drawn: the training ranges, or UNSEEN_FLOORS and UNSEEN_LIGHTS
+Looks = Literal["training", "unseen"]
 
 
 @dataclass(frozen=True)
@@ -121,6 +142,7 @@ class SceneSettings:
     # sensor: each image rendered at the sensor's resolution, then shrunk to the input size (as
     # a real camera's); consumer: at the size the simulated robot renders it (cameras.images)
     render: RenderSize = "sensor"
+    looks: Looks = "training"
 
 
 @dataclass(frozen=True)
@@ -171,26 +193,18 @@ def render_scene(settings: SceneSettings, job: tuple[int, int]) -> tuple[str, li
                 scale=float(rng.uniform(*CLUTTER_SCALE)),
             )
             things.append(_Thing(body, "clutter", None))
-        textures = settings.textures
-        textured = rng.random() < P_TEXTURED_FLOOR  # drawn first: the datasets' draw order
-        texture = textures[int(rng.integers(len(textures)))] if textured else None
-        if texture is not None:
-            name, data = texture
-            (Path(folder) / name).write_bytes(data)
-        randomise.paint_floor(
-            world,
-            texture=None if texture is None else Path(folder) / texture[0],
-            rgb=tuple(rng.uniform(*FLOOR_TINT, 3)),
-        )
+        if settings.looks == "unseen":
+            randomise.paint_floor(world, texture=None, rgb=_pick(UNSEEN_FLOORS, rng)["color"])
+        else:
+            _paint_training_floor(world, settings.textures, Path(folder), rng)
         for view in range(views):
             sim_camera: CameraName = profile.cameras[int(rng.integers(len(profile.cameras)))]
             _pose_robot(world, sim_camera, rng)
             _place_things(world, sim_camera, things, rng, profile.distance, mix)
-            light = LightConfig(
-                direction=(*rng.uniform(*LIGHT_XY, 2), float(rng.uniform(*LIGHT_Z))),
-                ambient=float(rng.uniform(*LIGHT_AMBIENT)),
-                diffuse=float(rng.uniform(*LIGHT_DIFFUSE)),
-                specular=float(rng.uniform(*LIGHT_SPECULAR)),
+            light = (
+                LightConfig(**_pick(UNSEEN_LIGHTS, rng))
+                if settings.looks == "unseen"
+                else _training_light(rng)
             )
             lens = CAMERAS[sim_camera].image_lens(sensor=settings.render == "sensor")
             image, seg = randomise.render_labelled(world, sim_camera, light, lens=lens)
@@ -198,6 +212,33 @@ def render_scene(settings: SceneSettings, job: tuple[int, int]) -> tuple[str, li
             shot = (image, seg, lens)
             samples.append(_label(image_id, profile, sim_camera, world, things, shot, rng))
         return world.sim.renderer, samples
+
+
+def _paint_training_floor(world: World, textures, folder: Path, rng: np.random.Generator) -> None:
+    """A floor from the training ranges: a texture (written to `folder`) or plain, tinted."""
+    textured = rng.random() < P_TEXTURED_FLOOR  # drawn first: the datasets' draw order
+    texture = textures[int(rng.integers(len(textures)))] if textured else None
+    if texture is not None:
+        name, data = texture
+        (folder / name).write_bytes(data)
+    randomise.paint_floor(
+        world,
+        texture=None if texture is None else folder / texture[0],
+        rgb=tuple(rng.uniform(*FLOOR_TINT, 3)),
+    )
+
+
+def _training_light(rng: np.random.Generator) -> LightConfig:
+    return LightConfig(
+        direction=(*rng.uniform(*LIGHT_XY, 2), float(rng.uniform(*LIGHT_Z))),
+        ambient=float(rng.uniform(*LIGHT_AMBIENT)),
+        diffuse=float(rng.uniform(*LIGHT_DIFFUSE)),
+        specular=float(rng.uniform(*LIGHT_SPECULAR)),
+    )
+
+
+def _pick(looks: dict[str, dict], rng: np.random.Generator) -> dict:
+    return looks[list(looks)[int(rng.integers(len(looks)))]]
 
 
 def _scale(rng: np.random.Generator) -> float:
