@@ -12,9 +12,10 @@ from scipy.spatial.transform import Rotation
 
 from spotgrasp.config import load_scene
 from spotgrasp.geometry import Pose
-from spotgrasp.perception.fusion import ObjectTrack, first_in_each_voxel
-from spotgrasp.perception.localise import Measurement, measure
+from spotgrasp.perception.fusion import ObjectTrack, best_measurement, first_in_each_voxel, too_wide
+from spotgrasp.perception.localise import LocaliserConfig, Measurement, measure
 from spotgrasp.perception.oracle import box_from_mask
+from spotgrasp.perception.types import Detection
 from spotgrasp.sim.world import World
 
 CONFIGS = Path(__file__).resolve().parent.parent / "configs"
@@ -114,6 +115,26 @@ def test_a_stale_pose_measurement_cannot_make_the_estimate_jump(spot_frames):
     assert not track.update(outlier)
     assert np.allclose(track.position, before)
     assert np.linalg.norm(track.position - truth) < 0.03
+
+
+def test_a_box_far_too_wide_for_a_bear_at_its_range_is_not_the_bear():
+    """The bear 3 m ahead of the wrist camera (configs/scene.yaml): its box grown 4x about its
+    centre (0.8 m wide there, where the largest bear is 0.3 m) is localised, but not taken for
+    the bear; the true box still is."""
+    with World(load_scene(CONFIGS / "scene.yaml")) as world:
+        frame = world.capture("wrist", segmentation=True)
+        box = box_from_mask(frame.image_segmentation, world.objects["bear"])
+        truth = world.object_pose("bear").position
+    centre, half = (box[:2] + box[2:]) / 2, (box[2:] - box[:2]) / 2
+    phantom_box = np.concatenate([centre - 4 * half, centre + 4 * half])
+    config = LocaliserConfig()
+    phantom = measure(frame, phantom_box, "teddy_bear", config)
+    assert phantom is not None and too_wide(frame, phantom, config)
+    assert not too_wide(frame, measure(frame, box, "teddy_bear", config), config)
+    both = [Detection("teddy_bear", 0.9, phantom_box), Detection("teddy_bear", 0.6, box)]
+    chosen = best_measurement(frame, both, ObjectTrack("teddy_bear"), config)
+    assert np.linalg.norm(chosen.position - truth) < 0.05
+    assert best_measurement(frame, both[:1], ObjectTrack("teddy_bear"), config) is None
 
 
 def test_track_accumulates_object_points(spot_frames):

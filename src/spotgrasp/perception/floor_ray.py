@@ -89,6 +89,15 @@ def _edge_rays(frame: CameraFrame, box: np.ndarray) -> np.ndarray:
     return rays / np.linalg.norm(rays, axis=1, keepdims=True)
 
 
+def azimuth_span(frame: CameraFrame, box: np.ndarray) -> float:
+    """The box's horizontal angular width (rad): the widest azimuth between its edges' rays.
+    Upright or rolled (Spot's raw images), the rays through its upright sides set it."""
+    rays = _edge_rays(frame, box)
+    azimuths = np.arctan2(rays[:, 1], rays[:, 0])
+    spread = np.abs(azimuths[:, None] - azimuths[None, :])
+    return float(np.max(np.minimum(spread, 2.0 * np.pi - spread)))
+
+
 def bottom_edge(frame: CameraFrame, box: np.ndarray) -> int | None:
     """The box's edge whose ray points most steeply down (its bottom upright), None when no
     edge's ray points down enough to meet the floor."""

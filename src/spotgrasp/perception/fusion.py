@@ -18,9 +18,18 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from spotgrasp.perception.floor_ray import azimuth_span
 from spotgrasp.perception.localise import LocaliserConfig, Measurement, Registered, measure
+from spotgrasp.perception.localise_config import GENERIC_PRIOR
 from spotgrasp.perception.types import Detection
 from spotgrasp.sim.cameras import CameraFrame
+
+# A box of the target's class wider, at the range it was measured at, than TOO_WIDE times the
+# class's widest upright width (its mean width-to-height ratio plus 3 sigma, at MAX_SCALE) is not
+# the target: on the wide family's brown floor the wrist detector's search tiles read 0.7 m wide
+# "bears" along the horizon (wide bench seed 1, scenes 1, 5, 6), where a 1.2x bear is <= 0.3 m.
+TOO_WIDE = 2.0
+MAX_SCALE = 1.2  # the largest bear any scene family draws (bench_wide.BEAR_SCALE)
 
 
 @dataclass(frozen=True)
@@ -206,7 +215,8 @@ def best_measurement(
     registered: Registered | None = None,
 ) -> Measurement | None:
     """Localise the track's class; with several boxes, the one nearest the estimate (else the
-    highest score). `registered`: the frame's registered depth, if already computed."""
+    highest score), less those `too_wide` to be it. `registered`: the frame's registered depth,
+    if already computed."""
     candidates = sorted(
         (d for d in detections if d.label == track.label), key=lambda d: -float(d.score)
     )
@@ -214,9 +224,19 @@ def best_measurement(
         m
         for d in candidates
         if (m := measure(frame, d.box_xyxy, d.label, config, registered=registered))
+        and not too_wide(frame, m, config)
     ]
     if not measurements:
         return None
     if not track.initialised:
         return measurements[0]
     return min(measurements, key=track.distance2)
+
+
+def too_wide(frame: CameraFrame, measurement: Measurement, config: LocaliserConfig) -> bool:
+    """The measurement's box is too wide for its class at the range it was measured at."""
+    prior = config.priors.get(measurement.label, GENERIC_PRIOR)
+    ratio, spread = prior.width_ratio
+    widest = TOO_WIDE * MAX_SCALE * prior.height * (ratio + 3.0 * spread)
+    reach = float(np.hypot(*(measurement.position - frame.image_pose.position)[:2]))
+    return azimuth_span(frame, measurement.box_xyxy) * reach > widest
