@@ -83,6 +83,16 @@ def test_a_bear_already_within_reach_is_found_and_lifted():
 
 
 @pytest.mark.slow
+def test_a_bear_not_found_from_the_start_is_found_a_step_ahead_and_lifted():
+    """configs/regression_search_step.yaml: on a floor no detector was trained on, the wrist
+    camera finds no bear 3.7 m away from Spot's start; Spot steps ahead, looks again and lifts
+    it, the grasp timed from the first detection."""
+    result = grasp("regression_search_step.yaml", "continuous")
+    assert result["phases"]["search"] > 0.0, result
+    assert result["success"], result
+
+
+@pytest.mark.slow
 def test_the_same_seed_replays_a_stalled_servo_to_the_same_grasp_time(caplog):
     """Compute charged on the simulated clock, sway on, IK and OMPL seeded from the scene's seed
     (test_motion replays OMPL's own search): a scene whose continuous servo stalls and follows

@@ -68,6 +68,13 @@ STRATEGIES = ("sequential", "two-stage", "continuous")
 # "not_detected"), before the run ends "not_detected".
 FIRST_LOOKS = (None, LOOK_POSE, LOOK_FAR_POSE)
 NEAR_LOOKS = (LOOK_NEAR_POSE, LOOK_CLOSE_POSE)
+# Where every look found nothing to localise, Spot steps ahead and looks again, up to
+# SEARCH_STEPS times: a bear hidden or too small to detect from afar (the wide family's brown
+# floor hid bears 3.7-3.9 m away from the wrist detector) may show from nearer. A step stays
+# inside the floor the look pose saw (from 1.54 m ahead) and the near looks saw empty.
+SEARCH_STEPS = 2
+SEARCH_STEP = 1.25  # m
+SEARCH_LOOKS = (LOOK_POSE, LOOK_FAR_POSE)  # the far looks after a step (the arm is not as it was)
 LOOK_PAUSE = 0.2  # s between looks from one pose (one camera period)
 DEPTH_STANDOFF = 2.5  # m: well inside the wrist depth sensor's 4 m range (FACTS §1)
 MAX_CORRECTIONS = 2  # sequential: short walks when the grasp is out of reach where Spot stopped
@@ -199,9 +206,24 @@ class DynamicGrasp:
         """Find the target with the wrist camera from where Spot stands (the far view), fusing
         into the run's track. "no_depth" with an initialised track means it was seen beyond the
         depth sensor's range: its floor-ray position is known. It searches each view (tiles at
-        twice the pixel scale): at 4-5 m a bear is a few dozen pixels."""
+        twice the pixel scale): at 4-5 m a bear is a few dozen pixels. Where nothing was
+        localised, Spot steps ahead and looks again (SEARCH_STEPS); the grasp time starts at
+        the first detection, wherever that was."""
         self.clock.enter("detect")
-        estimate = self._look_from(FIRST_LOOKS)
+        estimate = self._look_around(FIRST_LOOKS)
+        for _ in range(SEARCH_STEPS):
+            if self.track.initialised:
+                break
+            self.clock.enter("search")
+            if not self.walk(self.robot.base_pose().compose(SE2(SEARCH_STEP, 0.0, 0.0))):
+                break
+            self.clock.enter("detect")
+            estimate = self._look_around(SEARCH_LOOKS)
+        return estimate
+
+    def _look_around(self, far: Sequence[tuple[float, ...] | None]) -> ObjectEstimate | str:
+        """Looks from the `far` poses, then, where nothing was localised, the near ones."""
+        estimate = self._look_from(far)
         if isinstance(estimate, str) and not self.track.initialised:
             estimate = self._look_from(NEAR_LOOKS)
         return estimate
