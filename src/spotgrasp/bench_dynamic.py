@@ -140,17 +140,28 @@ def run_trial(
 def run_shipped_trial(
     scene: SceneConfig, strategy: str, detectors: dict[str, dict[str, bytes]]
 ) -> dict:
-    """`run_trial` with the run's own detectors (their files written out here: a Ray node has
+    """`run_trial` with the run's own detectors (sent as their files' contents: a Ray node has
     no copy of the driver's)."""
+    files = tuple(
+        (name, suffix, data) for name, parts in detectors.items() for suffix, data in parts.items()
+    )
+    return run_trial(scene, strategy, worker_detectors(files))
+
+
+@functools.cache
+def worker_detectors(files: tuple[tuple[str, str, bytes], ...]) -> DetectFn:
+    """The detectors of `files` (name, suffix, contents), loaded once in each worker process
+    and kept for its later trials: loading both takes about a second, a tenth of a trial."""
     from spotgrasp.tasks.perceive import TrainedDetectors
 
     with tempfile.TemporaryDirectory() as folder:
-        weights = {}
-        for name, files in detectors.items():
-            for suffix, data in files.items():
-                (Path(folder) / f"{name}{suffix}").write_bytes(data)
-            weights[name] = Path(folder) / f"{name}.pt"
-        return run_trial(scene, strategy, TrainedDetectors(weights=weights))
+        for name, suffix, data in files:
+            (Path(folder) / f"{name}{suffix}").write_bytes(data)
+        detectors = TrainedDetectors(
+            weights={name: Path(folder) / f"{name}.pt" for name, _, _ in files}
+        )
+        detectors.load()
+    return detectors
 
 
 def _distance(scene: SceneConfig) -> float:

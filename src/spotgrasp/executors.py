@@ -5,7 +5,8 @@ A job is `fn(shared, job)`: `fn` a module-level function, `shared` what every jo
 once per Ray cluster, once per job locally), `job` the job's own arguments, all picklable. A job
 that raises, or whose worker process dies, runs once more, then comes back as a failure with its
 reason ("error: ValueError: ...", "worker_died"): no job is lost. Workers are pinned to one CPU
-each (one thread for OpenMP, BLAS and OpenCV), so N workers load N cores and no more.
+each (one thread for OpenMP, BLAS, OpenCV and the software renderer), so N workers load N cores
+and no more.
 """
 
 from __future__ import annotations
@@ -32,11 +33,13 @@ EXECUTORS = ("local", "ray")
 RETRIES = 1  # a job that raises or loses its worker runs once more (issue 25)
 WORKER_DIED = "worker_died"
 # each worker is one CPU: thread pools sized by these read them when their library loads
+# (LP_NUM_THREADS: Mesa's llvmpipe, the EGL renderer's software rasteriser, when a World opens)
 ONE_THREAD = {
     "OMP_NUM_THREADS": "1",
     "MKL_NUM_THREADS": "1",
     "OPENBLAS_NUM_THREADS": "1",
     "OPENCV_FOR_THREADS_NUM": "1",
+    "LP_NUM_THREADS": "1",
 }
 CONNECT_TIMEOUT_S = 5.0  # to a cluster's head, before Ray's own retries (minutes) begin
 RAY_MISSING = "--executor ray: Ray is not installed (pip install 'spotgrasp[ray]')"

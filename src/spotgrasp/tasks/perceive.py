@@ -43,10 +43,17 @@ class TrainedDetectors:
         self._loaded: dict[str, Detector] = {}
 
     def __call__(self, frame: CameraFrame, *, search: bool = False) -> list[Detection]:
-        profile = profile_of(frame.camera)
+        return self._detector(profile_of(frame.camera)).detect(frame, search=search)
+
+    def load(self) -> None:
+        """Load every detector of `weights` now (while their files exist)."""
+        for profile in self.weights:
+            self._detector(profile)
+
+    def _detector(self, profile: str) -> Detector:
         if profile not in self._loaded:
             self._loaded[profile] = Detector.load(self.weights.get(profile, profile))
-        return self._loaded[profile].detect(frame, search=search)
+        return self._loaded[profile]
 
 
 def trained_boxes() -> BoxSource:
