@@ -43,3 +43,25 @@ def test_a_continuous_grasp_among_boxes_lifts_the_bear_and_leaves_the_box(scene_
     assert result["success"], result
     assert result["lift_height_m"] >= LIFT_SUCCESS
     assert result["moved_m"]["box1"] <= moved
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("strategy", ["continuous", "sequential"])
+def test_spot_walks_round_a_box_on_its_way_that_no_detector_names(strategy):
+    """configs/box_on_the_way.yaml with a detector blind to boxes (as the wrist detector is to
+    the blue box on the wide family's blue floor): the box stands out of the wrist camera's
+    depth, so Spot walks round it, for the strategy that looks as it walks and for the one that
+    looks once, then walks."""
+    detectors = TrainedDetectors()
+
+    def blind_to_boxes(frame, *, search=False):
+        return [d for d in detectors(frame, search=search) if d.label != "box"]
+
+    result = run_dynamic_grasp(
+        load_scene(CONFIGS / "box_on_the_way.yaml"),
+        strategy=strategy,
+        detect=blind_to_boxes,
+        recorder=Recorder.disabled(),
+    ).to_json()
+    assert result["success"], result
+    assert result["moved_m"]["box1"] <= UNTOUCHED

@@ -1,14 +1,20 @@
-"""The world beyond the target: other perceived objects become tracks with an extent, the arm's
-planning scene avoids them (Spot's legs do not check them), and the judge fails a run that
-pushed one more than 5 cm."""
+"""The world beyond the target: other perceived objects become tracks with an extent, things no
+detector named are mapped from depth, the arm's planning scene avoids them (Spot's legs do not
+check them), and the judge fails a run that pushed one more than 5 cm."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 
+from spotgrasp.config import load_scene
 from spotgrasp.geometry import SE2
-from spotgrasp.perception.localise import Measurement
+from spotgrasp.perception.localise import LocaliserConfig, Measurement, registered_depth
 from spotgrasp.perception.obstacles import ObstacleMap
+from spotgrasp.perception.oracle import box_from_mask
+from spotgrasp.perception.types import Detection
+from spotgrasp.perception.unknown import view_cells
 from spotgrasp.sim.planning_scene import PlanningScene
 from spotgrasp.sim.robot import LOOK_POSE
 from spotgrasp.sim.world import World
@@ -19,6 +25,8 @@ from spotgrasp.tasks.outcome import (
     judge_disturbance,
     others_than_target,
 )
+
+CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 
 
 def seen(label: str, position, *, sigma: float = 0.01, points=None) -> Measurement:
@@ -55,6 +63,29 @@ def test_other_objects_become_one_track_each_with_their_seen_extent():
     assert box.half_extents[2] == np.float64(box.centre[2])
     # one labelled as something else where the target stands is the target, misdetected
     assert [o.label for o in obstacles.obstacles(target=np.array([2.0, 0.45, 0.1]))] == ["box"]
+
+
+def test_an_unnamed_box_is_mapped_from_depth_where_it_stands_and_a_named_one_is_not():
+    """configs/box_on_the_way.yaml, realistic depth: the box 1.6 m ahead, twice the catalogue's
+    size, seen by the wrist camera from the look pose. With no box detected it is an obstacle
+    `unknown` standing where the box stands, as tall; with its box detected (here from the
+    segmentation mask) no cell is occupied: nothing else on the floor stands out of its noise."""
+    with World(load_scene(CONFIGS / "box_on_the_way.yaml")) as world:
+        frame = world.capture("wrist", segmentation=True)
+        box = world.object_pose("box1").position
+        named = Detection(
+            "box", 1.0, box_from_mask(frame.image_segmentation, world.objects["box1"])
+        )
+        body = world.robot.base_pose()
+    registered, config = registered_depth(frame), LocaliserConfig()
+    obstacles = ObstacleMap()
+    obstacles.update([], view_cells(frame, registered, [], target=None, body=body, config=config))
+    [found] = obstacles.obstacles()
+    assert found.label == "unknown"
+    assert np.hypot(*(found.centre - box)[:2]) < 0.05
+    assert abs(2 * found.half_extents[2] - 2 * box[2]) < 0.03  # as tall as the box
+    view = view_cells(frame, registered, [named], target=None, body=body, config=config)
+    assert view.occupied == {} and len(view.free) > 100
 
 
 def test_the_arm_plans_around_a_perceived_object_but_spots_legs_ignore_it():

@@ -10,6 +10,9 @@ the far side is taken to reach as far), at least half its height, grown by two s
 deviations of the centre's horizontal error, so a far, floor-ray-placed object is a wide one and
 shrinks as Spot nears it. Ground truth never enters.
 
+Things no detector named (depth points standing off the floor outside every box) are mapped
+on a floor grid (perception/unknown.py), each cluster of cells an obstacle `unknown#k`.
+
 Only the wrist camera's views are mapped (`MAPPING_CAMERAS`): on the way to a bear the front
 cameras' grayscale detector, at its recall-first operating point (precision 0.77 on its val
 split, weights/spot.json), reads boxes and mugs at scores up to 0.96 round the bear as the arm
@@ -29,6 +32,7 @@ import numpy as np
 from spotgrasp.perception.fusion import FusionConfig, ObjectTrack
 from spotgrasp.perception.localise import LocaliserConfig, Measurement, Registered, measure
 from spotgrasp.perception.types import Detection
+from spotgrasp.perception.unknown import CellView, UnknownCells
 from spotgrasp.sim.avoidance import Keepout
 from spotgrasp.sim.cameras import CameraFrame
 
@@ -85,13 +89,17 @@ class ObstacleMap:
         self.config = config or FusionConfig()
         self.on_update = on_update
         self._tracks: list[ObjectTrack] = []
+        self._unknown = UnknownCells()
 
-    def update(self, measurements: Iterable[Measurement]) -> None:
-        """Fuse measurements of objects other than the target."""
+    def update(self, measurements: Iterable[Measurement], cells: CellView | None = None) -> None:
+        """Fuse measurements of objects other than the target, and a frame's verdict on the
+        floor cells of unnamed things."""
         fused = False
         for measurement in measurements:
             self._track_for(measurement).update(measurement)
             fused = True
+        if cells is not None:
+            fused |= self._unknown.update(cells)
         if fused and self.on_update is not None:
             self.on_update(self)
 
@@ -108,6 +116,8 @@ class ObstacleMap:
             if target is not None and np.hypot(*(centre - target)[:2]) < SAME_AS_TARGET_M:
                 continue
             found.append(Obstacle(f"{track.label}#{index}", track.label, *_box(track)))
+        for index, (centre, half_extents) in enumerate(self._unknown.boxes(target=target)):
+            found.append(Obstacle(f"unknown#{index}", "unknown", centre, half_extents))
         return found
 
     def _track_for(self, measurement: Measurement) -> ObjectTrack:

@@ -46,6 +46,11 @@ class Latencies:
     # 3.3 ms; 36 duck, mug and box boxes in the wrist views of configs/clutter.yaml, scene.yaml
     # and box_beside_bear.yaml), against 58 ms with its own registration. Jetson as this core.
     other_localisation: float = 0.003
+    # Mapping one frame's depth for unnamed things (perception/unknown.py: registration, the
+    # floor test and the grid; the registration is the localisation's): a median 25-31 ms of
+    # CPU time here (6 wrist frames each of scene.yaml, box_on_the_way.yaml and clutter.yaml,
+    # under another run's load), the Jetson as this core.
+    depth_map: float = 0.025
     # One ROS message between the Jetson and Spot CORE with a look's result (estimate: a local
     # Ethernet hop with serialisation, a few ms).
     hop: float = 0.005
@@ -92,10 +97,12 @@ class ComputeClock:
         log.debug("compute: %s x%g costs %.1f ms", result, count, 1e3 * seconds)
         return seconds
 
-    def look(self, *, wall: float, frames: int, passes: int, boxes: int = 0) -> float:
+    def look(
+        self, *, wall: float, frames: int, passes: int, boxes: int = 0, maps: int = 0
+    ) -> float:
         """One look: `passes` detector passes over `frames` frames, each localised and fused,
-        and `boxes` other objects localised in them (`wall` seconds here), then one message to
-        Spot CORE."""
+        `boxes` other objects localised in them and `maps` frames' depth mapped for unnamed
+        things (`wall` seconds here), then one message to Spot CORE."""
         if self.profile == "measured":
             return self.cost("detection", wall=wall) + self.command("hop")
         latencies = self.latencies
@@ -103,6 +110,7 @@ class ComputeClock:
             passes * latencies.detection
             + frames * latencies.localisation
             + boxes * latencies.other_localisation
+            + maps * latencies.depth_map
             + latencies.hop
         )
         return seconds * self.scale

@@ -22,6 +22,7 @@ from spotgrasp.perception.fusion import ObjectTrack, best_measurement
 from spotgrasp.perception.localise import LocaliserConfig, Measurement, registered_depth
 from spotgrasp.perception.obstacles import MAPPING_CAMERAS, ObstacleMap, measure_others
 from spotgrasp.perception.types import SEARCH_ZOOM, BoxSource, DetectFn, Detection
+from spotgrasp.perception.unknown import CellView, view_cells
 from spotgrasp.planning.grasps import MIN_POINTS, ObjectEstimate
 from spotgrasp.record import Recorder
 from spotgrasp.robot import CAMERA_NAMES, CameraFrame, CameraName, Robot
@@ -71,7 +72,8 @@ class Look:
     seen: bool  # a camera detected the target's class
     measurements: tuple[Measurement, ...]  # one per camera that localised it, in odom
     others: tuple[Measurement, ...] = ()  # the objects of other classes localised, in odom
-    obstacle_map: ObstacleMap | None = None  # where `others` are fused
+    obstacle_map: ObstacleMap | None = None  # where `others` and `cells` are fused
+    cells: CellView | None = None  # a mapping camera's verdict on the cells of unnamed things
 
 
 class DetectingPerceiver:
@@ -137,6 +139,7 @@ class DetectingPerceiver:
         """Expose every camera now and measure the target in each frame (boxes are matched to
         `track` as it is now); the result is due after the look's latency."""
         seen, measurements, others, spent = False, [], [], 0.0
+        cells, maps = None, 0
         for camera in self.cameras:
             zoom = SEARCH_ZOOM if self.search else 1.0
             # the render is the camera's work, not the robot's computer's: not charged
@@ -145,7 +148,7 @@ class DetectingPerceiver:
             detections = self.detect(frame, search=self.search)
             mapping = self.obstacles is not None and camera in MAPPING_CAMERAS
             # one registration of the frame's depth serves every box localised in it
-            registered = registered_depth(frame) if mapping and detections else None
+            registered = registered_depth(frame) if mapping else None
             measurement = best_measurement(
                 frame, detections, track, self.localiser, registered=registered
             )
@@ -153,6 +156,16 @@ class DetectingPerceiver:
                 others += measure_others(
                     frame, detections, track.label, self.localiser, registered=registered
                 )
+                target = track.position if track.initialised else None
+                cells = view_cells(
+                    frame,
+                    registered,
+                    detections,
+                    target=target,
+                    body=robot.base_pose(),
+                    config=self.localiser,
+                )
+                maps += 1
             spent += time.perf_counter() - started
             log_frame(self.recorder, frame, detections)
             seen |= any(d.label == track.label for d in detections)
@@ -163,10 +176,12 @@ class DetectingPerceiver:
             frames = len(self.cameras)
             passes = frames * (SEARCH_PASSES if self.search else 1)
             latency = self.executor.compute.look(
-                wall=spent, frames=frames, passes=passes, boxes=len(others)
+                wall=spent, frames=frames, passes=passes, boxes=len(others), maps=maps
             )
         ready = robot.time + latency
-        return Look(robot.time, ready, seen, tuple(measurements), tuple(others), self.obstacles)
+        return Look(
+            robot.time, ready, seen, tuple(measurements), tuple(others), self.obstacles, cells
+        )
 
     @staticmethod
     def fuse(look: Look, track: ObjectTrack) -> bool:
@@ -175,7 +190,7 @@ class DetectingPerceiver:
         for measurement in look.measurements:
             track.update(measurement)
         if look.obstacle_map is not None:
-            look.obstacle_map.update(look.others)
+            look.obstacle_map.update(look.others, look.cells)
         return look.seen
 
     @staticmethod
