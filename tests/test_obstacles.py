@@ -11,7 +11,7 @@ import numpy as np
 from spotgrasp.config import load_scene
 from spotgrasp.geometry import SE2
 from spotgrasp.perception.localise import LocaliserConfig, Measurement, registered_depth
-from spotgrasp.perception.obstacles import ObstacleMap
+from spotgrasp.perception.obstacles import ObstacleMap, floating
 from spotgrasp.perception.oracle import box_from_mask
 from spotgrasp.perception.types import Detection
 from spotgrasp.perception.unknown import view_cells
@@ -63,6 +63,17 @@ def test_other_objects_become_one_track_each_with_their_seen_extent():
     assert box.half_extents[2] == np.float64(box.centre[2])
     # one labelled as something else where the target stands is the target, misdetected
     assert [o.label for o in obstacles.obstacles(target=np.array([2.0, 0.45, 0.1]))] == ["box"]
+
+
+def test_a_duck_floating_at_the_height_of_a_bears_head_is_not_mapped():
+    """Every catalogue object stands on the floor: a box of another class whose depth points
+    all stand 0.2-0.35 m up (the wrist detector read the bear's head as a duck) is part of
+    something taller, not an object; the same duck with points down to the floor is one."""
+    head = [[2.0, y, z] for y in np.linspace(-0.05, 0.05, 6) for z in np.linspace(0.2, 0.35, 6)]
+    duck = [[2.0, y, z] for y in np.linspace(-0.05, 0.05, 6) for z in np.linspace(0.02, 0.12, 6)]
+    assert floating(seen("duck", [2.05, 0.0, 0.3], points=head))
+    assert not floating(seen("duck", [2.05, 0.0, 0.06], points=duck))
+    assert not floating(seen("duck", [2.05, 0.0, 0.06]))  # no points: placed on the floor
 
 
 def test_an_unnamed_box_is_mapped_from_depth_where_it_stands_and_a_named_one_is_not():

@@ -31,6 +31,7 @@ import numpy as np
 
 from spotgrasp.perception.fusion import FusionConfig, ObjectTrack
 from spotgrasp.perception.localise import LocaliserConfig, Measurement, Registered, measure
+from spotgrasp.perception.localise_config import FLOOR_Z
 from spotgrasp.perception.types import Detection
 from spotgrasp.perception.unknown import CellView, UnknownCells
 from spotgrasp.sim.avoidance import Keepout
@@ -44,6 +45,12 @@ ASSOCIATION_M = 0.3
 # m: an obstacle centred this near the target is the target seen under another label (a
 # misdetection), not a second object: the bear's own footprint is about 0.2 m across.
 SAME_AS_TARGET_M = 0.15
+# m: a box of another class whose depth points all stand this high above the floor (their 5th
+# percentile) is not an object resting on it but part of a taller one: the wrist detector reads
+# the bear's head as a duck (standard development seed 0, scene 2: two "ducks" 0.3 m up, 0.32 m
+# from the bear, barred every grasp of the sequential strategy); every catalogue object stands
+FLOATING_M = 0.12
+FLOATING_PERCENTILE = 5.0
 MAPPING_CAMERAS = ("wrist",)  # whose views enter the map (see the module's docstring)
 REACH_PERCENTILE = 97.5  # of the points' horizontal distances from the centre: robust to speckle
 UNCERTAINTY_SIGMAS = 2.0  # the centre's horizontal 1-sigma error, this many times, is added
@@ -141,10 +148,19 @@ def measure_others(
     registered: Registered | None = None,
 ) -> list[Measurement]:
     """Every detection of another class than the target's in a frame of a MAPPING_CAMERAS
-    camera, localised (with the frame's `registered` depth, if already computed)."""
+    camera, localised (with the frame's `registered` depth, if already computed), less those
+    floating above the floor (FLOATING_M)."""
     others = (d for d in detections if d.label != target_label)
     found = (measure(frame, d.box_xyxy, d.label, config, registered=registered) for d in others)
-    return [m for m in found if m is not None]
+    return [m for m in found if m is not None and not floating(m)]
+
+
+def floating(measurement: Measurement) -> bool:
+    """All the measurement's depth points stand FLOATING_M or more above the floor."""
+    points = measurement.points_odom
+    if len(points) == 0:
+        return False  # placed by its floor ray: standing on the floor by construction
+    return float(np.percentile(points[:, 2], FLOATING_PERCENTILE)) - FLOOR_Z >= FLOATING_M
 
 
 def _box(track: ObjectTrack) -> tuple[np.ndarray, np.ndarray]:
