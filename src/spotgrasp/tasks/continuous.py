@@ -53,7 +53,12 @@ from spotgrasp.robot import (
     ArmChain,
     BaseStatus,
 )
-from spotgrasp.tasks.dynamic_grasp import DynamicGrasp, DynamicGraspResult
+from spotgrasp.tasks.dynamic_grasp import (
+    STILL_SPEED,
+    DynamicGrasp,
+    DynamicGraspResult,
+    standing_still,
+)
 from spotgrasp.tasks.execution import FingerWatch
 from spotgrasp.tasks.outcome import HOLD_SUCCESS, LiftWatch
 from spotgrasp.tasks.perceive import DetectingPerceiver, Look
@@ -77,8 +82,6 @@ REFRESH_MOVE = 0.01  # m the estimate moved since the grasp was chosen: chosen a
 REGOAL_MOVE = 0.06  # m it moves before Spot's goal is corrected while walking
 STUCK_TIME = 1.0  # s standing, the arm no nearer its pre-grasp, before a planned way or a walk
 PROGRESS = 0.01  # m (or 0.1 rad): the arm got this much nearer its pre-grasp
-STILL_SPEED = 0.03  # m/s: Spot is standing
-STILL_TURN = 0.05  # rad/s: nor turning on the spot
 BODY_CLEARANCE = 0.2  # m from Spot's footprint that the object's centre keeps (its radius 0.15)
 MAX_CORRECTIONS = 2
 ESCAPE_DEPTH = 0.01  # m into a padding (2 cm) a planned way may go near its start, going out
@@ -187,7 +190,7 @@ class ContinuousGrasp:
             # Spot standing still counts as stuck even with its goal not reached: its obstacle
             # avoidance can hold it short between two objects, "near" its goal for good
             # (configs/clutter.yaml timed out so)
-            moving = self.executor.in_flight("spot") or not self._still()
+            moving = self.executor.in_flight("spot") or not standing_still(self.robot)
             if moving or (reachable and self._approaching()):
                 stuck_since = None
                 continue
@@ -235,11 +238,6 @@ class ContinuousGrasp:
             BaseStatus.AT,
             BaseStatus.IDLE,
         )
-
-    def _still(self) -> bool:
-        """Spot neither walks nor turns."""
-        velocity = self.robot.base_velocity_odom()
-        return bool(np.linalg.norm(velocity[:2]) < STILL_SPEED and abs(velocity[2]) < STILL_TURN)
 
     def _approaching(self) -> bool:
         """The arm is still closing on the pre-grasp: Spot standing is not yet stuck (a grasp

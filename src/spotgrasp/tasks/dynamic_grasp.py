@@ -80,9 +80,21 @@ DEPTH_STANDOFF = 2.5  # m: well inside the wrist depth sensor's 4 m range (FACTS
 MAX_CORRECTIONS = 2  # sequential: short walks when the grasp is out of reach where Spot stopped
 CORRECTED = ("unreachable", "not_detected", "no_depth")
 WALK_TIMEOUT = 30.0  # s of simulated walking before giving up
+# Spot standing NEAR its goal this long has arrived where it can: its obstacle avoidance holds it
+# off the goal (development seed 0, scene 13: 7 cm short beside a box, NEAR for 30 s, then
+# "base_timeout" for both stop-and-go strategies)
+HELD_TIME = 1.0  # s
+STILL_SPEED = 0.03  # m/s: Spot is standing
+STILL_TURN = 0.05  # rad/s: nor turning on the spot
 HOVER = 0.15  # m above the object: the report's artificial object point (FACTS §5)
 HOVER_TURNS = (0.0, math.pi / 2, -math.pi / 2, math.pi)  # tool yaws about the ray to try
 FRONT_CAMERAS: tuple[CameraName, ...] = ("spot_left", "spot_right")
+
+
+def standing_still(robot: Robot) -> bool:
+    """Spot neither walks nor turns."""
+    velocity = robot.base_velocity_odom()
+    return bool(np.linalg.norm(velocity[:2]) < STILL_SPEED and abs(velocity[2]) < STILL_TURN)
 
 
 @dataclass
@@ -262,16 +274,22 @@ class DynamicGrasp:
         return self.first_look()
 
     def walk(self, goal: SE2) -> bool:
-        """Send a goal and step until Spot stands at it (as it believes); False on timeout."""
+        """Send a goal and step until Spot stands at it (as it believes), or stands held near it
+        (HELD_TIME); False on timeout."""
         robot = self.robot
         self.goal = goal
         self.recorder.log_base_goal(goal.to_pose(0.0))
         self.executor.command("spot", lambda: robot.command_base_goal(goal))
         end = self.robot.time + WALK_TIMEOUT
+        held_since: float | None = None
         while self.robot.time < end:
             self.executor.step()
             arm_done = robot.arm_done() and not self.executor.in_flight("arm")
-            if robot.base_status() == BaseStatus.AT and arm_done:
+            status = robot.base_status()
+            held = status == BaseStatus.NEAR and standing_still(robot)
+            held_since = (held_since or robot.time) if held else None
+            arrived = status == BaseStatus.AT or (held and robot.time - held_since >= HELD_TIME)
+            if arrived and arm_done:
                 return True
         return False
 
