@@ -93,6 +93,16 @@ def test_a_bear_not_found_from_the_start_is_found_a_step_ahead_and_lifted():
 
 
 @pytest.mark.slow
+def test_a_walk_held_near_its_goal_ends_there_and_the_sequential_grasp_lifts():
+    """configs/regression_held_walk.yaml: Spot's avoidance holds it 7 cm off the sequential
+    strategy's goal beside a box; the walk ends where it stands (it once timed out after 30 s
+    there, `base_timeout`) and the grasp is planned from there."""
+    result = grasp("regression_held_walk.yaml", "sequential")
+    assert result["success"], result
+    assert result["phases"]["walk"] < 10.0, result
+
+
+@pytest.mark.slow
 def test_the_same_seed_replays_a_stalled_servo_to_the_same_grasp_time(caplog):
     """Compute charged on the simulated clock, sway on, IK and OMPL seeded from the scene's seed
     (test_motion replays OMPL's own search): a scene whose continuous servo stalls and follows
