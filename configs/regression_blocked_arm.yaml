@@ -2,8 +2,9 @@
 # 4.3 m ahead, to the right. Spot stops, the grasp is chosen again from where it stands, and the
 # servo's straight pull in joint space towards the new pre-grasp is blocked 11-22 cm short of it;
 # walking again changes nothing. `continuous` plans the arm's way there with OMPL instead.
-# Since then it no longer stalls (no OMPL search, with compute charged or not):
-# configs/regression_stalled_servo.yaml is a stall that OMPL plans round now.
+# It stalls again since each wrist frame's depth is mapped for unnamed things (and charged for):
+# the servo halts and an OMPL search plans the way (12.5 s), the stall tests/test_dynamic_grasp.py
+# replays. The demo scene with seed 1, which stalled so before, no longer does.
 name: regression_blocked_arm
 seed: 646605056
 robot:

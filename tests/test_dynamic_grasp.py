@@ -108,9 +108,9 @@ def test_the_same_seed_replays_a_stalled_servo_to_the_same_grasp_time(caplog):
     (test_motion replays OMPL's own search): a scene whose continuous servo stalls and follows
     an OMPL plan ends alike twice, to the grasp time."""
     with caplog.at_level(logging.INFO, logger="spotgrasp.tasks.continuous"):
-        first = grasp("regression_stalled_servo.yaml", "continuous")
+        first = grasp("regression_blocked_arm.yaml", "continuous")
     assert "following a planned way" in caplog.text  # the scene still stalls into a search
-    again = grasp("regression_stalled_servo.yaml", "continuous")
+    again = grasp("regression_blocked_arm.yaml", "continuous")
     assert first["success"], first
     assert first["compute_profile"] == "onboard"
     assert first == again

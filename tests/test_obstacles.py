@@ -65,14 +65,14 @@ def test_other_objects_become_one_track_each_with_their_seen_extent():
     assert [o.label for o in obstacles.obstacles(target=np.array([2.0, 0.45, 0.1]))] == ["box"]
 
 
-def test_a_duck_floating_at_the_height_of_a_bears_head_is_not_mapped():
+def test_a_duck_floating_at_the_height_of_the_gripper_is_not_mapped():
     """Every catalogue object stands on the floor: a box of another class whose depth points
-    all stand 0.2-0.35 m up (the wrist detector read the bear's head as a duck) is part of
-    something taller, not an object; the same duck with points down to the floor is one."""
-    head = [[2.0, y, z] for y in np.linspace(-0.05, 0.05, 6) for z in np.linspace(0.2, 0.35, 6)]
-    duck = [[2.0, y, z] for y in np.linspace(-0.05, 0.05, 6) for z in np.linspace(0.02, 0.12, 6)]
-    assert floating(seen("duck", [2.05, 0.0, 0.3], points=head))
-    assert not floating(seen("duck", [2.05, 0.0, 0.06], points=duck))
+    all stand 0.55-0.6 m up (the wrist detector read the gripper's fingers as a duck) is not an
+    object; a box twice the catalogue's, its lowest points 7 cm up, is one."""
+    fingers = [[2.0, y, z] for y in np.linspace(-0.05, 0.05, 6) for z in np.linspace(0.55, 0.6, 6)]
+    box = [[2.0, y, z] for y in np.linspace(-0.15, 0.15, 6) for z in np.linspace(0.07, 0.18, 6)]
+    assert floating(seen("duck", [2.05, 0.0, 0.3], points=fingers))
+    assert not floating(seen("box", [2.1, 0.0, 0.09], points=box))
     assert not floating(seen("duck", [2.05, 0.0, 0.06]))  # no points: placed on the floor
 
 

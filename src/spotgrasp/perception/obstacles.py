@@ -46,10 +46,12 @@ ASSOCIATION_M = 0.3
 # misdetection), not a second object: the bear's own footprint is about 0.2 m across.
 SAME_AS_TARGET_M = 0.15
 # m: a box of another class whose depth points all stand this high above the floor (their 5th
-# percentile) is not an object resting on it but part of a taller one: the wrist detector reads
-# the bear's head as a duck (standard development seed 0, scene 2: two "ducks" 0.3 m up, 0.32 m
-# from the bear, barred every grasp of the sequential strategy); every catalogue object stands
-FLOATING_M = 0.12
+# percentile) is not an object resting on it: the tallest catalogue object besides the bear, a
+# box at twice its size, is 0.18 m, and its lowest points are at 0.07-0.11 m (the foreground
+# test drops those nearer the floor). The wrist detector reads the gripper's own fingers, over
+# the bear at the pre-grasp, as a duck (standard development seed 0, scene 2: two "ducks" with
+# points 0.56-0.59 m up, 0.32 m from the bear, barred every grasp of the sequential strategy).
+FLOATING_M = 0.3
 FLOATING_PERCENTILE = 5.0
 MAPPING_CAMERAS = ("wrist",)  # whose views enter the map (see the module's docstring)
 REACH_PERCENTILE = 97.5  # of the points' horizontal distances from the centre: robust to speckle
