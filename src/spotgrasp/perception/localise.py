@@ -171,20 +171,11 @@ def foreground_points(
 ) -> tuple[np.ndarray, np.ndarray]:
     """The object's depth points in odom and each point's range sigma (m)."""
     points, pixels, depth = registered or registered_depth(frame)
-    inside = (
-        (pixels[:, 0] >= box[0])
-        & (pixels[:, 0] < box[2])
-        & (pixels[:, 1] >= box[1])
-        & (pixels[:, 1] < box[3])
-    )
+    inside = in_box(pixels, box)
     points, depth = points[inside], depth[inside]
     origin = frame.depth_pose.position
     offsets = points - origin
-    ranges = np.linalg.norm(offsets, axis=1)
-    # depth noise moves a point along its ray by sigma * range / depth
-    sigmas = config.depth_noise_rel_sq * depth**2 * ranges / np.maximum(depth, 1e-6)
-    drop = np.abs(offsets[:, 2]) / np.maximum(ranges, 1e-6)
-    above_floor = points[:, 2] - FLOOR_Z > config.floor_margin + 2.5 * sigmas * drop
+    ranges, sigmas, above_floor = standing_off_floor(points, depth, origin, config)
     points, sigmas, ranges = points[above_floor], sigmas[above_floor], ranges[above_floor]
     if len(points) < config.min_points:
         return points, sigmas
@@ -199,6 +190,33 @@ def foreground_points(
     if np.count_nonzero(keep & clear) >= config.min_points:  # else small and far: accept the bias
         keep &= clear
     return points[keep], sigmas[keep]
+
+
+def in_box(pixels: np.ndarray, box: np.ndarray, margin: float = 0.0) -> np.ndarray:
+    """Which image pixels fall inside the box, grown by `margin` of its size on each side."""
+    x0, y0, x1, y1 = box
+    mx, my = margin * (x1 - x0), margin * (y1 - y0)
+    return (
+        (pixels[:, 0] >= x0 - mx)
+        & (pixels[:, 0] < x1 + mx)
+        & (pixels[:, 1] >= y0 - my)
+        & (pixels[:, 1] < y1 + my)
+    )
+
+
+def standing_off_floor(
+    points: np.ndarray, depth: np.ndarray, origin: np.ndarray, config: LocaliserConfig
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Each depth point's range from the sensor at `origin`, its range sigma, and whether it
+    stands above the floor by more than its noise (a floor point's noise lifts it only along
+    its ray, so by sigma times the ray's drop)."""
+    offsets = points - origin
+    ranges = np.linalg.norm(offsets, axis=1)
+    # depth noise moves a point along its ray by sigma * range / depth
+    sigmas = config.depth_noise_rel_sq * depth**2 * ranges / np.maximum(depth, 1e-6)
+    drop = np.abs(offsets[:, 2]) / np.maximum(ranges, 1e-6)
+    standing = points[:, 2] - FLOOR_Z > config.floor_margin + 2.5 * sigmas * drop
+    return ranges, sigmas, standing
 
 
 def _range_mode(

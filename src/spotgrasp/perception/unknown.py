@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from spotgrasp.geometry import SE2
-from spotgrasp.perception.localise import Registered
+from spotgrasp.perception.localise import Registered, in_box, standing_off_floor
 from spotgrasp.perception.localise_config import FLOOR_Z, LocaliserConfig
 from spotgrasp.perception.types import Detection
 from spotgrasp.sim.avoidance import BODY_HALF_LENGTH, BODY_HALF_WIDTH
@@ -65,20 +65,14 @@ def view_cells(
 ) -> CellView:
     """The frame's verdict on the cells its depth sees (see the module's docstring)."""
     points, pixels, depth = registered
-    origin = frame.depth_pose.position
-    offsets = points - origin
-    ranges = np.linalg.norm(offsets, axis=1)
+    ranges, _, standing = standing_off_floor(points, depth, frame.depth_pose.position, config)
     keep = (ranges > MIN_RANGE_M) & (ranges < MAX_RANGE_M) & (points[:, 2] < MAX_HEIGHT_M)
     for detection in detections:
-        keep &= ~_inside(pixels, detection.box_xyxy)
+        keep &= ~in_box(pixels, detection.box_xyxy, BOX_MARGIN)
     if target is not None:
         keep &= np.hypot(*(points[:, :2] - target[:2]).T) > TARGET_CLEARANCE_M
     keep &= _off_body(points, body)
-    points, offsets, ranges, depth = points[keep], offsets[keep], ranges[keep], depth[keep]
-    # the localiser's foreground test: depth noise moves a point along its ray
-    sigmas = config.depth_noise_rel_sq * depth * ranges
-    drop = np.abs(offsets[:, 2]) / np.maximum(ranges, 1e-6)
-    standing = points[:, 2] - FLOOR_Z > config.floor_margin + 2.5 * sigmas * drop
+    points, standing = points[keep], standing[keep]
     cells = np.floor(points[:, :2] / CELL_M).astype(np.int64)
     keys, index, counts = np.unique(
         (cells[:, 0] + _OFFSET) * _SPAN + cells[:, 1] + _OFFSET,
@@ -143,17 +137,6 @@ def _cell_distance(cell: Cell, point: np.ndarray) -> float:
     """From a cell's centre to a point, on the floor."""
     centre = (np.asarray(cell) + 0.5) * CELL_M
     return float(np.hypot(*(centre - point[:2])))
-
-
-def _inside(pixels: np.ndarray, box: np.ndarray) -> np.ndarray:
-    x0, y0, x1, y1 = box
-    mx, my = BOX_MARGIN * (x1 - x0), BOX_MARGIN * (y1 - y0)
-    return (
-        (pixels[:, 0] >= x0 - mx)
-        & (pixels[:, 0] < x1 + mx)
-        & (pixels[:, 1] >= y0 - my)
-        & (pixels[:, 1] < y1 + my)
-    )
 
 
 def _off_body(points: np.ndarray, body: SE2) -> np.ndarray:
