@@ -178,6 +178,7 @@ def camera_buffers(
     buffer, segmentation), each H x W."""
     view = (pose @ GL_FROM_OPTICAL).inverse().matrix
     flags = 0 if segmentation else pybullet.ER_NO_SEGMENTATION_MASK
+    sim.draw_shadows(light.shadows)
     _, _, rgba, depth_buffer, seg = sim.client.getCameraImage(
         lens.width,
         lens.height,

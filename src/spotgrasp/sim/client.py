@@ -14,6 +14,8 @@ import pybullet
 import pybullet_data
 from pybullet_utils.bullet_client import BulletClient
 
+from spotgrasp.sim.egl_shadows import ShadowSwitch
+
 log = logging.getLogger(__name__)
 
 RendererChoice = Literal["auto", "egl", "tiny"]
@@ -45,6 +47,7 @@ class Sim:
         self.client.setTimeStep(timestep)
         self.timestep = timestep
         self.steps = 0
+        self._shadow_switch: ShadowSwitch | None = None
         self.renderer = self._load_renderer(renderer)
 
     @property
@@ -62,6 +65,13 @@ class Sim:
         if self.renderer == "egl":
             return pybullet.ER_BULLET_HARDWARE_OPENGL
         return pybullet.ER_TINY_RENDERER
+
+    def draw_shadows(self, shadows: bool) -> None:
+        """Ask the next render for shadows or none. TinyRenderer takes getCameraImage's
+        argument; EGL takes its own switch (sim/egl_shadows.py), the same for every Sim in the
+        process, so it is set before each render."""
+        if self._shadow_switch is not None:
+            self._shadow_switch.set(shadows)
 
     def close(self) -> None:
         if self.client._client >= 0:
@@ -81,6 +91,7 @@ class Sim:
         if spec is not None and spec.origin is not None:
             plugin = self.client.loadPlugin(spec.origin, "_eglRendererPlugin")
         if plugin >= 0:
+            self._shadow_switch = ShadowSwitch.find(spec.origin)
             return "egl"
         if choice == "egl":
             raise RendererUnavailable(

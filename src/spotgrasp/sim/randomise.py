@@ -10,7 +10,6 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-import pybullet
 import pybullet_data
 
 from spotgrasp.config import LightConfig
@@ -76,7 +75,3 @@ def render_labelled(
     )
     assert shot.segmentation is not None
     return shot.image, shot.segmentation
-
-
-def set_shadows(world: World, on: bool) -> None:
-    world.sim.client.configureDebugVisualizer(pybullet.COV_ENABLE_SHADOWS, int(on))

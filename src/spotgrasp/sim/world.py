@@ -10,7 +10,6 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-import pybullet
 import pybullet_data
 
 from spotgrasp.config import ConfigError, SceneConfig
@@ -135,4 +134,3 @@ class World:
                 raise ConfigError(f"floor.texture: no such image file '{floor.texture}'")
             texture = client.loadTexture(str(path))
             client.changeVisualShape(self.floor, -1, textureUniqueId=texture)
-        client.configureDebugVisualizer(pybullet.COV_ENABLE_SHADOWS, int(self.scene.light.shadows))
