@@ -9,6 +9,7 @@ import pytest
 
 from spotgrasp.perception.data import PROFILES, profile_of
 from spotgrasp.sim.cameras import CAMERAS, DepthNoise
+from spotgrasp.sim.egl_shadows import ShadowSwitch
 from spotgrasp.sim.world import World
 
 # Where each camera sees a bear: the wrist camera in the look pose sees 1.5-5 m ahead; Spot's
@@ -128,3 +129,36 @@ def test_no_depth_beyond_range(make_scene):
     valid = frame.depth_mm[frame.depth_mm > 0] / 1000.0
     assert valid.min() >= low and valid.max() <= high
     assert np.mean(frame.depth_mm == 0) > 0.05, "the far floor lies beyond 4 m: no depth there"
+
+
+@pytest.mark.parametrize("renderer", ["egl", "tiny"])
+def test_a_box_casts_a_shadow_only_when_the_light_asks(make_scene, renderer):
+    """Both renderers draw shadows exactly when the scene's light asks: EGL through its own
+    switch, which pybullet does not expose (sim/egl_shadows.py), so a shadowed render must not
+    leave the next one shadowed."""
+    box = [{"name": "bear", "class": "box", "x": 2.5, "y": 0.0}]
+
+    def wrist_image(shadows: bool) -> np.ndarray:
+        scene = make_scene(
+            box,
+            sim={"renderer": renderer},
+            light={"direction": (-0.6, 0.8, 0.5), "shadows": shadows},
+        )
+        with World(scene) as world:
+            if world.sim.renderer != renderer:
+                pytest.skip(f"the {renderer} renderer is not available here")
+            return world.capture("wrist").image.astype(float)
+
+    plain, shadowed, plain_again = wrist_image(False), wrist_image(True), wrist_image(False)
+    darkened = (plain - shadowed).mean(axis=2)  # grey levels; EGL's shadows are faint (<= 10)
+    assert np.count_nonzero(darkened > 4.0) > 50, "the box's shadow on the floor"
+    assert np.count_nonzero(darkened < -4.0) < np.count_nonzero(darkened > 4.0) / 2
+    assert np.array_equal(plain, plain_again)
+
+
+def test_a_plugin_without_the_shadow_switch_is_left_drawing_shadow_maps(tmp_path, caplog):
+    """Another pybullet build may not have the flag: renders stay correct, and it is said."""
+    plugin = tmp_path / "eglRenderer.so"
+    plugin.write_bytes(b"\x7fELF\x02\x01" + bytes(64))
+    assert ShadowSwitch.find(str(plugin)) is None
+    assert "every render draws a shadow map" in caplog.text

@@ -9,7 +9,7 @@ images come out rotated. Poses come from the robot's kinematics and odometry at 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cache, cached_property
 from typing import Literal
 
 import cv2
@@ -68,14 +68,6 @@ class CameraSpec:
         if lens.model != "pinhole":
             raise ValueError(f"{self.name}: only a pinhole image can be rendered smaller")
         return lens.scaled(scale)
-
-    @cached_property
-    def depth_rays(self) -> np.ndarray:
-        """Each depth pixel's viewing ray at z = 1 (H x W x 3), for back-projecting whole images."""
-        lens = self.depth
-        u, v = np.meshgrid(np.arange(lens.width) + 0.5, np.arange(lens.height) + 0.5)
-        rays = lens.rays(np.stack([u.ravel(), v.ravel()], axis=1))
-        return rays.reshape(lens.height, lens.width, 3).astype(np.float32)
 
     @cached_property
     def fisheye_maps(self) -> tuple[np.ndarray, np.ndarray, Intrinsics] | None:
@@ -295,19 +287,17 @@ def sensor_depth_mm(
     range, 16-bit millimetres."""
     spec = CAMERAS[camera]
     if noise is not None:
-        depth = noisy_depth(depth, spec.depth_rays, noise, rng)
+        depth = noisy_depth(depth, spec.depth, noise, rng)
     low, high = spec.depth_range
     depth = np.where((depth >= low) & (depth <= high), depth, 0.0)
     return np.round(depth * 1000.0).astype(np.uint16)
 
 
 def noisy_depth(
-    depth: np.ndarray, rays: np.ndarray, noise: DepthNoise, rng: np.random.Generator
+    depth: np.ndarray, lens: Intrinsics, noise: DepthNoise, rng: np.random.Generator
 ) -> np.ndarray:
     """Range-squared noise, part of it spatially correlated, and holes; 0 marks no depth.
-
-    `rays` are the pixels' viewing rays at z = 1 (`CameraSpec.depth_rays`).
-    """
+    `lens` is the depth sensor's (a pinhole)."""
     h, w = depth.shape
     depth = depth.astype(np.float32)
     sigma = noise.rel_sq * depth**2
@@ -322,7 +312,7 @@ def noisy_depth(
     holes |= _edges(depth, noise.edge_jump) & (
         rng.random((h, w), dtype=np.float32) < noise.edge_drop
     )
-    holes |= _grazing_cosine(depth, rays) < noise.grazing_cos
+    holes |= _grazing_cosine(depth, lens) < noise.grazing_cos
     return np.where(holes, 0.0, out)
 
 
@@ -333,16 +323,33 @@ def _edges(depth: np.ndarray, jump: float) -> np.ndarray:
     return (local_max - local_min) > jump * depth
 
 
-def _grazing_cosine(depth: np.ndarray, rays: np.ndarray) -> np.ndarray:
-    """|cos| of the angle between each pixel's viewing ray and the surface normal there (the
-    normal from the cross product of the surface's image-space gradients, written out per
-    component: np.cross on images is five times slower)."""
-    points = rays * depth[:, :, None]
-    du = cv2.Sobel(points, cv2.CV_32F, 1, 0, ksize=1)
-    dv = cv2.Sobel(points, cv2.CV_32F, 0, 1, ksize=1)
-    (ux, uy, uz), (vx, vy, vz) = np.moveaxis(du, 2, 0), np.moveaxis(dv, 2, 0)
-    nx, ny, nz = uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx
-    rx, ry, rz = np.moveaxis(rays, 2, 0)
-    cosine = np.abs(nx * rx + ny * ry + nz * rz)
-    norms = np.sqrt((nx * nx + ny * ny + nz * nz) * (rx * rx + ry * ry + rz * rz))
-    return cosine / (norms + 1e-12)
+def _grazing_cosine(depth: np.ndarray, lens: Intrinsics) -> np.ndarray:
+    """|cos| of the angle between each pixel's viewing ray and the surface normal there, the
+    normal being the cross product of the differences between the back-projected neighbours
+    either side (P(u+1) - P(u-1) and P(v+1) - P(v-1)).
+
+    Written in the depths alone: with P = z r and a pinhole's r(u +- 1) = r +- (1/fx, 0, 0),
+    the difference is (z+ - z-) r + (z+ + z-) (1/fx, 0, 0), and the cross product's dot with r
+    is the product of the two sums. That is four single-channel filters instead of filtering
+    the points' three channels (9 -> 2 ms for a wrist depth image)."""
+    along_x, along_y, length = _pixel_rays(lens)
+    step = np.array([[-1.0, 0.0, 1.0]], np.float32)
+    total = np.abs(step)
+    diff_u, sum_u = cv2.filter2D(depth, -1, step), cv2.filter2D(depth, -1, total)
+    diff_v, sum_v = cv2.filter2D(depth, -1, step.T), cv2.filter2D(depth, -1, total.T)
+    nx = -lens.fx * diff_u * sum_v
+    ny = -lens.fy * sum_u * diff_v
+    both = sum_u * sum_v
+    nz = both - along_x * nx - along_y * ny
+    return np.abs(both) / (np.sqrt(nx * nx + ny * ny + nz * nz) * length + 1e-12)
+
+
+@cache
+def _pixel_rays(lens: Intrinsics) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A pinhole's viewing rays (x, y, 1) at z = 1 through each pixel centre: x, y, |ray|."""
+    if lens.model != "pinhole":
+        raise ValueError("the grazing test needs a pinhole depth lens")
+    u = (np.arange(lens.width, dtype=np.float32) + 0.5 - lens.cx) / lens.fx
+    v = (np.arange(lens.height, dtype=np.float32) + 0.5 - lens.cy) / lens.fy
+    along_x, along_y = np.meshgrid(u, v)
+    return along_x, along_y, np.sqrt(along_x**2 + along_y**2 + 1.0)

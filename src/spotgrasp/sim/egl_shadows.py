@@ -43,7 +43,7 @@ class ShadowSwitch:
         try:
             offset = _symbol_offset(path.read_bytes(), FLAG_SYMBOL)
             base = _load_base(path)
-        except (OSError, ValueError) as error:
+        except (OSError, ValueError, struct.error) as error:
             log.warning("EGL shadow switch not found (%s): every render draws a shadow map", error)
             return None
         flag = ctypes.c_uint8.from_address(base + offset)
