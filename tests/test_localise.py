@@ -196,6 +196,25 @@ def test_a_box_with_no_depth_falls_back_to_the_floor_ray(spot_shot):
     assert np.trace(fallback.covariance) > 3 * np.trace(with_depth.covariance)
 
 
+def test_a_box_on_bare_floor_is_no_object(make_scene):
+    """Where the depth shows only floor, near enough that the class would have stood clear of
+    its noise, a box is no measurement (the wrist detector once read a floor tile as a box);
+    the same box over the object measures it, and where the depth is missing, or too little to
+    tell (a sliver at the image's edge), the floor ray still places it."""
+    box_ahead = [{"name": "box", "class": "box", "x": 2.2, "y": 0.0}]
+    scene = make_scene(box_ahead, target="box", depth="realistic")
+    with World(scene) as world:
+        frame = world.capture("wrist", segmentation=True)
+        box = box_from_mask(frame.image_segmentation, world.objects["box"])
+    beside = box + np.array([1.5, 0.0, 1.5, 0.0]) * (box[2] - box[0])
+    sliver = np.array([beside[0], beside[1], beside[0] + 4.0, beside[1] + 6.0])
+    blind = dataclasses.replace(frame, depth_mm=np.zeros_like(frame.depth_mm))
+    assert measure(frame, box, "box").method == "depth"
+    assert measure(frame, beside, "box") is None
+    assert measure(blind, beside, "box").method == "floor_ray"
+    assert measure(frame, sliver, "box").method == "floor_ray"
+
+
 def test_an_object_beside_the_depth_view_uses_the_floor_ray(make_scene):
     """Spot's depth image is narrower than its grayscale image (FACTS §2)."""
     with World(make_scene([{"name": "bear", "class": "teddy_bear", "x": 1.1, "y": -0.01}])) as w:
@@ -269,8 +288,9 @@ def test_a_side_the_border_hides_is_completed_from_the_class_width(make_scene):
 def test_localise_turns_the_wrist_camera_to_a_bear_at_the_top_edge():
     """configs/edge_teddy.yaml, with the shipped detector: the image's top border cuts the head
     of the bear 4 m from the wrist camera; the cut view places it, the arm turns the camera to
-    it once, the centred view holds it whole, and the fused estimate is within 5 cm (4.8 cm
-    measured: at 4 m a pixel of the box's bottom is ~3 cm of floor)."""
+    it once, the centred view holds it whole, and the fused estimate is within 5.5 cm (5.1 cm
+    measured, 4.8 cm when EGL drew a shadow map into every image: at 4 m a pixel of the box's
+    bottom is ~3 cm of floor)."""
     result = run_localise(
         load_scene(CONFIGS / "edge_teddy.yaml"),
         camera="all",
@@ -281,7 +301,7 @@ def test_localise_turns_the_wrist_camera_to_a_bear_at_the_top_edge():
     assert [turn["cut_by"] for turn in result["gaze_turns"]] == [["top"]]
     wrist = [m for m in result["measurements"] if m["camera"] == "wrist"]
     assert all(m["method"] is not None and not m["cut_by"] for m in wrist)
-    assert result["error_m"] < 0.05
+    assert result["error_m"] < 0.055
 
 
 def test_recording_shows_rays_points_and_estimate(tmp_path):

@@ -108,7 +108,9 @@ def measure(
     `registered`: the frame's `registered_depth`, when several boxes of one frame are localised
     (it is most of the work).
 
-    None when, without depth, its rays do not meet the floor or the border hides its bottom.
+    None when, without depth, its rays do not meet the floor or the border hides its bottom, and
+    when the depth shows bare floor where an object of its class would have stood clear of the
+    floor (`shows_bare_floor`).
     """
     config = config or LocaliserConfig()
     box = np.asarray(box_xyxy, dtype=float).reshape(4)
@@ -121,11 +123,14 @@ def measure(
     ):
         reason = "box outside the depth sensor's view"
     else:
+        registered = registered or registered_depth(frame)
         points, sigmas = foreground_points(frame, box, config, registered=registered)
         if len(points) >= config.min_points:
             estimate = surface_estimate(frame, box, label, points, sigmas, prior, config, cut)
             estimate = past_depth_range(estimate, frame, config)
             return estimate if fallback is None else with_contact(estimate, fallback, config)
+        if shows_bare_floor(frame, box, prior, config, registered):
+            return None
         reason = "no usable depth in the box"
     if fallback is None:
         return None
@@ -147,6 +152,7 @@ def measure(
 
 
 Registered = tuple[np.ndarray, np.ndarray, np.ndarray]  # odom points, image pixels, depths
+OBJECT_FILL = 1 / 3  # the least share of its detection box an object's own pixels cover
 
 
 def registered_depth(frame: CameraFrame) -> Registered:
@@ -208,15 +214,48 @@ def standing_off_floor(
     points: np.ndarray, depth: np.ndarray, origin: np.ndarray, config: LocaliserConfig
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Each depth point's range from the sensor at `origin`, its range sigma, and whether it
-    stands above the floor by more than its noise (a floor point's noise lifts it only along
-    its ray, so by sigma times the ray's drop)."""
+    stands above the floor by more than its noise (`floor_clearance`)."""
+    ranges, sigmas, clearance = floor_clearance(points, depth, origin, config)
+    return ranges, sigmas, points[:, 2] - FLOOR_Z > clearance
+
+
+def floor_clearance(
+    points: np.ndarray, depth: np.ndarray, origin: np.ndarray, config: LocaliserConfig
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Each depth point's range, its range sigma, and the height above the floor it must
+    clear to be told from the floor: a floor point's noise lifts it only along its ray, so by
+    sigma times the ray's drop."""
     offsets = points - origin
     ranges = np.linalg.norm(offsets, axis=1)
     # depth noise moves a point along its ray by sigma * range / depth
     sigmas = config.depth_noise_rel_sq * depth**2 * ranges / np.maximum(depth, 1e-6)
     drop = np.abs(offsets[:, 2]) / np.maximum(ranges, 1e-6)
-    standing = points[:, 2] - FLOOR_Z > config.floor_margin + 2.5 * sigmas * drop
-    return ranges, sigmas, standing
+    return ranges, sigmas, config.floor_margin + 2.5 * sigmas * drop
+
+
+def shows_bare_floor(
+    frame: CameraFrame,
+    box: np.ndarray,
+    prior: ShapePrior,
+    config: LocaliserConfig,
+    registered: Registered,
+) -> bool:
+    """Fewer than `min_points` of the box's depth points stand off the floor where an object of
+    the class, covering OBJECT_FILL of its box, would have raised twice as many clear of the
+    floor's noise: nothing stands in the box. Depth that is missing, too noisy to tell a low
+    object from the floor, or too little (a duck's sliver at the image's edge) says nothing.
+    The wrist detector read a blue floor tile at the image's corner as a box 0.2 m from the
+    bear (configs/scene.yaml: its floor ray placed it there, and every grasp seen from where
+    Spot stopped was barred: 13.8 s instead of 7.7 s)."""
+    points, pixels, depth = registered
+    inside = in_box(pixels, box)
+    points, depth = points[inside], depth[inside]
+    _, _, clearance = floor_clearance(points, depth, frame.depth_pose.position, config)
+    standing = np.count_nonzero(points[:, 2] - FLOOR_Z > clearance)
+    # each point, were it on the object, would clear the floor's noise over this share of it
+    clear_share = np.clip(1.0 - clearance / prior.height, 0.0, 1.0)
+    expected = OBJECT_FILL * float(np.sum(clear_share))
+    return standing < config.min_points and expected >= 2 * config.min_points
 
 
 def _range_mode(
