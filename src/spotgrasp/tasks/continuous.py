@@ -17,7 +17,8 @@ meanwhile the loop goes on (Spot walking, the arm servoing, looks fused) but dec
 If Spot stands still and the arm gets no nearer the pre-grasp, the way there is planned with
 OMPL; if Spot stands with the grasp out of reach (a large tracking error), it is sent a short
 corrective walk, on which the arm gazes; a missed grasp opens, rises back to the pre-grasp and
-tries again.
+tries again. What the arm reaches from where Spot stands, and when Spot must stop short, are
+checked by tasks/reach.py.
 """
 
 from __future__ import annotations
@@ -26,7 +27,6 @@ import logging
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
 from functools import partial
 
 import numpy as np
@@ -34,47 +34,36 @@ import numpy as np
 from spotgrasp.geometry import SE2, Pose, wrap_angle
 from spotgrasp.planning import ik, motion, servo
 from spotgrasp.planning.base import (
-    STANDOFF,
     base_goal,
     clear_goal,
     perceived_keepouts,
     reachable_goal,
     walk_time,
 )
-from spotgrasp.planning.grasp_plan import LIFT, REACH, body_matrix
-from spotgrasp.planning.grasps import GraspCandidate, ObjectEstimate, top_part_yaw
+from spotgrasp.planning.grasp_plan import LIFT, body_matrix
+from spotgrasp.planning.grasps import ObjectEstimate, top_part_yaw
 from spotgrasp.planning.pace import ARRIVED, DESCEND_SPEED, LIFT_SPEED, SETTLE_MAX
-from spotgrasp.robot import (
-    BODY_HALF_LENGTH,
-    BODY_HALF_WIDTH,
-    DEFAULT_BASE_LIMITS,
-    LOOK_POSE,
-    NEAR_DISTANCE,
-    ArmChain,
-    BaseStatus,
-)
-from spotgrasp.tasks.dynamic_grasp import (
-    STILL_SPEED,
-    DynamicGrasp,
-    DynamicGraspResult,
-    standing_still,
-)
+from spotgrasp.robot import DEFAULT_BASE_LIMITS, LOOK_POSE, BaseStatus
+from spotgrasp.tasks.dynamic_grasp import DynamicGrasp, DynamicGraspResult, standing_still
 from spotgrasp.tasks.execution import FingerWatch
 from spotgrasp.tasks.outcome import HOLD_SUCCESS, LiftWatch
 from spotgrasp.tasks.perceive import DetectingPerceiver, Look
+from spotgrasp.tasks.reach import (
+    Grasp,
+    descent_in_reach,
+    must_stop,
+    planned_way,
+    pre_grasp_in_reach,
+    tool_at,
+)
 from spotgrasp.tasks.static_grasp import CLOSE_TIME, GRIP_FORCE, HOLD_MAX, MISSED_OPENING
 
 log = logging.getLogger(__name__)
 
 SERVO_EVERY = 4  # physics steps per servo tick: 60 Hz at 240 Hz physics
 FRONT_RANGE = 2.0  # m from Spot's centre: nearer, the front cameras join the wrist camera
-REACH_MARGIN = 0.06  # m inside the arm's reach before the pre-grasp is tracked
 ARM_SETTLE = 0.5  # s the servo's pull takes to close the last few cm, beyond the travel itself
-AT_PRE_GRASP = (0.015, 0.06)  # m, rad: the tool is at the pre-grasp
 SLOW_BASE = 0.25  # m/s: slow enough to go down (the servo absorbs the rest of the stop)
-DESCENT_CHECKS = 6  # points along the way down checked to be within reach from where Spot is
-DESCENT_SOLVES = 2  # servo IK solves per point
-DESCENT_TOLERANCE = 0.02  # m: the grasp lifts the bear within +-2 cm (grasp_physics.md)
 REPLAN_MOVE = 0.03  # m the estimate moves before the grasp is chosen again
 REPLAN_TURN = math.radians(30.0)  # or its top part's axis turns
 REGRASP_MOVE = 0.02  # m Spot moves before an out-of-reach descent chooses the grasp again
@@ -82,11 +71,7 @@ REFRESH_MOVE = 0.01  # m the estimate moved since the grasp was chosen: chosen a
 REGOAL_MOVE = 0.06  # m it moves before Spot's goal is corrected while walking
 STUCK_TIME = 1.0  # s standing, the arm no nearer its pre-grasp, before a planned way or a walk
 PROGRESS = 0.01  # m (or 0.1 rad): the arm got this much nearer its pre-grasp
-BODY_CLEARANCE = 0.2  # m from Spot's footprint that the object's centre keeps (its radius 0.15)
 MAX_CORRECTIONS = 2
-ESCAPE_DEPTH = 0.01  # m into a padding (2 cm) a planned way may go near its start, going out
-ESCAPE_RANGE = 0.1  # rad from the start: near it
-PLANNED_GOALS = 3  # joints at the pre-grasp tried: the servo's, then IK's nearest
 MAX_ATTEMPTS = 3  # grasps (closings) before giving up
 MISSED_AGAIN = 0.02  # m: a candidate this near a grasp that closed on nothing is not retried
 PUSHED = 0.05  # m (1 sigma): how far a missed grasp may have pushed the object
@@ -94,18 +79,6 @@ TIMEOUT = 45.0  # s of simulated time after the first detection
 # m from the object: where Spot walks to look again when no goal was clear from afar (its
 # front cameras see from 2 m: FRONT_RANGE; a ring 0.8 m about the object stays ahead of its nose)
 NEARER_LOOK = 1.5
-
-
-@dataclass
-class Grasp:
-    """The chosen grasp in the odom frame."""
-
-    candidate: GraspCandidate
-    q_pre: np.ndarray  # the joints at the pre-grasp, from where it was checked
-    pre_grasp: Pose
-    pose: Pose
-    chosen_at: np.ndarray  # the estimate it was chosen for
-    chosen_yaw: float  # the axis of the object's top part it was chosen for
 
 
 class ContinuousGrasp:
@@ -251,29 +224,16 @@ class ContinuousGrasp:
         return False
 
     def _must_stop(self) -> bool:
-        """Spot, walking forwards, must stop here, braking at its limit: it has reached its
-        goal with the object about to come nearer than the grasp's best stand-off (it is
-        overshooting: its tracking error), or, wherever its goal is, the object is about to
-        come under its body (its legs would push it away: bench scene 175 drifted 0.3 m aside
-        and 0.5 m past its goal and pushed the bear 17 cm). A walk that is not forwards (a
-        corrective walk back, a turn) is left alone, and so is a goal still beside Spot:
-        walking past it is not overshooting. Not while a command to Spot is on its way."""
+        """Spot must stop here (tasks/reach.py's `must_stop`); not while a command to it is on
+        its way, nor when it is not walking to a goal."""
         if self.executor.in_flight("spot") or not self._walking():
             return False
-        base = self.robot.base_pose()
-        velocity = self.robot.base_velocity_odom()[:2]
-        if velocity @ [math.cos(base.yaw), math.sin(base.yaw)] < STILL_SPEED:
-            return False  # not walking forwards: a corrective walk back, or turning
-        braking = float(velocity @ velocity) / (2.0 * DEFAULT_BASE_LIMITS.linear_accel)
-        to_body = base.to_pose(0.0).inverse()
-        ahead, aside, _ = to_body.apply(self.track.position)
-        under = ahead - braking <= BODY_HALF_LENGTH + BODY_CLEARANCE
-        if under and abs(aside) <= BODY_HALF_WIDTH + BODY_CLEARANCE:
-            return True
-        goal = self.task.goal
-        goal_ahead, goal_aside, _ = to_body.apply(np.array([goal.x, goal.y, 0.0]))
-        reached = goal_ahead <= braking and abs(goal_aside) <= NEAR_DISTANCE
-        return reached and ahead - braking <= STANDOFF
+        return must_stop(
+            self.robot.base_pose(),
+            self.robot.base_velocity_odom()[:2],
+            self.track.position,
+            self.task.goal,
+        )
 
     # --- perception and choices -----------------------------------------------------------
     def _perceive(self, *, decide: bool) -> None:
@@ -402,30 +362,23 @@ class ContinuousGrasp:
         return walk <= arm_time
 
     def _pre_grasp_reachable(self) -> bool:
-        if self.grasp is None:
-            return False
-        body = body_matrix(self.task.chain, self.robot.body_pose(), self.grasp.pre_grasp)
-        return np.linalg.norm(body[:3, 3] - self.task.planner.shoulder) < REACH - REACH_MARGIN
+        return self.grasp is not None and pre_grasp_in_reach(
+            self.task.planner, self.robot.body_pose(), self.grasp
+        )
 
     def _ready_to_descend(self) -> bool:
         speed = np.linalg.norm(self.robot.base_velocity_odom()[:2])
         body = body_matrix(self.task.chain, self.robot.body_pose(), self.grasp.pre_grasp)
-        return speed < SLOW_BASE and _tool_at(self.task.chain, self.robot.arm_positions(), body)
+        return speed < SLOW_BASE and tool_at(self.task.chain, self.robot.arm_positions(), body)
 
     def _descent_reachable(self) -> bool:
-        """The arm can follow the straight line down to the grasp from where Spot is: it was
-        checked from where Spot was to stop, and a pre-grasp within reach may still leave the
-        grasp, lower and farther, a few cm beyond it (the fingers then close on air)."""
-        chain, base, grasp = self.task.chain, self.robot.body_pose(), self.grasp
-        q = self.robot.arm_positions()
-        for share in np.linspace(0.0, 1.0, DESCENT_CHECKS + 1)[1:]:
-            position = grasp.pre_grasp.position + share * (
-                grasp.pose.position - grasp.pre_grasp.position
-            )
-            body = body_matrix(chain, base, Pose(position, grasp.pose.quaternion))
-            for _ in range(DESCENT_SOLVES):
-                q = servo.solve_near(chain, q, body, self.task.limits)
-        return servo.tool_error(chain, q, body)[0] < DESCENT_TOLERANCE
+        return descent_in_reach(
+            self.task.chain,
+            self.task.limits,
+            self.robot.body_pose(),
+            self.robot.arm_positions(),
+            self.grasp,
+        )
 
     def _refresh_grasp(self) -> bool:
         """At the pre-grasp, about to go down: a grasp chosen for an estimate that has since
@@ -459,60 +412,26 @@ class ContinuousGrasp:
     def _plan_the_way(self) -> bool:
         """The servo's straight pull in joint space towards the pre-grasp is blocked (the way
         passes through Spot's body, the arm itself or the object), or its solver stalled short
-        of it: plan the way round with OMPL, as the stationary grasp does, to collision-free
-        joints at the pre-grasp (the servo's own if they get there, else the nearest few), and
-        follow it. The blocked arm rests on a padding's edge, where a contact test comes out
-        either way (pybullet keeps contacts from the last test), so near where it is, states up
-        to ESCAPE_DEPTH into a padding count as free: the way out. Once per grasp; whether the
-        arm got there."""
+        of it: plan the way round (tasks/reach.py's `planned_way`) and follow it, after its
+        cost. Once per grasp; whether the arm got there."""
         if self.planned_for is self.grasp:
             return False
         self.planned_for = self.grasp
         started = time.perf_counter()
-        way = self._plan_way()
-        self._busy(self.compute.plan(wall=time.perf_counter() - started, checks=way[1]))
-        if way[0] is None:
+        way, checks = planned_way(
+            self.task.planner,
+            self.task.limits,
+            self.robot.body_pose(),
+            self.robot.arm_positions(),
+            self.q_goal,
+            self.grasp,
+        )
+        self._busy(self.compute.plan(wall=time.perf_counter() - started, checks=checks))
+        if way is None:
             return False
         log.info("continuous: the servo is blocked; following a planned way")
-        self.q_goal = way[0][-1]
-        return self.executor.track(motion.time_parametrise(way[0], self.task.limits))
-
-    def _plan_way(self) -> tuple[np.ndarray | None, int]:
-        """`_plan_the_way`'s search: the planned waypoints or None, and the states checked."""
-        chain, limits, planner = self.task.chain, self.task.limits, self.task.planner
-        q, base = self.robot.arm_positions(), self.robot.body_pose()
-        planner.scene.set_base(base)
-        free = planner.scene.collision_fn()
-        depth = planner.scene.penetration_fn()
-        start_depth = depth(q)
-        if start_depth is not None and start_depth > ESCAPE_DEPTH:
-            return None, 0
-
-        def free_or_out(x: np.ndarray) -> bool:
-            d = depth(x)
-            near = float(np.max(np.abs(x - q))) < ESCAPE_RANGE
-            return d is None or (near and d <= ESCAPE_DEPTH)
-
-        body = body_matrix(chain, base, self.grasp.pre_grasp)
-        solved = ik.solve(
-            chain,
-            body,
-            limits=limits,
-            is_valid=free,
-            seeds=[self.grasp.q_pre],
-            rng=planner.rng,
-            reference=q,
-        )
-        # where the servo was pulling, unless its solver stalled short of the pre-grasp: a way
-        # there, where the arm already stood, changed nothing (bench scenes 52 and 73)
-        goals = [self.q_goal] if _tool_at(chain, self.q_goal, body) and free(self.q_goal) else []
-        checks = 0
-        for goal in [*goals, *solved][:PLANNED_GOALS]:
-            path = motion.plan(q, goal, free_or_out, limits, seed=planner.ompl_seed())
-            if path is not None:
-                return path.waypoints, checks + path.checks
-            checks += motion.MAX_CHECKS
-        return None, checks
+        self.q_goal = way[-1]
+        return self.executor.track(motion.time_parametrise(way, self.task.limits))
 
     def _correct_base(self) -> str | None:
         """Spot stopped where it cannot grasp: a short walk from here; or why not. The arm
@@ -633,12 +552,6 @@ class ContinuousGrasp:
         while self.robot.time < end and not until():
             self._servo(target, touching=True)
             self.task.executor.step()
-
-
-def _tool_at(chain: ArmChain, q: np.ndarray, body: np.ndarray) -> bool:
-    """The tool at joints `q` is at the body-frame pose `body`, within AT_PRE_GRASP."""
-    position, angle = servo.tool_error(chain, q, body)
-    return position < AT_PRE_GRASP[0] and angle < AT_PRE_GRASP[1]
 
 
 def _axis_turn(a: float, b: float) -> float:
