@@ -33,7 +33,17 @@ from spotgrasp.sim.world import World
 if TYPE_CHECKING:
     from spotgrasp.perception.detector import Detector
 
-RENDERERS = ("egl", "tiny")
+IMAGE_SIZES = ("consumer", "sensor")  # scene key cameras.images: the detector's size, the sensor's
+# (renderer, images, light.shadows) per set of runs: EGL with shadows asked for draws the shadow
+# map it drew into every image before sim/egl_shadows.py, so its rows are the "before" in the
+# same run
+RENDERINGS = (
+    ("egl", "consumer", False),
+    ("egl", "consumer", True),
+    ("egl", "sensor", False),
+    ("tiny", "consumer", False),
+    ("tiny", "sensor", False),
+)
 # Camera rates (Hz) per run: physics and control only, the wrist camera alone as while walking up,
 # then every camera at 5 Hz and at 15 Hz.
 CAMERA_SETS = {
@@ -43,44 +53,43 @@ CAMERA_SETS = {
     "all 15 Hz": {"wrist": 15.0, "spot_left": 15.0, "spot_right": 15.0},
 }
 
-
-IMAGE_SIZES = ("consumer", "sensor")  # scene key cameras.images: the detector's size, the sensor's
 BREAKDOWN_REPEATS = 15  # timings per stage; the median is reported
 
 
 def bench_sim_speed(
     scene: SceneConfig, *, duration: float, progress: Callable[[str], None] = lambda _: None
 ) -> dict:
-    """Real-time factor of `spotgrasp scene` (recording off) per renderer, camera rate and
-    image size, and where one camera period's time goes."""
+    """Real-time factor of `spotgrasp scene` (recording off) per rendering (RENDERINGS) and
+    camera rate, and where one camera period's time goes."""
     # torch's native libraries load before the first EGL world (Mesa's LLVM): torchvision
     # imported after one crashes the process
     detectors = _shipped_detectors()
     rows = []
-    for renderer in RENDERERS:
-        for images in IMAGE_SIZES:
-            for label, rates in CAMERA_SETS.items():
-                progress(f"{renderer} renderer, {images} images, cameras {label}")
-                configured = scene.model_copy(
-                    update={
-                        "sim": scene.sim.model_copy(update={"renderer": renderer}),
-                        "cameras": scene.cameras.model_copy(update={**rates, "images": images}),
-                    }
-                )
-                result = run_scene_tour(configured, duration=duration, recorder=Recorder.disabled())
-                if result.renderer != renderer:  # EGL asked for, not available: do not mislabel
-                    continue
-                rows.append(
-                    {
-                        "renderer": renderer,
-                        "images": images,
-                        "cameras": label,
-                        "frames": result.frames,
-                        "sim_s": duration,
-                        "wall_s": round(result.wall_time_s, 3),
-                        "real_time_factor": round(result.real_time_factor, 3),
-                    }
-                )
+    for renderer, images, shadows in RENDERINGS:
+        for label, rates in CAMERA_SETS.items():
+            progress(f"{renderer} renderer, {images} images, shadows {shadows}, cameras {label}")
+            configured = scene.model_copy(
+                update={
+                    "sim": scene.sim.model_copy(update={"renderer": renderer}),
+                    "cameras": scene.cameras.model_copy(update={**rates, "images": images}),
+                    "light": scene.light.model_copy(update={"shadows": shadows}),
+                }
+            )
+            result = run_scene_tour(configured, duration=duration, recorder=Recorder.disabled())
+            if result.renderer != renderer:  # EGL asked for, not available: do not mislabel
+                continue
+            rows.append(
+                {
+                    "renderer": renderer,
+                    "images": images,
+                    "shadows": shadows,
+                    "cameras": label,
+                    "frames": result.frames,
+                    "sim_s": duration,
+                    "wall_s": round(result.wall_time_s, 3),
+                    "real_time_factor": round(result.real_time_factor, 3),
+                }
+            )
     progress("camera period breakdown")
     return {
         "benchmark": "sim_speed",
@@ -163,14 +172,16 @@ def sim_speed_table(report: dict) -> str:
         f"start), commit {report['commit']}, {report['date']}.",
         "Real-time factor = simulated seconds / wall seconds of `spotgrasp scene`'s loop",
         "(setup excluded), recording off. A camera is its image sensor and its depth sensor,",
-        "both rendered.",
+        "both rendered. Shadows asked for, EGL draws a 4096x4096 shadow map before every image",
+        "(as it did always before sim/egl_shadows.py).",
         "",
-        "| renderer | images | cameras | real-time factor | wall s for sim s |",
-        "| --- | --- | --- | --- | --- |",
+        "| renderer | images | shadows | cameras | real-time factor | wall s for sim s |",
+        "| --- | --- | --- | --- | --- | --- |",
     ]
     for row in report["runs"]:
+        shadows = "on" if row["shadows"] else "off"
         lines.append(
-            f"| {row['renderer']} | {row['images']} | {row['cameras']} | "
+            f"| {row['renderer']} | {row['images']} | {shadows} | {row['cameras']} | "
             f"{row['real_time_factor']:.2f} | {row['wall_s']:.1f} / {row['sim_s']:g} |"
         )
     breakdown = report["breakdown_ms"]
