@@ -74,9 +74,11 @@ LIGHT_DIFFUSE = (0.2, 0.8)
 LIGHT_SPECULAR = (0.0, 0.4)
 # Floors and lights outside those training sets (the wide benchmark family's, and `dataset
 # generate --looks unseen`'s), in what the EGL renderer (the one the datasets and the benchmark
-# render with) draws: it ignores floor textures and the light's ambient, diffuse, specular and
-# shadow settings (measured), so the training floors were the plane's checker tinted 0.35-1.0
-# per channel and their lights differed only in direction, from 8 deg or more above the horizon.
+# render with) draws: it ignores floor textures and the light's ambient, diffuse and specular
+# settings (measured; it drew a faint shadow map into every image until sim/egl_shadows.py, so
+# the shipped detectors' images have one), so the training floors were the plane's checker
+# tinted 0.35-1.0 per channel and their lights differed only in direction, from 8 deg or more
+# above the horizon.
 # Each floor here has a channel below that tint; each light comes from nearer the horizon (and is
 # dimmer or brighter than any training light, for the TinyRenderer, which draws those settings).
 UNSEEN_FLOORS: dict[str, dict] = {
