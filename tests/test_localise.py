@@ -13,13 +13,16 @@ from spotgrasp.config import load_scene
 from spotgrasp.geometry import Intrinsics, Pose, wrap_angle
 from spotgrasp.inprocess.runs import run_localise
 from spotgrasp.perception.localise import (
+    BARE_FLOOR,
     LocaliserConfig,
     horizontal_unit,
     measure,
     registered_depth,
 )
 from spotgrasp.perception.localise_bench import redraw_depth_noise
+from spotgrasp.perception.obstacles import measure_others
 from spotgrasp.perception.oracle import ORACLE_BOXES, box_from_mask
+from spotgrasp.perception.types import Detection
 from spotgrasp.record import Recorder, measurement_path, recorded_entity_paths
 from spotgrasp.sim.cameras import CAMERAS
 from spotgrasp.sim.robot import LOOK_CLOSE_POSE
@@ -196,11 +199,12 @@ def test_a_box_with_no_depth_falls_back_to_the_floor_ray(spot_shot):
     assert np.trace(fallback.covariance) > 3 * np.trace(with_depth.covariance)
 
 
-def test_a_box_on_bare_floor_is_no_object(make_scene):
+def test_a_box_on_bare_floor_says_so_and_is_left_off_the_map(make_scene):
     """Where the depth shows only floor, near enough that the class would have stood clear of
-    its noise, a box is no measurement (the wrist detector once read a floor tile as a box);
-    the same box over the object measures it, and where the depth is missing, or too little to
-    tell (a sliver at the image's edge), the floor ray still places it."""
+    its noise, a box's floor-ray measurement says so and the map of other objects leaves it out
+    (the wrist detector once read a floor tile as a box); the same box over the object measures
+    it, and where the depth is missing, or too little to tell (a sliver at the image's edge),
+    the floor ray places it as before."""
     box_ahead = [{"name": "box", "class": "box", "x": 2.2, "y": 0.0}]
     scene = make_scene(box_ahead, target="box", depth="realistic")
     with World(scene) as world:
@@ -210,9 +214,14 @@ def test_a_box_on_bare_floor_is_no_object(make_scene):
     sliver = np.array([beside[0], beside[1], beside[0] + 4.0, beside[1] + 6.0])
     blind = dataclasses.replace(frame, depth_mm=np.zeros_like(frame.depth_mm))
     assert measure(frame, box, "box").method == "depth"
-    assert measure(frame, beside, "box") is None
-    assert measure(blind, beside, "box").method == "floor_ray"
-    assert measure(frame, sliver, "box").method == "floor_ray"
+    on_floor = measure(frame, beside, "box")
+    assert on_floor.method == "floor_ray" and on_floor.reason == BARE_FLOOR
+    assert measure(blind, beside, "box").reason != BARE_FLOOR
+    assert measure(frame, sliver, "box").reason != BARE_FLOOR
+    config = LocaliserConfig()
+    seen = [Detection("box", 0.9, beside), Detection("box", 0.9, box)]
+    mapped = measure_others(frame, seen, "teddy_bear", config)
+    assert [m.method for m in mapped] == ["depth"]
 
 
 def test_an_object_beside_the_depth_view_uses_the_floor_ray(make_scene):

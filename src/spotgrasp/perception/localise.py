@@ -108,9 +108,9 @@ def measure(
     `registered`: the frame's `registered_depth`, when several boxes of one frame are localised
     (it is most of the work).
 
-    None when, without depth, its rays do not meet the floor or the border hides its bottom, and
-    when the depth shows bare floor where an object of its class would have stood clear of the
-    floor (`shows_bare_floor`).
+    None when, without depth, its rays do not meet the floor or the border hides its bottom.
+    Placed by its floor ray where the depth shows bare floor (`shows_bare_floor`), its reason
+    says so: BARE_FLOOR.
     """
     config = config or LocaliserConfig()
     box = np.asarray(box_xyxy, dtype=float).reshape(4)
@@ -129,9 +129,9 @@ def measure(
             estimate = surface_estimate(frame, box, label, points, sigmas, prior, config, cut)
             estimate = past_depth_range(estimate, frame, config)
             return estimate if fallback is None else with_contact(estimate, fallback, config)
-        if shows_bare_floor(frame, box, prior, config, registered):
-            return None
         reason = "no usable depth in the box"
+        if shows_bare_floor(frame, box, prior, config, registered):
+            reason = BARE_FLOOR
     if fallback is None:
         return None
     return Measurement(
@@ -152,6 +152,7 @@ def measure(
 
 
 Registered = tuple[np.ndarray, np.ndarray, np.ndarray]  # odom points, image pixels, depths
+BARE_FLOOR = "bare floor in the box"  # a floor-ray measurement's reason (`shows_bare_floor`)
 OBJECT_FILL = 1 / 3  # the least share of its detection box an object's own pixels cover
 
 
@@ -246,7 +247,10 @@ def shows_bare_floor(
     object from the floor, or too little (a duck's sliver at the image's edge) says nothing.
     The wrist detector read a blue floor tile at the image's corner as a box 0.2 m from the
     bear (configs/scene.yaml: its floor ray placed it there, and every grasp seen from where
-    Spot stopped was barred: 13.8 s instead of 7.7 s)."""
+    Spot stopped was barred: 13.8 s instead of 7.7 s); the map of other objects leaves such
+    boxes out (obstacles.measure_others). The target's are kept: on a floor no detector was
+    trained on, the bear's own box can show too little of it standing
+    (configs/regression_search_step.yaml)."""
     points, pixels, depth = registered
     inside = in_box(pixels, box)
     points, depth = points[inside], depth[inside]

@@ -30,7 +30,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from spotgrasp.perception.fusion import FusionConfig, ObjectTrack
-from spotgrasp.perception.localise import LocaliserConfig, Measurement, Registered, measure
+from spotgrasp.perception.localise import (
+    BARE_FLOOR,
+    LocaliserConfig,
+    Measurement,
+    Registered,
+    measure,
+)
 from spotgrasp.perception.localise_config import FLOOR_Z
 from spotgrasp.perception.types import Detection
 from spotgrasp.perception.unknown import CellView, UnknownCells
@@ -151,10 +157,10 @@ def measure_others(
 ) -> list[Measurement]:
     """Every detection of another class than the target's in a frame of a MAPPING_CAMERAS
     camera, localised (with the frame's `registered` depth, if already computed), less those
-    floating above the floor (FLOATING_M)."""
+    floating above the floor (FLOATING_M) and those on bare floor (localise.BARE_FLOOR)."""
     others = (d for d in detections if d.label != target_label)
     found = (measure(frame, d.box_xyxy, d.label, config, registered=registered) for d in others)
-    return [m for m in found if m is not None and not floating(m)]
+    return [m for m in found if m is not None and m.reason != BARE_FLOOR and not floating(m)]
 
 
 def floating(measurement: Measurement) -> bool:
