@@ -2,9 +2,10 @@
 # 4.3 m ahead, to the right. Spot stops, the grasp is chosen again from where it stands, and the
 # servo's straight pull in joint space towards the new pre-grasp is blocked 11-22 cm short of it;
 # walking again changes nothing. `continuous` plans the arm's way there with OMPL instead.
-# It stalls again since each wrist frame's depth is mapped for unnamed things (and charged for):
-# the servo halts and an OMPL search plans the way (12.5 s), the stall tests/test_dynamic_grasp.py
-# replays. The demo scene with seed 1, which stalled so before, no longer does.
+# It stalled again once each wrist frame's depth was mapped for unnamed things (and charged
+# for): the servo halted and an OMPL search planned the way (12.5 s). Since EGL draws no shadow
+# map (a0cb181) the looks differ a little and it lifts in 7.9 s without a search;
+# tests/test_dynamic_grasp.py replays box_on_the_way.yaml's stall instead.
 name: regression_blocked_arm
 seed: 646605056
 robot:

@@ -106,11 +106,12 @@ def test_a_walk_held_near_its_goal_ends_there_and_the_sequential_grasp_lifts():
 def test_the_same_seed_replays_a_stalled_servo_to_the_same_grasp_time(caplog):
     """Compute charged on the simulated clock, sway on, IK and OMPL seeded from the scene's seed
     (test_motion replays OMPL's own search): a scene whose continuous servo stalls and follows
-    an OMPL plan ends alike twice, to the grasp time."""
+    an OMPL plan (configs/box_on_the_way.yaml since EGL draws no shadow map: 17.4 s; the
+    blocked-arm scene no longer stalls) ends alike twice, to the grasp time."""
     with caplog.at_level(logging.INFO, logger="spotgrasp.tasks.continuous"):
-        first = grasp("regression_blocked_arm.yaml", "continuous")
+        first = grasp("box_on_the_way.yaml", "continuous")
     assert "following a planned way" in caplog.text  # the scene still stalls into a search
-    again = grasp("regression_blocked_arm.yaml", "continuous")
+    again = grasp("box_on_the_way.yaml", "continuous")
     assert first["success"], first
     assert first["compute_profile"] == "onboard"
     assert first == again
