@@ -331,7 +331,7 @@ def _grazing_cosine(depth: np.ndarray, lens: Intrinsics) -> np.ndarray:
     Written in the depths alone: with P = z r and a pinhole's r(u +- 1) = r +- (1/fx, 0, 0),
     the difference is (z+ - z-) r + (z+ + z-) (1/fx, 0, 0), and the cross product's dot with r
     is the product of the two sums. That is four single-channel filters instead of filtering
-    the points' three channels (9 -> 2 ms for a wrist depth image)."""
+    the points' three channels (2.3 -> 0.7 ms for a wrist depth image)."""
     along_x, along_y, length = _pixel_rays(lens)
     step = np.array([[-1.0, 0.0, 1.0]], np.float32)
     total = np.abs(step)
@@ -349,7 +349,7 @@ def _pixel_rays(lens: Intrinsics) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """A pinhole's viewing rays (x, y, 1) at z = 1 through each pixel centre: x, y, |ray|."""
     if lens.model != "pinhole":
         raise ValueError("the grazing test needs a pinhole depth lens")
-    u = (np.arange(lens.width, dtype=np.float32) + 0.5 - lens.cx) / lens.fx
-    v = (np.arange(lens.height, dtype=np.float32) + 0.5 - lens.cy) / lens.fy
-    along_x, along_y = np.meshgrid(u, v)
-    return along_x, along_y, np.sqrt(along_x**2 + along_y**2 + 1.0)
+    u, v = np.meshgrid(np.arange(lens.width) + 0.5, np.arange(lens.height) + 0.5)
+    rays = lens.rays(np.stack([u.ravel(), v.ravel()], axis=1)).astype(np.float32)
+    rays = rays.reshape(lens.height, lens.width, 3)
+    return rays[:, :, 0], rays[:, :, 1], np.linalg.norm(rays, axis=2)
