@@ -74,6 +74,7 @@ class Sim:
             self._shadow_switch.set(shadows)
 
     def close(self) -> None:
+        self._shadow_switch = None  # the plugin may be unmapped once this client is gone
         if self.client._client >= 0:
             self.client.disconnect()
 

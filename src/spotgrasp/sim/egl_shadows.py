@@ -28,23 +28,29 @@ ELF64_SECTION = struct.Struct("<IIQQQQIIQQ")  # sh_name .. sh_entsize
 
 
 class ShadowSwitch:
-    """The plugin's shadow-map flag, in this process's copy of the plugin."""
+    """The plugin's shadow-map flag, in this process's copy of the plugin. Valid only while the
+    plugin stays loaded, that is while the `Sim` that loaded it is connected: when the last
+    client using it disconnects, the plugin is unmapped, and a later load may map it elsewhere
+    (a switch kept from an earlier load wrote into freed memory: a segfault, or shadows left on)."""
 
     def __init__(self, flag: ctypes.c_uint8):
         self._flag = flag
 
     @staticmethod
-    @cache
     def find(plugin: str) -> ShadowSwitch | None:
-        """The switch of the EGL plugin loaded from `plugin` (looked up once per process), or
-        None, with a warning, where the file has no such flag: renders then keep pybullet's
+        """The switch of the EGL plugin loaded from `plugin`, looked up where it is mapped now,
+        or None, with a warning, where the file has no such flag: renders then keep pybullet's
         shadow map, slower and shadowed."""
         path = Path(plugin).resolve()
+        offset = _flag_offset(path)
+        if offset is None:
+            return None
         try:
-            offset = _symbol_offset(path.read_bytes(), FLAG_SYMBOL)
             base = _load_base(path)
-        except (OSError, ValueError, struct.error) as error:
-            log.warning("EGL shadow switch not found (%s): every render draws a shadow map", error)
+        except (OSError, ValueError) as error:
+            log.warning(
+                "EGL shadow switch not found (%s): this sim's renders draw a shadow map", error
+            )
             return None
         flag = ctypes.c_uint8.from_address(base + offset)
         if flag.value not in (0, 1):
@@ -58,6 +64,17 @@ class ShadowSwitch:
     @property
     def on(self) -> bool:
         return bool(self._flag.value)
+
+
+@cache
+def _flag_offset(path: Path) -> int | None:
+    """The flag's offset in the plugin file, or None, said once, where it has none (read once
+    per process: the file does not change)."""
+    try:
+        return _symbol_offset(path.read_bytes(), FLAG_SYMBOL)
+    except (OSError, ValueError, struct.error) as error:
+        log.warning("EGL shadow switch not found (%s): every render draws a shadow map", error)
+        return None
 
 
 def _symbol_offset(elf: bytes, name: bytes) -> int:
