@@ -3,10 +3,15 @@ agrees with an independent ray cast through the same pixel."""
 
 from __future__ import annotations
 
+import subprocess
+import sys
+from pathlib import Path
+
 import cv2
 import numpy as np
 import pytest
 
+from egl_reload_probe import NOT_AVAILABLE
 from spotgrasp.perception.data import PROFILES, profile_of
 from spotgrasp.sim.cameras import CAMERAS, DepthNoise
 from spotgrasp.sim.egl_shadows import ShadowSwitch
@@ -162,3 +167,18 @@ def test_a_plugin_without_the_shadow_switch_is_left_drawing_shadow_maps(tmp_path
     plugin.write_bytes(b"\x7fELF\x02\x01" + bytes(64))
     assert ShadowSwitch.find(str(plugin)) is None
     assert "every render draws a shadow map" in caplog.text
+
+
+def test_a_world_opened_after_the_plugin_moved_still_renders_without_shadows():
+    """pybullet unloads the EGL plugin when its last world closes (after every benchmark trial),
+    and a later load may map it elsewhere: the shadow switch must be the new copy's. A switch
+    kept from the first load left the shadow map on (4 590 values of the demo's wrist image)
+    or wrote into unmapped memory (the test suite's segfault)."""
+    probe = Path(__file__).with_name("egl_reload_probe.py")
+    scene = Path(__file__).resolve().parents[1] / "configs" / "scene.yaml"
+    run = subprocess.run(
+        [sys.executable, str(probe), str(scene)], capture_output=True, text=True, timeout=300
+    )
+    if run.returncode == NOT_AVAILABLE:
+        pytest.skip("the EGL renderer is not available here")
+    assert run.returncode == 0, run.stderr[-2000:]
