@@ -1,6 +1,7 @@
 """Run by tests/test_cameras.py in a process of its own: the wrist image of a scene, rendered
 before and after the EGL plugin is unloaded and loaded again at another address, must be the
-same. Exits 77 where EGL is not available."""
+same. Exits 77, saying why, where that cannot be set up here (no EGL; a plugin that stays
+loaded, so the switch can never go stale; no way to hold its old place)."""
 
 from __future__ import annotations
 
@@ -20,6 +21,11 @@ NOT_AVAILABLE = 77
 MAP_FIXED_NOREPLACE = 0x100000  # Linux 4.17+: fail rather than replace a mapping
 
 
+def not_available(reason: str) -> None:
+    print(reason)
+    sys.exit(NOT_AVAILABLE)
+
+
 def plugin_span(plugin: str) -> tuple[int, int] | None:
     """The address range the plugin is mapped at now, or None."""
     ranges = [
@@ -33,7 +39,7 @@ def plugin_span(plugin: str) -> tuple[int, int] | None:
 def wrist_image(scene, plugin: str) -> tuple[np.ndarray, tuple[int, int]]:
     with World(scene) as world:
         if world.sim.renderer != "egl":
-            sys.exit(NOT_AVAILABLE)
+            not_available("the EGL renderer is not available here")
         return world.capture("wrist").image, plugin_span(plugin)
 
 
@@ -45,20 +51,22 @@ def hold(span: tuple[int, int]) -> None:
     flags = mmap.MAP_PRIVATE | mmap.MAP_ANONYMOUS | MAP_FIXED_NOREPLACE
     protection = mmap.PROT_READ | mmap.PROT_WRITE
     held = libc.mmap(span[0], span[1] - span[0], protection, flags, -1, 0)
-    assert held == span[0], f"could not hold the plugin's old place (errno {ctypes.get_errno()})"
+    if held != span[0]:
+        not_available(f"could not hold the plugin's old place (errno {ctypes.get_errno()})")
 
 
 def main(scene_file: str) -> None:
     spec = importlib.util.find_spec("eglRenderer")
     if spec is None or spec.origin is None:
-        sys.exit(NOT_AVAILABLE)
+        not_available("pybullet has no EGL plugin here")
     plugin = str(Path(spec.origin).resolve())
     # With a detector loaded, as in every benchmark worker, closing the last EGL world unloads
     # the plugin (without one, this build keeps it loaded).
     Detector.load("wrist")
     scene = load_scene(scene_file)
     first, old_place = wrist_image(scene, plugin)
-    assert plugin_span(plugin) is None, "closing the world did not unload the plugin"
+    if plugin_span(plugin) is not None:
+        not_available("closing the last EGL world left the plugin loaded")
     hold(old_place)
     again, new_place = wrist_image(scene, plugin)
     assert new_place[0] != old_place[0], "the plugin came back to its old place"

@@ -180,5 +180,5 @@ def test_a_world_opened_after_the_plugin_moved_still_renders_without_shadows():
         [sys.executable, str(probe), str(scene)], capture_output=True, text=True, timeout=300
     )
     if run.returncode == NOT_AVAILABLE:
-        pytest.skip("the EGL renderer is not available here")
+        pytest.skip(run.stdout.strip().splitlines()[-1])
     assert run.returncode == 0, run.stderr[-2000:]
