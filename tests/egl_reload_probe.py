@@ -15,6 +15,7 @@ import numpy as np
 
 from spotgrasp.config import load_scene
 from spotgrasp.perception.detector import Detector
+from spotgrasp.sim.egl_shadows import mapped_span
 from spotgrasp.sim.world import World
 
 NOT_AVAILABLE = 77
@@ -26,21 +27,11 @@ def not_available(reason: str) -> None:
     sys.exit(NOT_AVAILABLE)
 
 
-def plugin_span(plugin: str) -> tuple[int, int] | None:
-    """The address range the plugin is mapped at now, or None."""
-    ranges = [
-        [int(end, 16) for end in line.split()[0].split("-")]
-        for line in Path("/proc/self/maps").read_text().splitlines()
-        if line.endswith(plugin)
-    ]
-    return (ranges[0][0], ranges[-1][1]) if ranges else None
-
-
-def wrist_image(scene, plugin: str) -> tuple[np.ndarray, tuple[int, int]]:
+def wrist_image(scene, plugin: Path) -> tuple[np.ndarray, tuple[int, int]]:
     with World(scene) as world:
         if world.sim.renderer != "egl":
             not_available("the EGL renderer is not available here")
-        return world.capture("wrist").image, plugin_span(plugin)
+        return world.capture("wrist").image, mapped_span(plugin)
 
 
 def hold(span: tuple[int, int]) -> None:
@@ -59,13 +50,13 @@ def main(scene_file: str) -> None:
     spec = importlib.util.find_spec("eglRenderer")
     if spec is None or spec.origin is None:
         not_available("pybullet has no EGL plugin here")
-    plugin = str(Path(spec.origin).resolve())
+    plugin = Path(spec.origin).resolve()
     # With a detector loaded, as in every benchmark worker, closing the last EGL world unloads
     # the plugin (without one, this build keeps it loaded).
     Detector.load("wrist")
     scene = load_scene(scene_file)
     first, old_place = wrist_image(scene, plugin)
-    if plugin_span(plugin) is not None:
+    if mapped_span(plugin) is not None:
         not_available("closing the last EGL world left the plugin loaded")
     hold(old_place)
     again, new_place = wrist_image(scene, plugin)

@@ -98,10 +98,24 @@ def _symbol_offset(elf: bytes, name: bytes) -> int:
     raise ValueError(f"no one-byte symbol {name.decode()} in the symbol table")
 
 
-def _load_base(path: Path) -> int:
-    """Where this process mapped the start of the shared object at `path` (/proc/self/maps)."""
+def mapped_span(path: Path) -> tuple[int, int] | None:
+    """The address range where this process has the shared object at `path` mapped, from the
+    start of its first page (file offset 0) to the end of its last (/proc/self/maps); None
+    where it is not mapped."""
+    start = end = None
     for line in Path("/proc/self/maps").read_text().splitlines():
         fields = line.split(maxsplit=5)
-        if len(fields) == 6 and fields[5] == str(path) and int(fields[2], 16) == 0:
-            return int(fields[0].split("-")[0], 16)
-    raise ValueError(f"{path.name} is not mapped in this process")
+        if len(fields) == 6 and fields[5] == str(path):
+            low, high = (int(address, 16) for address in fields[0].split("-"))
+            if int(fields[2], 16) == 0 and start is None:
+                start = low
+            end = high
+    return None if start is None else (start, end)
+
+
+def _load_base(path: Path) -> int:
+    """Where this process mapped the start of the shared object at `path`."""
+    span = mapped_span(path)
+    if span is None:
+        raise ValueError(f"{path.name} is not mapped in this process")
+    return span[0]
