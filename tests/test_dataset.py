@@ -22,6 +22,7 @@ from spotgrasp.perception.data import (
     read_split,
     write_annotation,
 )
+from spotgrasp.perception.photos import ReservedPhotos, dhash
 from spotgrasp.perception.synth import GENERATION_LOG, generate_dataset
 from spotgrasp.perception.synth_scene import UNSEEN_FLOORS
 from spotgrasp.perception.voc_dataset import VocDetection
@@ -155,6 +156,32 @@ def test_unseen_looks_paint_an_unseen_floor(tmp_path: Path) -> None:
         bottom = image.shape[0] * 4 // 5
         floor = np.median(image[bottom:][mask[bottom:] == 0], axis=0)
         assert np.abs(hues - floor / floor.sum()).sum(axis=1).min() < 0.12, (path.stem, floor)
+
+
+def test_backgrounds_put_the_objects_on_the_photos(tmp_path: Path) -> None:
+    """With --backgrounds, most views show a photo where the floor was: here a green one, so
+    the pixels outside every object mask are green in those views; a reserved photo in the
+    folder is left out."""
+    photos = tmp_path / "photos"
+    photos.mkdir()
+    rng = np.random.default_rng(0)
+    green = np.zeros((480, 640, 3), np.uint8)
+    green[..., 1] = rng.integers(150, 256, (480, 640))
+    cv2.imwrite(str(photos / "green.jpg"), green)
+    listed = cv2.resize(rng.integers(0, 256, (6, 8, 3), dtype=np.uint8), (640, 480))
+    cv2.imwrite(str(photos / "listed.png"), listed)
+    reserved = ReservedPhotos(frozenset(), (dhash(listed),))
+    out = tmp_path / "voc"
+    summary = generate_dataset(out, "wrist", 8, seed=5, backgrounds=photos, reserved=reserved)
+    assert summary["backgrounds"] == {"folder": str(photos), "photos": 1}
+    on_photo = 0
+    for path in (out / "JPEGImages").glob("*.jpg"):
+        image = cv2.imread(str(path)).astype(float)  # BGR
+        mask = cv2.imread(str(out / "SegmentationObject" / f"{path.stem}.png"), -1)
+        blue, green_, red_ = np.median(image[mask == 0], axis=0)
+        if green_ > 2 * max(blue, red_):
+            on_photo += 1
+    assert 2 <= on_photo <= 7  # P_PHOTO of 8 views, the rest on simulated floors
 
 
 def test_spot_images_are_grayscale_portrait(tmp_path: Path) -> None:

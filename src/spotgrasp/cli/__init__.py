@@ -9,7 +9,13 @@ from __future__ import annotations
 
 import typer
 
-from spotgrasp.cli import bench_commands, perception_commands, run_commands, spot_commands
+from spotgrasp.cli import (
+    bench_commands,
+    perception_commands,
+    photo_commands,
+    run_commands,
+    spot_commands,
+)
 
 app = typer.Typer(
     name="spotgrasp",
@@ -20,6 +26,7 @@ app = typer.Typer(
 )
 app.add_typer(run_commands.app)
 app.add_typer(perception_commands.app)
+perception_commands.dataset_app.command("photos")(photo_commands.dataset_photos)
 app.add_typer(spot_commands.app)
 app.add_typer(
     bench_commands.app,

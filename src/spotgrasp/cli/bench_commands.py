@@ -411,12 +411,42 @@ def bench_detection_command(
     spot: Annotated[
         Path | None, typer.Option("--spot", help="Held-out Spot dataset (test split).")
     ] = Path("datasets/spot_test"),
+    dataset: Annotated[
+        Path | None,
+        typer.Option(
+            "--dataset",
+            file_okay=False,
+            help="Instead: score any PASCAL VOC folder (real photographs too) as `detect "
+            "--image` sees it: teddy AP@0.5, recall at the operating point, false bears per "
+            "image.",
+        ),
+    ] = None,
+    models: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--model",
+            help="With --dataset: a model to score (repeatable; default: wrist and spot).",
+        ),
+    ] = None,
+    split: Annotated[
+        str | None,
+        typer.Option(
+            "--split",
+            help="With --dataset: train, val or test (default: test where the folder has "
+            "splits, else every annotated image).",
+        ),
+    ] = None,
     out: OutOption = Path("bench/results"),
     json_output: JsonOption = False,
 ) -> None:
-    """Detector mAP@0.5, recall and precision vs distance, false bears, frames per second."""
+    """Detector mAP@0.5, recall and precision vs distance, false bears, frames per second; or,
+    with --dataset, the real-photo scores of any VOC folder."""
 
     def command() -> dict:
+        if dataset is not None:
+            return _bench_photos(dataset, models or ["wrist", "spot"], split, out)
+        if models or split:
+            raise UsageError("--model and --split go with --dataset")
         from spotgrasp.perception.evaluate import bench_detection
 
         datasets = {k: v for k, v in (("wrist", wrist), ("spot", spot)) if v is not None}
@@ -431,8 +461,34 @@ def bench_detection_command(
             )
 
     def render(report: dict) -> str:
-        from spotgrasp.perception.evaluate import detection_table
+        if "photos" in report:
+            from spotgrasp.perception.photo_bench import photo_table
 
-        return detection_table(report["results"]) + "\nwritten: " + ", ".join(report["files"])
+            table = photo_table(report["photos"])
+        else:
+            from spotgrasp.perception.evaluate import detection_table
+
+            table = detection_table(report["results"])
+        return table + "\nwritten: " + ", ".join(report["files"])
 
     run_command(command, json_output, render)
+
+
+def _bench_photos(dataset: Path, models: list[str], split: str | None, out: Path) -> dict:
+    """`bench detection --dataset`: each model on the folder, into detection_<folder>.json/.md."""
+    from spotgrasp.perception.photo_bench import photo_table, score_photos
+    from spotgrasp.provenance import machine_info
+
+    if split is None and (dataset / "ImageSets" / "Main" / "test.txt").is_file():
+        split = "test"
+    with progress_bar(f"bench detection {dataset.name}") as advance:
+        results = score_photos(models, dataset, split=split, progress=advance)
+    report = {"machine": machine_info(), "photos": results}
+    header = (
+        f"# Detection on {dataset} ({split or 'every annotated image'})\n\n"
+        f"Commit {report['machine']['commit']}, {report['machine']['date']}. Each image through "
+        "the whole detector at its own size, as `spotgrasp detect --image` runs it.\n\n"
+    )
+    name = f"detection_{dataset.resolve().name}"
+    files = write_report(report, header + photo_table(results) + "\n", out, name)
+    return {**report, "files": [str(f) for f in files]}

@@ -58,6 +58,14 @@ class UsageError(Exception):
     """Bad input from the user: reported as one line, exit code 2."""
 
 
+def image_size(text: str) -> tuple[int, int]:
+    """A --size value, 'WIDTHxHEIGHT', as two positive ints."""
+    parts = text.lower().split("x")
+    if len(parts) != 2 or not all(p.isdigit() and int(p) > 0 for p in parts):
+        raise UsageError(f"--size: expected WIDTHxHEIGHT such as 480x640, got '{text}'")
+    return int(parts[0]), int(parts[1])
+
+
 def fail(message: str) -> typer.Exit:
     typer.echo(f"error: {message}", err=True)
     return typer.Exit(code=2)

@@ -17,6 +17,7 @@ from spotgrasp.cli.common import (
     UsageError,
     WorkersOption,
     executor_option,
+    image_size,
     load_scene_option,
     progress_bar,
     recorder_option,
@@ -24,7 +25,9 @@ from spotgrasp.cli.common import (
 )
 
 app = typer.Typer()
-dataset_app = typer.Typer(help="Synthetic, labelled detector datasets.", no_args_is_help=True)
+dataset_app = typer.Typer(
+    help="Labelled detector datasets: synthetic renders and real photographs.", no_args_is_help=True
+)
 app.add_typer(dataset_app, name="dataset")
 
 DatasetCameraOption = Annotated[
@@ -39,14 +42,6 @@ def _dataset_camera(camera: str) -> str:
     if camera not in ("wrist", "spot"):
         raise UsageError(f"--camera: expected wrist or spot, got '{camera}'")
     return camera
-
-
-def _image_size(text: str) -> tuple[int, int]:
-    """'WIDTHxHEIGHT' as two positive ints."""
-    parts = text.lower().split("x")
-    if len(parts) != 2 or not all(p.isdigit() and int(p) > 0 for p in parts):
-        raise UsageError(f"--size: expected WIDTHxHEIGHT such as 480x640, got '{text}'")
-    return int(parts[0]), int(parts[1])
 
 
 @app.command()
@@ -401,6 +396,16 @@ def dataset_generate(
             "split beyond the training looks.",
         ),
     ] = "training",
+    backgrounds: Annotated[
+        Path | None,
+        typer.Option(
+            "--backgrounds",
+            file_okay=False,
+            help="A folder of photographs (your own lab's, say): most views are pasted onto "
+            "them, objects over the photo instead of the simulated floor. Reserved photos "
+            "(see `dataset photos --help`) are left out.",
+        ),
+    ] = None,
     executor: ExecutorOption = "local",
     address: AddressOption = None,
     resume: Annotated[
@@ -416,7 +421,7 @@ def dataset_generate(
 
     def command() -> dict:
         kind = _dataset_camera(camera)
-        image_size = None if size is None else _image_size(size)
+        size_wh = None if size is None else image_size(size)
         if test_only and val_only:
             raise UsageError("--test-only and --val-only each take every image: pick one")
         config = executor_option(executor, workers, address)
@@ -444,10 +449,11 @@ def dataset_generate(
                     images,
                     seed=seed,
                     fractions=fractions,
-                    size=image_size,
+                    size=size_wh,
                     mix=mix,
                     render=render_at,
                     looks=looks,
+                    backgrounds=backgrounds,
                     executor=config,
                     progress=advance,
                 )

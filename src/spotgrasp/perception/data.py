@@ -24,6 +24,7 @@ DatasetCamera = Literal["wrist", "spot"]
 SPLITS = ("train", "val", "test")
 CLASSES: tuple[str, ...] = OBJECT_CLASSES  # teddy_bear first; label 0 is the background
 TARGET_CLASS = "teddy_bear"
+PHOTO = "photo"  # the camera name of a real photograph's annotation
 
 
 @dataclass(frozen=True)
@@ -80,7 +81,8 @@ def write_annotation(path: Path, ann: VocAnnotation) -> None:
     root = ET.Element("annotation")
     ET.SubElement(root, "folder").text = "JPEGImages"
     ET.SubElement(root, "filename").text = f"{ann.image_id}.jpg"
-    ET.SubElement(root, "source").text = f"spotgrasp synthetic, camera {ann.camera}"
+    made = "real photograph" if ann.camera == PHOTO else "spotgrasp synthetic"
+    ET.SubElement(root, "source").text = f"{made}, camera {ann.camera}"
     size = ET.SubElement(root, "size")
     for key, value in (("width", ann.width), ("height", ann.height), ("depth", ann.depth)):
         ET.SubElement(size, key).text = str(value)

@@ -19,6 +19,7 @@ import numpy as np
 
 from spotgrasp.executors import ExecutorConfig, ResultLog, run_jobs
 from spotgrasp.files import write_text
+from spotgrasp.perception.composite import encode_backdrops
 from spotgrasp.perception.data import (
     CLASSES,
     PROFILES,
@@ -28,6 +29,7 @@ from spotgrasp.perception.data import (
     write_annotation,
     write_splits,
 )
+from spotgrasp.perception.photos import ReservedPhotos, load_photos
 from spotgrasp.perception.synth_scene import (
     MIXES,
     VIEWS_PER_SCENE,
@@ -59,6 +61,8 @@ def generate_dataset(
     mix: str = "standard",
     render: RenderSize = "sensor",
     looks: Looks = "training",
+    backgrounds: Path | None = None,
+    reserved: ReservedPhotos | None = None,
     executor: ExecutorConfig = ONE_WORKER,
     progress: Callable[[int, int], None] | None = None,
 ) -> dict:
@@ -73,7 +77,8 @@ def generate_dataset(
     camera's pipeline does), or at the size the simulated robot renders it
     (`cameras.images: consumer`), to check that the two look alike to a detector. `looks`: the
     floors and lights the detectors train on, or the unseen ones (UNSEEN_FLOORS, UNSEEN_LIGHTS)
-    for a held-out split beyond them."""
+    for a held-out split beyond them. `backgrounds`: a folder of photographs that P_PHOTO of
+    views are pasted onto (perception/composite.py), the `reserved` ones left out."""
     profile = PROFILES[camera] if size is None else replace(PROFILES[camera], input_size=size)
     for sub in ("JPEGImages", "Annotations", "SegmentationObject"):
         (out / sub).mkdir(parents=True, exist_ok=True)
@@ -87,6 +92,11 @@ def generate_dataset(
         "render": render,
         "looks": looks,
     }
+    backdrops: tuple[bytes, ...] = ()
+    if backgrounds is not None:
+        photos = load_photos(backgrounds, reserved or ReservedPhotos.load())
+        backdrops = encode_backdrops(photos)
+        header["backgrounds"] = {"folder": str(backgrounds), "photos": len(backdrops)}
     with ResultLog(out / GENERATION_LOG, header) as scenes_log:
         ids = [image_id for scene in scenes_log.earlier for image_id in scene["ids"]]
         renderers = {scene["renderer"] for scene in scenes_log.earlier}
@@ -96,7 +106,9 @@ def generate_dataset(
             for index in range(math.ceil(images / VIEWS_PER_SCENE))
             if index not in done
         ]
-        settings = SceneSettings(profile, MIXES[mix], seed, make_textures(seed), render, looks)
+        settings = SceneSettings(
+            profile, MIXES[mix], seed, make_textures(seed), render, looks, backdrops
+        )
         failed = []
         if progress is not None:
             progress(len(ids), images)
@@ -130,6 +142,7 @@ def generate_dataset(
         renderer=",".join(sorted(renderers)),
         render=render,
         looks=looks,
+        backgrounds=header.get("backgrounds"),
     )
 
 
@@ -146,6 +159,7 @@ def finish_dataset(
     renderer: str,
     render: RenderSize = "sensor",
     looks: Looks = "training",
+    backgrounds: dict | None = None,
 ) -> dict:
     """Split the images (a permutation drawn from the seed) and write dataset.json.
 
@@ -176,6 +190,7 @@ def finish_dataset(
         "renderer": renderer,
         "render": render,
         "looks": looks,
+        **({} if backgrounds is None else {"backgrounds": backgrounds}),
         "wall_time_s": round(wall_time, 1),
     }
     write_text(out / "dataset.json", json.dumps(summary, indent=2) + "\n")  # marks it complete

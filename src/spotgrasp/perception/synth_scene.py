@@ -19,6 +19,7 @@ from scipy.spatial.transform import Rotation
 
 from spotgrasp.config import LightConfig, parse_scene
 from spotgrasp.geometry import SE2
+from spotgrasp.perception.composite import paste_on_photo, pick_backdrop
 from spotgrasp.perception.data import (
     CLASSES,
     TARGET_CLASS,
@@ -145,6 +146,7 @@ class SceneSettings:
     # a real camera's); consumer: at the size the simulated robot renders it (cameras.images)
     render: RenderSize = "sensor"
     looks: Looks = "training"
+    backdrops: tuple[bytes, ...] = ()  # photos (JPEG) to paste views onto (composite.py)
 
 
 @dataclass(frozen=True)
@@ -211,7 +213,7 @@ def render_scene(settings: SceneSettings, job: tuple[int, int]) -> tuple[str, li
             lens = CAMERAS[sim_camera].image_lens(sensor=settings.render == "sensor")
             image, seg = randomise.render_labelled(world, sim_camera, light, lens=lens)
             image_id = f"{seed:04d}_{scene_index:05d}_{view}"
-            shot = (image, seg, lens)
+            shot = (image, seg, lens, pick_backdrop(settings.backdrops, rng))
             samples.append(_label(image_id, profile, sim_camera, world, things, shot, rng))
         return world.sim.renderer, samples
 
@@ -360,8 +362,8 @@ def _in_view(pose, lens, point: np.ndarray) -> bool:
 
 def _label(image_id, profile, sim_camera, world, things, shot, rng) -> Sample:
     """Boxes from the masks, sensor effects, and the three files of one VOC sample; `shot` is
-    the raw image, its segmentation and its lens."""
-    image, seg, lens = shot
+    the raw image, its segmentation, its lens and a photo to paste it onto (or None)."""
+    image, seg, lens, backdrop = shot
     pose = randomise.camera_pose(world, sim_camera)
     if profile.upright is not None:
         image, seg = cv2.rotate(image, profile.upright), cv2.rotate(seg, profile.upright)
@@ -399,6 +401,8 @@ def _label(image_id, profile, sim_camera, world, things, shot, rng) -> Sample:
             )
         )
         mask[small_seg == thing.body] = len(objects)
+    if backdrop is not None:  # the floor and the sky give way to the photo
+        small = paste_on_photo(small, ~np.isin(small_seg, (-1, world.floor)), backdrop, rng)
     small = _sensor_effects(small, rng)
     quality = int(rng.integers(*JPEG_QUALITY))
     _, jpeg = cv2.imencode(

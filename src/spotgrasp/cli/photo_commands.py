@@ -1,0 +1,105 @@
+"""`spotgrasp dataset photos`: real photographs into a VOC dataset, reserved photos left out."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from spotgrasp.cli.common import JsonOption, UsageError, image_size, progress_bar, run_command
+
+FolderList = list[Path] | None
+
+
+def dataset_photos(
+    out: Annotated[Path, typer.Option("--out", file_okay=False, help="New dataset folder.")],
+    labelled: Annotated[
+        FolderList,
+        typer.Option(
+            "--labelled",
+            file_okay=False,
+            help="A VOC folder of photos with their boxes (JPEGImages/, Annotations/); repeatable.",
+        ),
+    ] = None,
+    empty: Annotated[
+        FolderList,
+        typer.Option(
+            "--empty",
+            file_okay=False,
+            help="A folder of photos with no object in them (rooms, floors: hard negatives); "
+            "repeatable.",
+        ),
+    ] = None,
+    reserved: Annotated[
+        Path | None,
+        typer.Option(
+            "--reserved",
+            dir_okay=False,
+            help="The reserved-photo list (default: shared/holdout/reserved_photos.json beside "
+            "this checkout). Photos on it, or copies of them, are left out.",
+        ),
+    ] = None,
+    seed: Annotated[int, typer.Option("--seed", min=0, help="Draws the splits.")] = 0,
+    max_side: Annotated[
+        int, typer.Option("--max-side", min=64, help="Longer side of a stored photo (px).")
+    ] = 800,
+    size: Annotated[
+        str | None,
+        typer.Option(
+            "--size",
+            metavar="WxH",
+            help="Store every photo stretched to this size, as a detector with that input sees "
+            "it (a training copy; 512x288 for the wrist model) instead of --max-side.",
+        ),
+    ] = None,
+    keep_splits: Annotated[
+        bool,
+        typer.Option(
+            "--keep-splits",
+            help="The --labelled folders are gathered datasets: keep their ids and splits (to "
+            "make a training copy of a dev set with --size).",
+        ),
+    ] = False,
+    json_output: JsonOption = False,
+) -> None:
+    """Gather photographs into a PASCAL VOC dataset with train/val/test splits (each holding
+    photos with and without a bear) and a manifest of every photo's source and licence (from a
+    manifest.jsonl beside the photos). Duplicates and reserved photos are left out."""
+
+    def command() -> dict:
+        if not labelled and not empty:
+            raise UsageError("give at least one --labelled or --empty folder of photos")
+        if out.exists():
+            raise UsageError(f"--out: {out} exists; choose a new folder")
+        from spotgrasp.perception.photos import ReservedPhotos, gather_photos
+
+        with progress_bar("gather photos") as advance:
+            report = gather_photos(
+                labelled or [],
+                empty or [],
+                out,
+                reserved=ReservedPhotos.load(reserved),
+                seed=seed,
+                max_side=max_side,
+                size=None if size is None else image_size(size),
+                keep_splits=keep_splits,
+                progress=advance,
+            )
+        return {
+            "dataset": str(out),
+            "kept": report.kept,
+            "left_out_reserved": report.reserved,
+            "left_out_duplicates": report.duplicates,
+            "splits": report.splits,
+        }
+
+    def render(summary: dict) -> str:
+        return (
+            f"{summary['dataset']}: {summary['kept']['with_bear']} photos with a bear, "
+            f"{summary['kept']['without']} without; splits {summary['splits']}; left out "
+            f"{len(summary['left_out_reserved'])} reserved, "
+            f"{len(summary['left_out_duplicates'])} duplicates"
+        )
+
+    run_command(command, json_output, render)
