@@ -74,14 +74,15 @@ LIGHT_AMBIENT = (0.3, 0.8)
 LIGHT_DIFFUSE = (0.2, 0.8)
 LIGHT_SPECULAR = (0.0, 0.4)
 # Floors and lights outside those training sets (the wide benchmark family's, and `dataset
-# generate --looks unseen`'s), in what the EGL renderer (the one the datasets and the benchmark
-# render with) draws: it ignores floor textures and the light's ambient, diffuse and specular
-# settings (measured; it drew a faint shadow map into every image until sim/egl_shadows.py, so
-# the shipped detectors' images have one), so the training floors were the plane's checker
-# tinted 0.35-1.0 per channel and their lights differed only in direction, from 8 deg or more
-# above the horizon.
-# Each floor here has a channel below that tint; each light comes from nearer the horizon (and is
-# dimmer or brighter than any training light, for the TinyRenderer, which draws those settings).
+# generate --looks unseen`'s). The shipped detectors' datasets were rendered by EGL before
+# sim/textures.py, when it drew no floor texture but the plane's own checker and, as it still
+# does, ignores the light's ambient, diffuse and specular settings (sim/egl_shadows.py: it also
+# drew a faint shadow map then), so their floors were the plane's checker tinted 0.35-1.0 per
+# channel and their lights differed only in direction, from 8 deg or more above the horizon.
+# Each floor here is that checker (PLANE_CHECKER, the wide family's default floor) with a channel
+# below that tint; each light comes from nearer the horizon (and is dimmer or brighter than any
+# training light, for the TinyRenderer, which draws those settings).
+PLANE_CHECKER = "checker_blue.png"  # plane.urdf's own texture, in pybullet_data
 UNSEEN_FLOORS: dict[str, dict] = {
     "dark": {"color": (0.15, 0.15, 0.17)},
     "brown": {"color": (0.55, 0.33, 0.18)},  # near the bear's own colour
@@ -198,7 +199,8 @@ def render_scene(settings: SceneSettings, job: tuple[int, int]) -> tuple[str, li
             )
             things.append(_Thing(body, "clutter", None))
         if settings.looks == "unseen":
-            randomise.paint_floor(world, texture=None, rgb=_pick(UNSEEN_FLOORS, rng)["color"])
+            checker = Path(pybullet_data.getDataPath()) / PLANE_CHECKER
+            randomise.paint_floor(world, texture=checker, rgb=_pick(UNSEEN_FLOORS, rng)["color"])
         else:
             _paint_training_floor(world, settings.textures, Path(folder), rng)
         for view in range(views):

@@ -49,9 +49,7 @@ def box_corners(world: World, body: int) -> np.ndarray:
 
 def paint_floor(world: World, *, texture: Path | None, rgb: tuple[float, float, float]) -> None:
     """Replace the floor's texture (an image file; None = plain) and tint."""
-    client = world.sim.client
-    texture_id = client.loadTexture(str(texture)) if texture is not None else -1
-    client.changeVisualShape(world.floor, -1, rgbaColor=(*rgb, 1.0), textureUniqueId=texture_id)
+    world.paint_floor(texture, rgb)
 
 
 def camera_pose(world: World, camera: CameraName) -> Pose:

@@ -18,8 +18,10 @@ from spotgrasp.sim.cameras import CAMERAS, CameraFrame, CameraName, DepthNoise, 
 from spotgrasp.sim.client import Sim
 from spotgrasp.sim.objects import body_pose, spawn_object
 from spotgrasp.sim.robot import ARM_POSES, SimRobot
+from spotgrasp.sim.textures import textured_urdf
 
 FLOOR_FRICTION = 0.9
+FLOOR_URDF = "plane.urdf"  # of pybullet_data
 SETTLE_TIME = 0.5  # s of physics before a run starts, so objects rest on the floor
 
 
@@ -29,11 +31,10 @@ class World:
     def __init__(self, scene: SceneConfig, *, settle: bool = True):
         self.scene = scene
         self.rng = np.random.default_rng(scene.seed)
+        floor_image = _floor_image(scene.floor.texture)
         self.sim = Sim(timestep=scene.sim.timestep, renderer=scene.sim.renderer)
         client = self.sim.client
-        self.floor = client.loadURDF("plane.urdf")
-        client.changeDynamics(self.floor, -1, lateralFriction=FLOOR_FRICTION)
-        self._paint_floor()
+        self.floor = self._load_floor(floor_image, scene.floor.color)
         self.objects = {
             obj.name: spawn_object(
                 client,
@@ -58,10 +59,7 @@ class World:
             sway=scene.noise.sway,
         )
         self.robot.set_pad_friction(scene.physics.pad_friction)
-        # Spot's legs are scenery: the black-box base glides, so its feet must not drag. The arm
-        # and gripper still collide with the floor.
-        for link in self.robot.base_links:
-            client.setCollisionFilterPair(self.robot.body, self.floor, link, -1, 0)
+        self._let_legs_through_floor()
         self._depth_noise = DepthNoise() if scene.noise.depth == "realistic" else None
         self._camera_rng = np.random.default_rng(self.rng.integers(2**63))
         if settle:
@@ -122,15 +120,34 @@ class World:
     def __exit__(self, *exc: object) -> None:
         self.close()
 
-    def _paint_floor(self) -> None:
-        floor = self.scene.floor
+    def paint_floor(self, texture: Path | None, rgb: tuple[float, float, float]) -> None:
+        """Give the floor an image (None: plain) tinted `rgb`. The floor is loaded anew, since
+        EGL does not draw a texture changed on a loaded body (sim/textures.py)."""
+        self.sim.client.removeBody(self.floor)
+        self.floor = self._load_floor(texture, rgb)
+        self._let_legs_through_floor()
+
+    def _load_floor(self, texture: Path | None, rgb: tuple[float, float, float]) -> int:
         client = self.sim.client
-        client.changeVisualShape(self.floor, -1, rgbaColor=(*floor.color, 1.0))
-        if floor.texture is not None:
-            path = Path(floor.texture)
-            if not path.is_absolute() and not path.exists():
-                path = Path(pybullet_data.getDataPath()) / floor.texture
-            if not path.is_file():
-                raise ConfigError(f"floor.texture: no such image file '{floor.texture}'")
-            texture = client.loadTexture(str(path))
-            client.changeVisualShape(self.floor, -1, textureUniqueId=texture)
+        floor = client.loadURDF(str(textured_urdf(FLOOR_URDF, texture)))
+        client.changeDynamics(floor, -1, lateralFriction=FLOOR_FRICTION)
+        client.changeVisualShape(floor, -1, rgbaColor=(*rgb, 1.0))
+        return floor
+
+    def _let_legs_through_floor(self) -> None:
+        """Spot's legs are scenery: the black-box base glides, so its feet must not drag. The arm
+        and gripper still collide with the floor."""
+        for link in self.robot.base_links:
+            self.sim.client.setCollisionFilterPair(self.robot.body, self.floor, link, -1, 0)
+
+
+def _floor_image(texture: str | None) -> Path | None:
+    """The scene's floor image file: a path, or a pybullet_data file name."""
+    if texture is None:
+        return None
+    path = Path(texture)
+    if not path.is_absolute() and not path.exists():
+        path = Path(pybullet_data.getDataPath()) / texture
+    if not path.is_file():
+        raise ConfigError(f"floor.texture: no such image file '{texture}'")
+    return path
