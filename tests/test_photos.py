@@ -20,6 +20,7 @@ from typer.testing import CliRunner
 
 from spotgrasp.cli import app
 from spotgrasp.perception.data import (
+    SPLITS,
     TARGET_CLASS,
     VocAnnotation,
     VocObject,
@@ -28,6 +29,7 @@ from spotgrasp.perception.data import (
     write_annotation,
 )
 from spotgrasp.perception.detector import ModelSpec
+from spotgrasp.perception.paste import paste_dataset
 from spotgrasp.perception.photo_bench import score_voc_folder
 from spotgrasp.perception.photos import ReservedPhotos, dhash, gather_photos
 from spotgrasp.perception.types import Detection
@@ -84,7 +86,7 @@ def make_labelled_folder(root: Path, bears: dict[str, tuple[float, ...] | None])
         write_annotation(
             root / "Annotations" / f"{name}.xml", VocAnnotation(name, 1600, 1200, 3, objects)
         )
-        manifest.append({"id": name, "licence": "CC0-1.0", "source_repo": "test/photos"})
+        manifest.append({"id": name, "licence": "CC0-1.0", "group": name.rstrip("0123456789")})
     (root / "manifest.jsonl").write_text("".join(json.dumps(m) + "\n" for m in manifest))
     return root
 
@@ -114,6 +116,8 @@ def test_gathering_drops_reserved_copies_and_duplicates_and_scales_boxes(tmp_pat
     manifest = [json.loads(line) for line in (out / "manifest.jsonl").read_text().splitlines()]
     assert len(manifest) == 10 and all(m["sha256"] and m["dhash"] for m in manifest)
     assert {m["licence"] for m in manifest if m["file"].startswith(str(labelled))} == {"CC0-1.0"}
+    # the five frames of group "bear" share a split
+    assert sum(any(i.startswith("teddy") for i in read_split(out, s)) for s in SPLITS) == 1
     with_box = [read_annotation(p) for p in sorted((out / "Annotations").glob("teddy_*.xml"))]
     assert len(with_box) == 5
     assert (with_box[0].width, with_box[0].height) == (800, 600)
@@ -122,7 +126,6 @@ def test_gathering_drops_reserved_copies_and_duplicates_and_scales_boxes(tmp_pat
     assert image.shape == (600, 800, 3)
     splits = {s: read_split(out, s) for s in ("train", "val", "test")}
     assert sum(map(len, splits.values())) == 10
-    assert any(i.startswith("teddy") for i in splits["test"])
     assert any(i.startswith("room") for i in splits["test"])
     with pytest.raises(ValueError, match="exists"):
         gather_photos([labelled], [], out, reserved=reserved)
@@ -213,3 +216,66 @@ def test_bench_detection_scores_a_voc_folder_with_a_shipped_model(tmp_path: Path
     result = spotgrasp("bench", "detection", "--dataset", str(out))
     assert result.returncode == 2 and "not a VOC folder" in result.stderr
     assert "Traceback" not in result.stderr
+
+
+def test_pasting_cuts_out_the_splits_bears_only_and_boxes_what_shows(tmp_path: Path) -> None:
+    """A red bear in the train split, a blue one in the test split, on grey photos: pasted
+    images hold red where their boxes are, and never blue (no white balance makes grey that
+    far from neutral)."""
+    folder = tmp_path / "real"
+    (folder / "JPEGImages").mkdir(parents=True)
+    (folder / "Annotations").mkdir()
+    for name, colour in (("train_bear", (0, 0, 255)), ("test_bear", (255, 0, 0))):  # BGR
+        image = np.full((480, 640, 3), 128, np.uint8)
+        cv2.ellipse(image, (320, 240), (80, 120), 0, 0, 360, colour, -1)
+        cv2.imwrite(str(folder / "JPEGImages" / f"{name}.jpg"), image)
+        box = (VocObject(TARGET_CLASS, (230.0, 110.0, 410.0, 370.0)),)
+        write_annotation(
+            folder / "Annotations" / f"{name}.xml", VocAnnotation(name, 640, 480, 3, box)
+        )
+    (folder / "ImageSets" / "Main").mkdir(parents=True)
+    for split in SPLITS:
+        ids = {"train": "train_bear\n", "test": "test_bear\n"}.get(split, "")
+        (folder / "ImageSets" / "Main" / f"{split}.txt").write_text(ids)
+    backgrounds = tmp_path / "rooms"
+    backgrounds.mkdir()
+    for i in range(3):
+        grey = np.full((360, 480, 3), 100 + 20 * i, np.uint8)
+        cv2.imwrite(str(backgrounds / f"room{i}.jpg"), grey)
+
+    out = tmp_path / "pasted"
+    summary = paste_dataset(
+        out, folder, backgrounds, 12, size=(256, 144), seed=1, reserved=ReservedPhotos()
+    )
+    assert summary["cut_outs"] == ["train_bear:teddy_bear"]
+    assert sum(summary["splits"].values()) == 12 and summary["splits"]["test"] == 0
+    boxes = 0
+    for xml in (out / "Annotations").glob("*.xml"):
+        annotation = read_annotation(xml)
+        image = cv2.imread(str(out / "JPEGImages" / f"{annotation.image_id}.jpg")).astype(int)
+        assert (annotation.width, annotation.height) == (256, 144)
+        blue = image[..., 0] > image[..., 2] + 100
+        assert blue.sum() < 20, "the test split's bear was pasted"
+        for obj in annotation.objects:
+            x0, y0, x1, y1 = (int(v) for v in obj.box)
+            inside = image[y0:y1, x0:x1]
+            red = inside[..., 2] > inside[..., 0] + 100
+            assert red.mean() > 0.5, (xml.name, obj.box)  # the box holds the red cut-out
+            boxes += 1
+    assert boxes >= 6
+    result = CliRunner().invoke(
+        app,
+        [
+            "dataset",
+            "paste",
+            "--objects",
+            str(folder),
+            "--backgrounds",
+            str(backgrounds),
+            "--split",
+            "test",
+            "--out",
+            str(tmp_path / "x"),
+        ],
+    )
+    assert result.exit_code == 2 and "never for training" in result.output

@@ -27,6 +27,7 @@ app = typer.Typer(
 app.add_typer(run_commands.app)
 app.add_typer(perception_commands.app)
 perception_commands.dataset_app.command("photos")(photo_commands.dataset_photos)
+perception_commands.dataset_app.command("paste")(photo_commands.dataset_paste)
 app.add_typer(spot_commands.app)
 app.add_typer(
     bench_commands.app,

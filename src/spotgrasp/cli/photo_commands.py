@@ -103,3 +103,64 @@ def dataset_photos(
         )
 
     run_command(command, json_output, render)
+
+
+def dataset_paste(
+    out: Annotated[Path, typer.Option("--out", file_okay=False, help="New dataset folder.")],
+    objects: Annotated[
+        Path,
+        typer.Option(
+            "--objects",
+            file_okay=False,
+            help="A VOC dataset of real photos (`dataset photos`) whose bears are cut out.",
+        ),
+    ],
+    backgrounds: Annotated[
+        Path,
+        typer.Option(
+            "--backgrounds",
+            file_okay=False,
+            help="A folder of photos with no bear in them to paste onto (reserved ones are "
+            "left out).",
+        ),
+    ],
+    images: Annotated[int, typer.Option("--images", min=1, help="Images to make.")] = 1000,
+    size: Annotated[
+        str, typer.Option("--size", metavar="WxH", help="Image size: a detector's input.")
+    ] = "512x288",
+    split: Annotated[
+        str, typer.Option("--split", help="The split of --objects to cut from (never test).")
+    ] = "train",
+    seed: Annotated[int, typer.Option("--seed", min=0)] = 0,
+    json_output: JsonOption = False,
+) -> None:
+    """Real bears on real photos: the bears of one split of a photo dataset cut out (GrabCut in
+    their boxes) and pasted, scaled, mirrored and turned, onto other photos (PASCAL VOC, train
+    and val splits, deterministic from --seed)."""
+
+    def command() -> dict:
+        if split == "test":
+            raise UsageError("--split test: a test split is for scoring, never for training")
+        if out.exists():
+            raise UsageError(f"--out: {out} exists; choose a new folder")
+        from spotgrasp.perception.paste import paste_dataset
+
+        with progress_bar("paste") as advance:
+            return paste_dataset(
+                out,
+                objects,
+                backgrounds,
+                images,
+                size=image_size(size),
+                seed=seed,
+                split=split,
+                progress=advance,
+            )
+
+    def render(summary: dict) -> str:
+        return (
+            f"{summary['dataset']}: {summary['images']} images, {len(summary['cut_outs'])} "
+            f"cut-outs on {summary['backgrounds']['photos']} photos, splits {summary['splits']}"
+        )
+
+    run_command(command, json_output, render)

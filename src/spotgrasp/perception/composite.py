@@ -53,7 +53,7 @@ def paste_on_photo(
     """The `keep` pixels of a rendered image (its objects and robot) over a random crop of
     `photo` (RGB) at the image's size, then one camera response over the whole."""
     height, width = image.shape[:2]
-    backdrop = _crop(photo, (width, height), rng)
+    backdrop = crop_to(photo, (width, height), rng)
     if image.ndim == 2:
         backdrop = cv2.cvtColor(backdrop, cv2.COLOR_RGB2GRAY)
     alpha = keep.astype(np.float32)
@@ -65,7 +65,7 @@ def paste_on_photo(
     return camera_response(mixed, rng)
 
 
-def _crop(photo: np.ndarray, size: tuple[int, int], rng: np.random.Generator) -> np.ndarray:
+def crop_to(photo: np.ndarray, size: tuple[int, int], rng: np.random.Generator) -> np.ndarray:
     """A random crop of the photo with the aspect of `size` (width, height), maybe mirrored,
     resized to it."""
     width, height = size

@@ -45,7 +45,8 @@ RESERVED_BITS = 10  # a dhash this close to a listed one is that photograph (the
 DUPLICATE_BITS = 6  # two gathered photos this close are one photo twice
 IMAGE_SUFFIXES = (".jpg", ".jpeg", ".png", ".bmp", ".webp", ".ppm")
 MAX_SIDE = 800  # px: the longer side of a gathered photo (the detectors' inputs are <= 640)
-JPEG_QUALITY = 90
+JPEG_QUALITY = 90  # of a photo that had to be resized; one that fits is stored as it came
+JPEG_MAGIC = b"\xff\xd8\xff"
 # train, val, test: the test split is scored, never tuned on (DESIGN 6: a sealed test)
 PHOTO_FRACTIONS = (0.45, 0.15, 0.40)
 MANIFEST = "manifest.jsonl"
@@ -178,7 +179,8 @@ def gather_photos(
     """Photos into the VOC dataset `out` (which must not exist yet): `labelled` are VOC folders
     whose every image has an annotation, `empty` folders of photos with no object in them. A
     folder's manifest.jsonl (lines with an "id" = image stem) carries each photo's source and
-    licence into the dataset's manifest.
+    licence into the dataset's manifest; its "group" keeps photos of one scene (frames of one
+    video) in one split.
 
     `size` (width, height): store each photo stretched to it, as a detector of that input sees
     it (a training copy), instead of scaled to `max_side`. `keep_splits`: labelled folders are
@@ -203,7 +205,7 @@ def gather_photos(
     for sub in ("JPEGImages", "Annotations"):
         (staging / sub).mkdir(parents=True)
     report, seen, manifest = GatherReport(), [], []
-    kinds: dict[bool, list[str]] = {True: [], False: []}
+    kinds: dict[bool, list[tuple[str, str]]] = {True: [], False: []}  # (id, group)
     kept_splits: dict[str, list[str]] = {split: [] for split in SPLITS}
     sources = {c.folder: _read_manifest(c.folder) for c in candidates}
     for done, candidate in enumerate(candidates, 1):
@@ -226,20 +228,21 @@ def gather_photos(
             )
             small = _resized(image, size, max_side)
             annotation = _scaled(annotation, image_id, image.shape, small.shape)
-            cv2.imwrite(
-                str(staging / "JPEGImages" / f"{image_id}.jpg"),
-                small,
-                [cv2.IMWRITE_JPEG_QUALITY, JPEG_QUALITY],
-            )
+            stored = staging / "JPEGImages" / f"{image_id}.jpg"
+            if small is image and data[:3] == JPEG_MAGIC:  # the photographer's own file
+                stored.write_bytes(data)
+            else:
+                cv2.imwrite(str(stored), small, [cv2.IMWRITE_JPEG_QUALITY, JPEG_QUALITY])
             write_annotation(staging / "Annotations" / f"{image_id}.xml", annotation)
+            source = sources[candidate.folder].get(candidate.path.stem, {})
             if candidate.split is not None:
                 kept_splits[candidate.split].append(image_id)
             else:
-                kinds[has_bear].append(image_id)
+                kinds[has_bear].append((image_id, source.get("group", image_id)))
             report.kept["with_bear" if has_bear else "without"] += 1
             manifest.append(
                 {
-                    **sources[candidate.folder].get(candidate.path.stem, {}),
+                    **source,
                     "id": image_id,
                     "file": name,
                     "sha256": hashlib.sha256(data).hexdigest(),
@@ -329,14 +332,18 @@ def _scaled(
 
 
 def _split(
-    kinds: dict[bool, list[str]], fractions: tuple[float, float, float], seed: int
+    kinds: dict[bool, list[tuple[str, str]]], fractions: tuple[float, float, float], seed: int
 ) -> dict[str, list[str]]:
-    """Seeded train/val/test splits, drawn within each kind so each split holds both."""
+    """Seeded train/val/test splits, drawn within each kind so each split holds both, over
+    groups: the photos of one group (frames of one video, say) go to one split together."""
     rng = np.random.default_rng(seed)
     splits: dict[str, list[str]] = {split: [] for split in SPLITS}
-    for ids in kinds.values():
-        order = [ids[i] for i in rng.permutation(len(ids))]
+    for members in kinds.values():
+        groups: dict[str, list[str]] = {}
+        for image_id, group in members:
+            groups.setdefault(group, []).append(image_id)
+        order = [list(groups)[i] for i in rng.permutation(len(groups))]
         bounds = np.round(np.cumsum(fractions) * len(order)).astype(int)
         for split, start, stop in zip(SPLITS, [0, *bounds[:-1]], bounds, strict=True):
-            splits[split] += sorted(order[start:stop])
+            splits[split] += sorted(i for group in order[start:stop] for i in groups[group])
     return splits
