@@ -59,8 +59,10 @@ def detect(
         str | None,
         typer.Option(
             "--model",
-            help="wrist, spot, a .pt file, or with --backend onnx an exported .onnx file "
-            "(default: the camera's model).",
+            help="wrist, spot, a .pt file, coco:FILE (torchvision's COCO SSDLite320 checkpoint, "
+            "ssdlite320_mobilenet_v3_large_coco-a79551df.pth: its teddy bear reported as "
+            "teddy_bear, cup as mug, its other classes under their COCO names, from score 0.3), "
+            "or with --backend onnx an exported .onnx file (default: the camera's model).",
         ),
     ] = None,
     backend: Annotated[
@@ -193,7 +195,11 @@ def train_detector(
     init: Annotated[
         str | None,
         typer.Option(
-            "--init", help="Fine-tune these weights (wrist, spot or a .pt file) instead of scratch."
+            "--init",
+            help="Fine-tune from these weights instead of scratch, of the kind their keys tell: "
+            "ours (wrist, spot or a .pt file); torchvision's COCO SSDLite320 checkpoint (its "
+            "network, 320x320 input, its background, teddy bear and cup kept); or an ImageNet "
+            "MobileNetV3-Large one (its backbone: width 1.0, about twice as slow).",
         ),
     ] = None,
     eval_only: Annotated[
@@ -234,8 +240,8 @@ def train_detector(
         for folder in dataset:
             if not (folder / "ImageSets" / "Main").is_dir():
                 raise UsageError(f"--dataset: {folder} is not a VOC dataset (no ImageSets/Main)")
-        from spotgrasp.perception.detector import WEIGHTS_DIR, resolve_weights
-        from spotgrasp.perception.train import TrainConfig, train_detector
+        from spotgrasp.perception.detector import WEIGHTS_DIR
+        from spotgrasp.perception.train import TrainConfig, resolve_init, train_detector
 
         if init is not None and resume:
             raise UsageError("--init starts a new schedule; --resume continues one: pick one")
@@ -263,7 +269,7 @@ def train_detector(
             eval_only=eval_only,
             calibrate=calibrate,
             score_threshold=score_threshold,
-            init=None if init is None else resolve_weights(init),
+            init=None if init is None else resolve_init(init),
         )
         with progress_bar(f"train {kind}") as advance:
             summary = train_detector(
@@ -297,7 +303,12 @@ def train_detector(
 
 @app.command("export-detector")
 def export_detector(
-    model: Annotated[str, typer.Option("--model", help="wrist, spot or a .pt file.")],
+    model: Annotated[
+        str,
+        typer.Option(
+            "--model", help="wrist, spot, a .pt file or coco:FILE (torchvision's COCO checkpoint)."
+        ),
+    ],
     out: Annotated[
         Path,
         typer.Option(

@@ -6,6 +6,9 @@ anchors out in pixels (square in pixels whatever the input's shape, and the same
 crops as on whole images). Weights are a plain state dict (`torch.load(..., weights_only=True)`)
 beside a JSON sidecar that holds everything needed to rebuild the model.
 
+Beside them, torchvision's own SSDLite320 (layout `ssdlite320`): its COCO checkpoint run as it
+is (`coco:FILE`, perception/pretrained.py) or fine-tuned from it for our classes.
+
 `Detector` runs the network as an `SSDGraph` (backbone, head and box decoding: the graph
 `export-detector` writes as ONNX) through a backend, PyTorch or onnxruntime, and post-processes
 either backend's outputs the same way (`select_boxes`).
@@ -19,6 +22,7 @@ from dataclasses import asdict, dataclass, field
 from functools import partial
 from importlib import resources
 from pathlib import Path
+from typing import Literal
 
 import cv2
 import numpy as np
@@ -47,6 +51,7 @@ from spotgrasp.perception.backends import (
     select_boxes,
 )
 from spotgrasp.perception.data import CLASSES, PROFILES, DatasetCamera, profile_of
+from spotgrasp.perception.pretrained import COCO_PREFIX, COCO_WEIGHTS, build_ssdlite320, load_coco
 from spotgrasp.perception.types import SEARCH_ZOOM, Detection
 from spotgrasp.sim.cameras import CameraFrame
 
@@ -65,6 +70,7 @@ ONNX_SUFFIX = ".onnx"
 # model at twice the full frame's pixel scale, so a far bear is seen as at half its distance.
 SEARCH_GRID = 3
 TILE_EDGE_PX = 2.0  # a tile's box this close to a cut (not the image's edge) is a cut-off view
+Layout = Literal["spotgrasp", "ssdlite320"]  # ours (below), or torchvision's SSDLite320
 
 
 @dataclass(frozen=True)
@@ -76,6 +82,8 @@ class ModelSpec:
     grayscale: bool
     classes: tuple[str, ...] = CLASSES
     width_mult: float = WIDTH_MULT
+    reduced_tail: bool = True  # MobileNetV3's last blocks at half width (an ImageNet one: full)
+    layout: Layout = "spotgrasp"  # ssdlite320: torchvision's anchors and extras, 320 x 320 input
     anchor_sizes: tuple[float, ...] = ANCHOR_SIZES
     # `Detector` reports boxes from this score: the best teddy_bear F2 on the training val split
     score_threshold: float = DEFAULT_SCORE
@@ -165,8 +173,10 @@ class MobileNetFeatures(nn.Module):
 
 def build_model(spec: ModelSpec, *, score_thresh: float = EVAL_SCORE) -> SSD:
     """An untrained SSDLite detector for `spec` (no weights are ever downloaded)."""
+    if spec.layout == "ssdlite320":
+        return build_ssdlite320(len(spec.classes) + 1, spec.channels, score_thresh=score_thresh)
     backbone = mobilenet_v3_large(
-        weights=None, width_mult=spec.width_mult, reduced_tail=True, norm_layer=BN
+        weights=None, width_mult=spec.width_mult, reduced_tail=spec.reduced_tail, norm_layer=BN
     )
     _normal_init(backbone)
     features = backbone.features
@@ -212,14 +222,22 @@ def write_sidecar(spec: ModelSpec, weights: Path) -> Path:
 
 def resolve_weights(model: str | Path) -> Path:
     """`wrist`, `spot` or a path to a .pt file with its sidecar, or to an exported .onnx file
-    (which holds its sidecar); missing files are a one-line error."""
+    (which holds its sidecar), or `coco:FILE` (kept prefixed, so that what loads it knows its
+    kind); missing files are a one-line error."""
+    if str(model).startswith(COCO_PREFIX):
+        if not Path(str(model).removeprefix(COCO_PREFIX)).is_file():
+            raise ConfigError(f"{model}: no such checkpoint file (COCO's: {COCO_WEIGHTS.url})")
+        return Path(model)
     path = WEIGHTS_DIR / f"{model}.pt" if str(model) in PROFILES else Path(model)
     onnx = path.suffix == ONNX_SUFFIX
     if not path.is_file():
         make = "spotgrasp export-detector" if onnx else "make weights"
         raise ConfigError(f"{path}: no detector weights here (run `{make}` to make them)")
     if not onnx and not path.with_suffix(".json").is_file():
-        raise ConfigError(f"{path.with_suffix('.json')}: the weights' JSON sidecar is missing")
+        raise ConfigError(
+            f"{path.with_suffix('.json')}: the weights' JSON sidecar is missing (for "
+            f"torchvision's COCO checkpoint, say --model {COCO_PREFIX}{path})"
+        )
     return path
 
 
@@ -233,6 +251,9 @@ def parse_spec(text: str, source: Path) -> ModelSpec:
 
 def load_model(model: str | Path) -> tuple[SSD, ModelSpec]:
     path = resolve_weights(model)
+    if str(path).startswith(COCO_PREFIX):
+        net, spec = load_coco(Path(str(path).removeprefix(COCO_PREFIX)), score_thresh=EVAL_SCORE)
+        return net, ModelSpec(**spec)
     if path.suffix == ONNX_SUFFIX:
         raise ConfigError(f"{path}: an ONNX export; this needs the PyTorch weights (.pt)")
     spec = parse_spec(path.with_suffix(".json").read_text(), path.with_suffix(".json"))
@@ -283,7 +304,8 @@ class Detector:
 
     @classmethod
     def load(cls, model: str | Path, *, score_threshold: float | None = None) -> Detector:
-        """`wrist`, `spot`, a .pt file (PyTorch) or an exported .onnx file (onnxruntime)."""
+        """`wrist`, `spot`, a .pt file or `coco:FILE` (PyTorch), or an exported .onnx file
+        (onnxruntime)."""
         # One thread for inference: beside rendering and physics on a small CPU, torch's
         # threads spin against the other work (measured on 2 loaded cores: 33 ms per wrist
         # frame on one thread, 900 ms on two).

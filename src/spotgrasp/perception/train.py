@@ -1,4 +1,5 @@
-"""`train-detector`: train one detector from scratch (or fine-tune trained weights, `init`) on
+"""`train-detector`: train one detector from scratch (or fine-tune, `init`: weights of ours, or
+torchvision's COCO detector or ImageNet backbone, perception/pretrained.py) on
 VOC datasets (their splits joined), with warm-up and a cosine schedule, a full checkpoint every
 epoch (`resume`), per-epoch VOC mAP on the val split, and the best weights so far (by teddy_bear
 AP@0.5 on val: the bear is what the robot looks for) always on disk with their sidecar and
@@ -21,6 +22,7 @@ import torch
 from torch import Tensor
 from torch.optim.swa_utils import AveragedModel
 from torch.utils.data import DataLoader
+from torchvision.models.detection.ssd import SSD
 
 from spotgrasp.config import ConfigError
 from spotgrasp.files import save_figure
@@ -34,11 +36,20 @@ from spotgrasp.perception.detector import (
     ModelSpec,
     build_model,
     load_model,
+    resolve_weights,
     save_weights,
     write_sidecar,
 )
 from spotgrasp.perception.engine import Progress, evaluate, train_one_epoch
 from spotgrasp.perception.presets import Preset, eval_transforms, train_transforms
+from spotgrasp.perception.pretrained import (
+    COCO_PREFIX,
+    IMAGENET_BACKBONE,
+    SSDLITE_INPUT,
+    coco_into,
+    imagenet_into,
+    read_init,
+)
 from spotgrasp.perception.voc_dataset import VocDetection, collate
 from spotgrasp.provenance import git_commit
 
@@ -74,7 +85,7 @@ class TrainConfig:
     eval_only: bool = False
     calibrate: bool = False  # evaluate only, and make the val operating point the weights' own
     score_threshold: float | None = None  # with calibrate: this score, not val's F2 point
-    init: Path | None = None  # start from these weights (fine-tuning), with a schedule of its own
+    init: Path | None = None  # start from these weights (`initial_model`), a schedule of its own
     checkpoint_dir: Path = Path("runs/detector")  # git-ignored; one full checkpoint per model
 
     @property
@@ -128,9 +139,13 @@ def train_detector(
     # built for the images it learns from, so weights trained before a profile's input size
     # changed are reproduced from a dataset rendered at the old size (`dataset generate --size`)
     spec = ModelSpec.for_camera(config.camera, train.image_size)
-    model = build_model(spec)
-    if config.init is not None:
-        model.load_state_dict(_initial_state(config.init, spec))
+    state = _resume_state(config) if config.resume else None
+    if state is not None and "spec" in state:  # a fine-tune's network may not be the camera's
+        spec = ModelSpec.from_json(json.loads(state["spec"]))
+    if config.init is not None and state is None:
+        model, spec = initial_model(config.init, spec)
+    else:
+        model = build_model(spec)
     optimizer = torch.optim.AdamW(model.parameters(), config.lr, weight_decay=config.weight_decay)
     total = steps_per_epoch * config.epochs
     scheduler = torch.optim.lr_scheduler.LambdaLR(
@@ -141,10 +156,7 @@ def train_detector(
     config.checkpoint_dir.mkdir(parents=True, exist_ok=True)
     history: list[dict] = []
     start_epoch, best = 0, -1.0
-    if config.resume:
-        if not config.checkpoint.is_file():
-            raise ConfigError(f"{config.checkpoint}: no checkpoint to resume from")
-        state = torch.load(config.checkpoint, map_location="cpu", weights_only=True)
+    if state is not None:
         model.load_state_dict(state["model"])
         ema.load_state_dict(state["ema"])
         optimizer.load_state_dict(state["optimizer"])
@@ -183,6 +195,7 @@ def train_detector(
                 "scheduler": scheduler.state_dict(),
                 "epoch": epoch,
                 "history": json.dumps(history),
+                "spec": json.dumps(spec.to_json()),
             },
             config.checkpoint,
         )
@@ -200,17 +213,56 @@ def train_detector(
     }
 
 
-def _initial_state(weights: Path, spec: ModelSpec) -> dict:
-    """The weights to fine-tune, which must come from a network built like `spec`; its input
-    size may differ (the anchors are in pixels, so the tensors are the same)."""
-    model, trained = load_model(weights)
-    built = ("camera", "grayscale", "classes", "width_mult", "anchor_sizes")
-    differ = [key for key in built if getattr(trained, key) != getattr(spec, key)]
-    if differ:
-        raise ConfigError(
-            f"{weights}: not a {spec.camera} detector like this one ({', '.join(differ)} differ)"
-        )
-    return model.state_dict()
+def resolve_init(init: str) -> Path:
+    """`--init`: `wrist`, `spot` or a file, weights of ours or a torchvision checkpoint (`coco:`
+    before its name allowed, not needed), checked before training starts (`read_init`)."""
+    if init in PROFILES:
+        return resolve_weights(init)
+    path = Path(init.removeprefix(COCO_PREFIX))
+    kind, _ = read_init(path)
+    return resolve_weights(path) if kind == "spotgrasp" else path
+
+
+def initial_model(weights: Path, spec: ModelSpec) -> tuple[SSD, ModelSpec]:
+    """The network to fine-tune from `weights`, of the kind its keys tell, and its spec (for
+    `spec`'s camera and classes):
+    - ours: built as they were (their input size may differ: the anchors are in pixels);
+    - torchvision's COCO detector: its layout (anchors, extras, 320 x 320 input), backbone and
+      head; of the class layers, the rows of background, teddy bear and cup (`coco_into`);
+    - an ImageNet MobileNetV3-Large: its backbone, in our layout at its width (IMAGENET_BACKBONE).
+    """
+    kind, state = read_init(weights)
+    init = {"init": {"file": str(weights), "kind": kind}}
+    if kind == "spotgrasp":
+        trained_model, trained = load_model(weights)
+        built = ("camera", "grayscale", "classes")
+        differ = [key for key in built if getattr(trained, key) != getattr(spec, key)]
+        if differ:
+            differ_text = ", ".join(differ)
+            raise ConfigError(
+                f"{weights}: not a {spec.camera} detector like this one ({differ_text} differ)"
+            )
+        size = trained.input_size if trained.layout == "ssdlite320" else spec.input_size
+        spec = replace(trained, input_size=size, extra=init)
+    elif kind == "coco":
+        coco = {"width_mult": 1.0, "layout": "ssdlite320", "anchor_sizes": ()}
+        spec = replace(spec, input_size=SSDLITE_INPUT, **coco, extra=init)
+    else:
+        spec = replace(spec, **IMAGENET_BACKBONE, extra=init)
+    model = build_model(spec)
+    if kind == "spotgrasp":
+        model.load_state_dict(trained_model.state_dict())
+    elif kind == "coco":
+        coco_into(model, state, spec.classes)
+    else:
+        imagenet_into(model, state)
+    return model, spec
+
+
+def _resume_state(config: TrainConfig) -> dict:
+    if not config.checkpoint.is_file():
+        raise ConfigError(f"{config.checkpoint}: no checkpoint to resume from")
+    return torch.load(config.checkpoint, map_location="cpu", weights_only=True)
 
 
 def _calibrate(spec: ModelSpec, config: TrainConfig, val: dict) -> tuple[Path, float]:
@@ -258,6 +310,7 @@ def _save(model, spec: ModelSpec, config: TrainConfig, history: list[dict]) -> N
     """Weights, sidecar (classes, input size, data, seed, metrics, commit) and the curve PNG."""
     best = max(history, key=_score)
     extra = {
+        **spec.extra,  # where a fine-tune started
         "datasets": [str(d) for d in config.datasets],
         "dataset_info": [dataset_info(d) for d in config.datasets],
         "train": json.loads(json.dumps(asdict(config), default=str)),
