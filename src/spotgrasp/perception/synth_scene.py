@@ -1,8 +1,9 @@
 """One randomised scene of a synthetic detector dataset, rendered as a job (perception/synth.py
-runs them): a `World` with a bear (most of the time), catalogue distractors and pybullet_data's
-procedural shapes as unlabelled clutter, a random floor and light; several views per scene with
-the robot, the camera and every object re-posed. Boxes come from the segmentation masks (visible
-pixels only). Everything derives from the dataset's seed and the scene's index.
+runs them): a `World` with a bear (most of the time, mostly in a random fur, tint and shape),
+catalogue distractors and pybullet_data's procedural shapes as unlabelled clutter, a random
+floor and light; several views per scene with the robot, the camera and every object re-posed.
+Boxes come from the segmentation masks (visible pixels only). Everything derives from the
+dataset's seed and the scene's index.
 """
 
 from __future__ import annotations
@@ -36,6 +37,14 @@ VIEWS_PER_SCENE = 4  # views per World: building one costs ~3 renders
 SCALE_JITTER = 0.2  # object scale 1 +- 20 % (issue 3)
 CLUTTER_SCALE = (0.5, 2.5)  # random_urdfs are 0.10-0.16 m at scale 1 (measured): 5-40 cm
 P_BEAR_IN_VIEW = 0.95
+# Bears of many looks (issue 34): in P_DRESSED_BEAR of scenes the bear wears one of the dataset's
+# FUR_TEXTURES furs, a tint and a shape (sim/randomise.py); the rest keep the catalogue's, which
+# the simulator's own scenes show. Their draws come from a stream of their own (BEAR_LOOKS
+# with the seed), so the rest of every scene is drawn as without them; the furs are few, since
+# pybullet keeps each textured mesh it loads for as long as the process lives.
+P_DRESSED_BEAR = 0.8
+FUR_TEXTURES = 48
+BEAR_LOOKS = 1 << 21
 P_TIPPED = 0.15  # objects lying on a side rather than upright
 P_OCCLUDER = 0.3  # a distractor placed between the camera and the bear
 MIN_SPACING = 0.25  # m between object centres
@@ -185,6 +194,8 @@ def render_scene(settings: SceneSettings, job: tuple[int, int]) -> tuple[str, li
     )
     samples = []
     with World(scene, settle=False) as world, tempfile.TemporaryDirectory() as folder:
+        if objects[0][1] == TARGET_CLASS:
+            _dress_bear(world, objects[0][0], seed, scene_index, Path(folder))
         things = [
             _Thing(world.objects[n], "bear" if c == TARGET_CLASS else "distractor", c)
             for n, c in objects
@@ -218,6 +229,20 @@ def render_scene(settings: SceneSettings, job: tuple[int, int]) -> tuple[str, li
             shot = (image, seg, lens, pick_backdrop(settings.backdrops, rng))
             samples.append(_label(image_id, profile, sim_camera, world, things, shot, rng))
         return world.sim.renderer, samples
+
+
+def _dress_bear(world: World, name: str, seed: int, scene_index: int, folder: Path) -> None:
+    """In P_DRESSED_BEAR of scenes, make the bear anew in a fur (its image written to `folder`),
+    tint and shape from the dataset's own."""
+    rng = np.random.default_rng([seed, scene_index, BEAR_LOOKS])
+    if rng.random() >= P_DRESSED_BEAR:
+        return
+    fur = randomise.fur_image(
+        np.random.default_rng([seed, BEAR_LOOKS, int(rng.integers(FUR_TEXTURES))])
+    )
+    path = folder / "fur.png"
+    cv2.imwrite(str(path), cv2.cvtColor(fur, cv2.COLOR_RGB2BGR))
+    randomise.restyle(world, name, randomise.bear_looks(rng, path))
 
 
 def _paint_training_floor(world: World, textures, folder: Path, rng: np.random.Generator) -> None:

@@ -18,6 +18,7 @@ from scipy.spatial.transform import Rotation
 
 from spotgrasp.config import PhysicsConfig
 from spotgrasp.geometry import Pose
+from spotgrasp.sim.textures import textured_mesh
 
 UPRIGHT_Y_UP = (np.pi / 2, 0.0, 0.0)  # the teddy and duck meshes are modelled Y-up
 FLOOR_CLEARANCE = 0.001  # spawn this far above the floor so nothing starts interpenetrating
@@ -43,6 +44,20 @@ class ObjectModel:
     contact_stiffness: float | None = None
     contact_damping: float | None = None
 
+
+@dataclass(frozen=True)
+class Looks:
+    """How one spawned object differs from its catalogue entry, so that datasets hold many
+    bears and not one: an image on its visual mesh (None: the mesh's own look), a colour (None:
+    the catalogue's; it tints the image) and a stretch of each upright axis on top of the
+    scene's scale."""
+
+    texture: Path | None = None
+    rgba: tuple[float, float, float, float] | None = None
+    stretch: tuple[float, float, float] = (1.0, 1.0, 1.0)
+
+
+CATALOGUE_LOOKS = Looks()  # what a scene file's object looks like
 
 CATALOGUE: dict[str, ObjectModel] = {
     # scale 3 gives the report's 0.23 x 0.19 x 0.28 m bear (FACTS §3); a plush weighs ~0.25 kg
@@ -120,11 +135,13 @@ def spawn_object(
     yaw: float,
     scale: float,
     physics: PhysicsConfig,
+    looks: Looks = CATALOGUE_LOOKS,
 ) -> int:
     """Create one catalogue object resting on the floor (z = 0), with the scene's physics
-    estimates; returns its body id."""
+    estimates and `looks`; returns its body id."""
     model = object_model(object_class, physics)
-    collision, visual = _shapes(client, model, scale)
+    size = [scale * k for k in looks.stretch]  # per upright axis
+    collision, visual = _shapes(client, model, size, looks)
     yaw_quat = Rotation.from_euler("z", yaw).as_quat()
     body = client.createMultiBody(
         baseMass=model.mass,
@@ -132,7 +149,7 @@ def spawn_object(
         baseVisualShapeIndex=visual,
         basePosition=(x, y, 0.0),
         baseOrientation=yaw_quat,
-        baseInertialFramePosition=[c * scale for c in model.com_offset],
+        baseInertialFramePosition=[c * k for c, k in zip(model.com_offset, size, strict=True)],
     )
     # pybullet resets and reports a body by its centre of mass: keep the link frame at (x, y)
     com_x, com_y, com_z = client.getBasePositionAndOrientation(body)[0]
@@ -165,26 +182,39 @@ def body_pose(client: BulletClient, body: int) -> Pose:
     return Pose(position, quaternion) @ Pose(inertial_position, inertial_orientation).inverse()
 
 
-def _shapes(client: BulletClient, model: ObjectModel, scale: float) -> tuple[int, int]:
-    """Collision and visual shapes whose frame is the upright object's bounding-box centre."""
+def _shapes(
+    client: BulletClient, model: ObjectModel, size: list[float], looks: Looks
+) -> tuple[int, int]:
+    """Collision and visual shapes whose frame is the upright object's bounding-box centre,
+    scaled `size` along its upright axes."""
+    rgba = model.rgba if looks.rgba is None else looks.rgba
     if model.box_size is not None:
-        half = [s * scale / 2.0 for s in model.box_size]
+        if looks.texture is not None:
+            raise ValueError("a primitive box names no texture")
+        half = [s * k / 2.0 for s, k in zip(model.box_size, size, strict=True)]
         return (
             client.createCollisionShape(pybullet.GEOM_BOX, halfExtents=half),
-            client.createVisualShape(pybullet.GEOM_BOX, halfExtents=half, rgbaColor=model.rgba),
+            client.createVisualShape(pybullet.GEOM_BOX, halfExtents=half, rgbaColor=rgba),
         )
-    mesh_scale = [model.mesh_scale * scale] * 3
     upright = Rotation.from_euler("xyz", model.upright_rpy)
+    # each mesh axis stretched as the upright axis it turns into (the catalogue turns by quarters)
+    turned = np.abs(upright.as_matrix()).round().T @ size
+    mesh_scale = [model.mesh_scale * k for k in turned]
     offset = -upright.apply(_mesh_centre(model.collision_mesh, mesh_scale))
     frame = {"collisionFramePosition": offset, "collisionFrameOrientation": upright.as_quat()}
     collision = client.createCollisionShape(
         pybullet.GEOM_MESH, fileName=model.collision_mesh, meshScale=mesh_scale, **frame
     )
+    mesh = (
+        model.visual_mesh
+        if looks.texture is None
+        else textured_mesh(model.visual_mesh, looks.texture)
+    )
     visual = client.createVisualShape(
         pybullet.GEOM_MESH,
-        fileName=model.visual_mesh,
+        fileName=str(mesh),
         meshScale=mesh_scale,
-        rgbaColor=model.rgba,
+        rgbaColor=rgba,
         visualFramePosition=offset,
         visualFrameOrientation=upright.as_quat(),
     )
