@@ -232,6 +232,18 @@ def test_grasp_dynamic_json_and_recording(tmp_path):
     assert {"world/plan/base_goal", "world/plan/grasp", "world/estimates/bear"} <= paths
 
 
+def test_a_grasp_prints_no_line_of_pybullet_egl_or_gl():
+    """The terminal holds the command's own output: pybullet's and its EGL plugin's banners go
+    to the log at DEBUG, shown with -v."""
+    result = spotgrasp("grasp-dynamic", "--scene", str(DEFAULT_SCENE), "--strategy", "continuous")
+    assert result.returncode == 0, result.stderr
+    banners = ("argv[0]", "EGL", "GL_", "pybullet build time", "Destroy", "Vendor", "Renderer")
+    for line in (result.stdout + result.stderr).splitlines():
+        assert not any(b in line for b in banners), line
+    verbose = spotgrasp("-v", "detect", "--scene", str(DEFAULT_SCENE))
+    assert verbose.returncode == 0 and "GL_VENDOR" in verbose.stderr
+
+
 def test_bench_rejects_an_unknown_strategy():
     result = spotgrasp("bench", "--scenes", "1", "--strategies", "sequential,teleport")
     assert result.returncode == 2

@@ -7,6 +7,10 @@ stderr and exit code 2; with `--json` stdout holds exactly one JSON object.
 
 from __future__ import annotations
 
+import logging
+import sys
+from typing import Annotated
+
 import typer
 
 from spotgrasp.cli import (
@@ -38,8 +42,15 @@ app.add_typer(
 
 
 @app.callback()
-def spotgrasp() -> None:
+def spotgrasp(
+    verbose: Annotated[
+        bool, typer.Option("--verbose", "-v", help="Log details too (pybullet's own lines).")
+    ] = False,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="Log warnings only.")] = False,
+) -> None:
     """Dynamic grasping with a simulated Spot + Kinova Gen3: scenes, perception, planning, grasps.
 
     Every command that runs a scene takes --scene FILE.yaml; --record FILE.rrd logs it to Rerun.
     """
+    level = logging.DEBUG if verbose else logging.WARNING if quiet else logging.INFO
+    logging.basicConfig(level=level, format="%(message)s", stream=sys.stderr)

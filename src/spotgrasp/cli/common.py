@@ -108,26 +108,14 @@ def recorder_option(path: Path | None, spawn: bool):
     return Recorder.to_file(path or Path("spotgrasp.rrd"), spawn=spawn)
 
 
-def _import_pybullet_quietly() -> None:
-    """pybullet prints its build time on stderr when imported: keep bad-input errors one line."""
-    sys.stderr.flush()
-    saved = os.dup(2)
-    with open(os.devnull, "w") as devnull:
-        os.dup2(devnull.fileno(), 2)
-        try:
-            import pybullet  # noqa: F401
-        finally:
-            os.dup2(saved, 2)
-            os.close(saved)
-
-
 def run_command(command, as_json: bool, render) -> None:
     """Run a command body with clean stdout; bad input exits 2 with one line."""
     from spotgrasp.config import ConfigError
     from spotgrasp.executors import ExecutorError, ResumeMismatch
 
     logging.basicConfig(level=logging.INFO, format="%(message)s", stream=sys.stderr)
-    _import_pybullet_quietly()
+    import spotgrasp.sim  # noqa: F401 - pybullet's import banner, caught (sim/native_output.py)
+
     with native_output_to_stderr() as out:
         try:
             result = command()

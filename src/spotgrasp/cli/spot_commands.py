@@ -20,7 +20,6 @@ from spotgrasp.cli.common import (
     SceneOption,
     SeedOption,
     UsageError,
-    _import_pybullet_quietly,
     fail,
     load_scene_option,
     native_output_to_stderr,
@@ -59,7 +58,7 @@ def serve_spot(
     e-stop, robot state, robot command, image) and the simulator's own (arm, clock, judge),
     until interrupted. The test account is BOSDYN_CLIENT_USERNAME / BOSDYN_CLIENT_PASSWORD."""
     logging.basicConfig(level=logging.INFO, format="%(message)s", stream=sys.stderr)
-    _import_pybullet_quietly()
+    import spotgrasp.sim  # noqa: F401 - pybullet's import banner, caught (sim/native_output.py)
     from spotgrasp.config import ConfigError
     from spotgrasp.spot.session import SpotUnavailable, credentials
 

@@ -15,6 +15,7 @@ import pybullet_data
 from pybullet_utils.bullet_client import BulletClient
 
 from spotgrasp.sim.egl_shadows import ShadowSwitch
+from spotgrasp.sim.native_output import native_output_logged
 
 log = logging.getLogger(__name__)
 
@@ -41,7 +42,8 @@ class Sim:
     """A pybullet physics server with a fixed time step, a clock and a chosen renderer."""
 
     def __init__(self, *, timestep: float = 1.0 / 240.0, renderer: RendererChoice = "auto"):
-        self.client = _Client(connection_mode=pybullet.DIRECT)
+        with native_output_logged():  # the physics server's argv[0] line
+            self.client = _Client(connection_mode=pybullet.DIRECT)
         self.client.setAdditionalSearchPath(pybullet_data.getDataPath())
         self.client.setGravity(0.0, 0.0, GRAVITY)
         self.client.setTimeStep(timestep)
@@ -76,7 +78,8 @@ class Sim:
     def close(self) -> None:
         self._shadow_switch = None  # the plugin may be unmapped once this client is gone
         if self.client._client >= 0:
-            self.client.disconnect()
+            with native_output_logged():  # the EGL plugin's farewell
+                self.client.disconnect()
 
     def __enter__(self) -> Sim:
         return self
@@ -90,7 +93,8 @@ class Sim:
         spec = importlib.util.find_spec("eglRenderer")
         plugin = -1
         if spec is not None and spec.origin is not None:
-            plugin = self.client.loadPlugin(spec.origin, "_eglRendererPlugin")
+            with native_output_logged():  # the EGL plugin's banner
+                plugin = self.client.loadPlugin(spec.origin, "_eglRendererPlugin")
         if plugin >= 0:
             self._shadow_switch = ShadowSwitch.find(spec.origin)
             return "egl"
