@@ -1,4 +1,4 @@
-"""Real objects on real photographs: cut-outs of labelled photos pasted onto others.
+"""Real objects on real photographs: cut-outs of labelled photos pasted onto others, beside decoys.
 
 The simulator has one bear mesh; the world has many bears. A few labelled real photos go further
 when each bear in them is cut out (GrabCut, seeded by its box) and pasted, scaled, mirrored and
@@ -42,6 +42,8 @@ OBJECTS_PER_IMAGE = (0, 3)  # both ends included; 0 gives a photo with no bear (
 P_NO_OBJECT = 0.2
 ROTATION_DEG = 15.0
 MIN_VISIBLE = 0.3  # share of a paste's pixels left visible for it to be labelled
+DECOYS = (0, 3)  # unlabelled blobs of other photos pasted too, both ends included
+DECOY_RAGGEDNESS = 0.6  # how far smooth noise frays a decoy's elliptic edge
 PASTE_FRACTIONS = (0.9, 0.1, 0.0)  # train, val: test sets are real photos, not pastes
 JPEG_QUALITY = (70, 95)
 
@@ -166,15 +168,19 @@ def paste_dataset(
 def _compose(
     cuts: list[CutOut], photos: list[np.ndarray], size: tuple[int, int], rng: np.random.Generator
 ) -> tuple[np.ndarray, list[tuple[float, float, float, float]]]:
-    """One background crop with up to OBJECTS_PER_IMAGE cut-outs on it, and their boxes round
-    the pixels left visible by later ones (one mostly hidden, under MIN_VISIBLE, is no label)."""
+    """One background crop with up to OBJECTS_PER_IMAGE cut-outs and DECOYS pasted on it, in a
+    random order, and the bears' boxes round the pixels left visible by later pastes (one mostly
+    hidden, under MIN_VISIBLE, is no label). The decoys are blobs cut from other photos: were
+    only bears pasted, a seam would mean a bear."""
     width, height = size
     canvas = crop_to(photos[int(rng.integers(len(photos)))], size, rng).astype(np.float32)
-    count = 0 if rng.random() < P_NO_OBJECT else int(rng.integers(1, OBJECTS_PER_IMAGE[1] + 1))
-    on_top = np.zeros((height, width), np.int32)  # 1 + index of the paste a pixel shows
-    pasted_area = []
-    for index in range(count):
-        cut = cuts[int(rng.integers(len(cuts)))]
+    bears = 0 if rng.random() < P_NO_OBJECT else int(rng.integers(1, OBJECTS_PER_IMAGE[1] + 1))
+    pastes = [cuts[int(rng.integers(len(cuts)))] for _ in range(bears)]
+    pastes += [_decoy(photos, height, rng) for _ in range(int(rng.integers(DECOYS[1] + 1)))]
+    on_top = np.zeros((height, width), np.int32)  # 1 + index of the bear a pixel shows
+    pasted_area = {}
+    for index in rng.permutation(len(pastes)):
+        cut = pastes[index]
         pixels, alpha = _transformed(cut, height * rng.uniform(*OBJECT_HEIGHT), rng)
         rows, cols = alpha.shape
         left = int(rng.integers(-cols // 4, max(width - 3 * cols // 4, -cols // 4 + 1)))
@@ -182,23 +188,39 @@ def _compose(
         x0, y0 = max(left, 0), max(top, 0)
         x1, y1 = min(left + cols, width), min(top + rows, height)
         if x1 <= x0 or y1 <= y0:
-            pasted_area.append(0)
             continue
         patch = alpha[y0 - top : y1 - top, x0 - left : x1 - left]
-        on_top[y0:y1, x0:x1][patch > 0.5] = index + 1
-        pasted_area.append(int((patch > 0.5).sum()))
+        on_top[y0:y1, x0:x1][patch > 0.5] = index + 1 if index < bears else 0
+        if index < bears:
+            pasted_area[index] = int((patch > 0.5).sum())
         if rng.random() >= P_HARD_EDGE:
             patch = cv2.GaussianBlur(patch, (0, 0), float(rng.uniform(*EDGE_SIGMA)))
         source = pixels[y0 - top : y1 - top, x0 - left : x1 - left].astype(np.float32)
         region = canvas[y0:y1, x0:x1]
         canvas[y0:y1, x0:x1] = patch[..., None] * source + (1 - patch[..., None]) * region
     boxes = []
-    for index, area in enumerate(pasted_area):
+    for index, area in sorted(pasted_area.items()):
         ys, xs = np.nonzero(on_top == index + 1)
         if area and len(xs) >= MIN_VISIBLE * area:
             box = (xs.min(), ys.min(), xs.max() + 1, ys.max() + 1)
             boxes.append(tuple(float(v) for v in box))
     return camera_response(canvas, rng), boxes
+
+
+def _decoy(photos: list[np.ndarray], height: int, rng: np.random.Generator) -> CutOut:
+    """A blob of a random photo: an ellipse with a ragged edge (thresholded smooth noise)."""
+    photo = photos[int(rng.integers(len(photos)))]
+    side = int(rng.uniform(0.3, 1.0) * min(photo.shape[:2]))
+    aspect = rng.uniform(0.5, 2.0)
+    rows, cols = max(8, int(side / aspect**0.5)), max(8, int(side * aspect**0.5))
+    rows, cols = min(rows, photo.shape[0]), min(cols, photo.shape[1])
+    top = int(rng.integers(photo.shape[0] - rows + 1))
+    left = int(rng.integers(photo.shape[1] - cols + 1))
+    yy, xx = np.mgrid[0:rows, 0:cols]
+    ellipse = ((yy - rows / 2) / (rows / 2)) ** 2 + ((xx - cols / 2) / (cols / 2)) ** 2
+    noise = cv2.resize(rng.random((6, 6)).astype(np.float32), (cols, rows))
+    alpha = (ellipse + DECOY_RAGGEDNESS * noise < 1.0).astype(np.float32)
+    return CutOut(photo[top : top + rows, left : left + cols], alpha, "decoy")
 
 
 def _transformed(
