@@ -57,3 +57,23 @@ def ray_cluster():
     )
     yield
     ray.shutdown()
+
+
+@pytest.fixture(params=["egl", "tiny"])
+def open_world(request, make_scene):
+    """`open_world(objects, **scene keys)` opens an unsettled world on each renderer in turn,
+    skipping where it cannot load; the worlds are closed after the test."""
+    from spotgrasp.sim.world import World
+
+    worlds = []
+
+    def make(objects: list[dict[str, Any]], **extra: Any):
+        world = World(make_scene(objects, sim={"renderer": request.param}, **extra), settle=False)
+        worlds.append(world)
+        if world.sim.renderer != request.param:
+            pytest.skip(f"the {request.param} renderer is not available here")
+        return world
+
+    yield make
+    for world in worlds:
+        world.close()

@@ -54,25 +54,8 @@ def render_bear(world: World) -> tuple[np.ndarray, float]:
     return image[bear].astype(float), float(steps.mean())
 
 
-@pytest.fixture(params=["egl", "tiny"])
-def open_world(request, make_scene):
-    """Opens a world on one renderer, skipping where it cannot load; closes it after."""
-    worlds: list[World] = []
-
-    def make() -> World:
-        world = World(make_scene(IN_VIEW, sim={"renderer": request.param}), settle=False)
-        worlds.append(world)
-        if world.sim.renderer != request.param:
-            pytest.skip(f"the {request.param} renderer is not available here")
-        return world
-
-    yield make
-    for world in worlds:
-        world.close()
-
-
 def test_a_fur_on_the_bear_is_drawn_in_its_colour(open_world, tmp_path):
-    world = open_world()
+    world = open_world(IN_VIEW)
     plain = render_bear(world)[0].mean(axis=0)
     fur, fur_rgb = fur_file(tmp_path, TEAL_FUR)
     assert np.abs(chroma(fur_rgb) - chroma(plain)).max() > 0.1, "the fur is unlike the plain bear"

@@ -8,7 +8,6 @@ from pathlib import Path
 
 import cv2
 import numpy as np
-import pytest
 
 import spotgrasp
 from spotgrasp.config import LightConfig
@@ -47,25 +46,8 @@ def assert_looks(pixels: np.ndarray, rgb: tuple[int, int, int]) -> None:
     assert mean[strongest] > 1.5 * others.max(), f"mean RGB {mean.round()} should look like {rgb}"
 
 
-@pytest.fixture(params=["egl", "tiny"])
-def open_world(request, make_scene):
-    """Opens worlds on one renderer, skipping where it cannot load; closes them after."""
-    worlds: list[World] = []
-
-    def make(**extra) -> World:
-        world = World(make_scene(AWAY, sim={"renderer": request.param}, **extra), settle=False)
-        worlds.append(world)
-        if world.sim.renderer != request.param:
-            pytest.skip(f"the {request.param} renderer is not available here")
-        return world
-
-    yield make
-    for world in worlds:
-        world.close()
-
-
 def test_a_floor_texture_set_after_renders_is_drawn(open_world, tmp_path):
-    world = open_world()
+    world = open_world(AWAY)
     colour_of(world, world.floor)  # the scene's floor, checker_blue.png, is drawn first
     for rgb in (RED, GREEN):
         randomise.paint_floor(world, texture=image_of(tmp_path, rgb), rgb=(1.0, 1.0, 1.0))
@@ -77,7 +59,7 @@ def test_a_floor_texture_set_after_renders_is_drawn(open_world, tmp_path):
 
 
 def test_a_texture_set_on_an_object_after_renders_is_drawn(open_world, tmp_path):
-    world = open_world()
+    world = open_world(AWAY)
     client = world.sim.client
     cube = client.loadURDF(str(textured_urdf("cube.urdf", None)), CUBE_AT, globalScaling=CUBE_SCALE)
     colour_of(world, cube)
@@ -92,7 +74,9 @@ def test_a_texture_set_on_an_object_after_renders_is_drawn(open_world, tmp_path)
 
 def test_a_second_world_draws_its_own_floor_texture(open_world, tmp_path):
     for rgb in (RED, GREEN):
-        world = open_world(floor={"texture": str(image_of(tmp_path, rgb)), "color": (1, 1, 1)})
+        world = open_world(
+            AWAY, floor={"texture": str(image_of(tmp_path, rgb)), "color": (1, 1, 1)}
+        )
         assert_looks(colour_of(world, world.floor), rgb)
         world.close()
 
