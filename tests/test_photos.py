@@ -34,6 +34,8 @@ from spotgrasp.perception.photo_bench import score_voc_folder
 from spotgrasp.perception.photos import ReservedPhotos, dhash, gather_photos
 from spotgrasp.perception.types import Detection
 
+REPO = Path(__file__).resolve().parents[1]
+
 
 def fake_photo(seed: int, size: tuple[int, int] = (640, 480)) -> np.ndarray:
     """A smooth random BGR image: blurred noise, so its difference hash is well defined."""
@@ -279,3 +281,23 @@ def test_pasting_cuts_out_the_splits_bears_only_and_boxes_what_shows(tmp_path: P
         ],
     )
     assert result.exit_code == 2 and "never for training" in result.output
+
+
+def test_detect_image_runs_the_photo_model_which_sees_fewer_bears_in_rooms() -> None:
+    """`detect --image` without --model is the model for real cameras' photographs
+    (DESIGN 3.6), at its own operating point; on the dev set's train rooms it puts fewer false
+    bears than the simulator's wrist model (the test split is for the benchmark only)."""
+    from spotgrasp.perception.detect import detect_in_image
+    from spotgrasp.perception.detector import EVAL_SCORE, PHOTO_MODEL, Detector
+
+    dev = REPO / "datasets" / "real_dev"
+    result = detect_in_image(dev / "JPEGImages" / "room_0002.jpg")
+    assert result["model"] == PHOTO_MODEL
+    assert result["score_threshold"] == Detector.load(PHOTO_MODEL).spec.score_threshold
+    false_bears = {
+        model: score_voc_folder(
+            Detector.load(model, score_threshold=EVAL_SCORE), dev, split="train"
+        )["false_bears_on_images_without_bear"]
+        for model in (PHOTO_MODEL, "wrist")
+    }
+    assert false_bears[PHOTO_MODEL] < false_bears["wrist"], false_bears

@@ -425,7 +425,7 @@ def bench_detection_command(
         list[str] | None,
         typer.Option(
             "--model",
-            help="With --dataset: a model to score (repeatable; default: wrist and spot).",
+            help="With --dataset: a model to score (repeatable; default: photo, wrist and spot).",
         ),
     ] = None,
     split: Annotated[
@@ -444,7 +444,7 @@ def bench_detection_command(
 
     def command() -> dict:
         if dataset is not None:
-            return _bench_photos(dataset, models or ["wrist", "spot"], split, out)
+            return _bench_photos(dataset, models or ["photo", "wrist", "spot"], split, out)
         if models or split:
             raise UsageError("--model and --split go with --dataset")
         from spotgrasp.perception.evaluate import bench_detection

@@ -59,10 +59,12 @@ def detect(
         str | None,
         typer.Option(
             "--model",
-            help="wrist, spot, a .pt file, coco:FILE (torchvision's COCO SSDLite320 checkpoint, "
-            "ssdlite320_mobilenet_v3_large_coco-a79551df.pth: its teddy bear reported as "
-            "teddy_bear, cup as mug, its other classes under their COCO names, from score 0.3), "
-            "or with --backend onnx an exported .onnx file (default: the camera's model).",
+            help="photo, wrist, spot, a .pt file, coco:FILE (torchvision's COCO SSDLite320 "
+            "checkpoint, ssdlite320_mobilenet_v3_large_coco-a79551df.pth: its teddy bear reported "
+            "as teddy_bear, cup as mug, its other classes under their COCO names, from score "
+            "0.3), or with --backend onnx an exported .onnx file. Default: with --image, photo "
+            "(the wrist network fine-tuned on real photographs, for a real camera's images); "
+            "with --scene, the simulated camera's own model.",
         ),
     ] = None,
     backend: Annotated[
@@ -110,7 +112,7 @@ def detect(
                 f"--backend: expected one of {', '.join(DETECT_BACKENDS)}, got '{backend}'"
             )
         from spotgrasp.perception.detect import detect_in_image, detect_in_scene
-        from spotgrasp.perception.detector import ONNX_SUFFIX
+        from spotgrasp.perception.detector import ONNX_SUFFIX, PHOTO_MODEL
 
         if (backend == "onnx") != (model is not None and model.endswith(ONNX_SUFFIX)):
             raise UsageError(
@@ -122,7 +124,7 @@ def detect(
             if image is not None:
                 return detect_in_image(
                     image,
-                    model=model or "wrist",
+                    model=model or PHOTO_MODEL,
                     out=out,
                     recorder=recorder,
                     score_threshold=score,

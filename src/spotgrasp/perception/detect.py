@@ -12,7 +12,7 @@ import numpy as np
 from spotgrasp.config import ConfigError, SceneConfig
 from spotgrasp.geometry import Intrinsics, Pose
 from spotgrasp.perception.data import profile_of
-from spotgrasp.perception.detector import Detector
+from spotgrasp.perception.detector import PHOTO_MODEL, Detector
 from spotgrasp.perception.metrics import iou_matrix
 from spotgrasp.perception.types import SEARCH_ZOOM, Detection
 from spotgrasp.record import Recorder
@@ -77,7 +77,7 @@ def detect_in_scene(
 def detect_in_image(
     path: Path,
     *,
-    model: str | Path = "wrist",
+    model: str | Path = PHOTO_MODEL,
     out: Path | None = None,
     recorder: Recorder | None = None,
     score_threshold: float | None = None,

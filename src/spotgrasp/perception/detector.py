@@ -56,6 +56,11 @@ from spotgrasp.perception.types import SEARCH_ZOOM, Detection
 from spotgrasp.sim.cameras import CameraFrame
 
 WEIGHTS_DIR = Path(str(resources.files("spotgrasp"))).parents[1] / "weights"
+# The model for photographs from a real camera (`detect --image`'s default): the wrist network
+# fine-tuned on real photos and on objects pasted onto them. The simulated cameras keep their own
+# models, the ones every sealed benchmark ran (README, Real photographs).
+PHOTO_MODEL = "photo"
+SHIPPED_MODELS = (*PROFILES, PHOTO_MODEL)  # names of the weights under weights/
 WIDTH_MULT = 0.5  # MobileNetV3-Large at half width: ~30 FPS on 2 CPU cores at 512 x 288
 # anchor sizes (px) for the stride 8, 16, 32, 64 and 128 maps: a 10 px far bear to a full view
 ANCHOR_SIZES = (12.0, 32.0, 72.0, 150.0, 280.0, 400.0)
@@ -221,14 +226,14 @@ def write_sidecar(spec: ModelSpec, weights: Path) -> Path:
 
 
 def resolve_weights(model: str | Path) -> Path:
-    """`wrist`, `spot` or a path to a .pt file with its sidecar, or to an exported .onnx file
-    (which holds its sidecar), or `coco:FILE` (kept prefixed, so that what loads it knows its
-    kind); missing files are a one-line error."""
+    """`wrist`, `spot`, `photo` or a path to a .pt file with its sidecar, or to an exported
+    .onnx file (which holds its sidecar), or `coco:FILE` (kept prefixed, so that what loads it
+    knows its kind); missing files are a one-line error."""
     if str(model).startswith(COCO_PREFIX):
         if not Path(str(model).removeprefix(COCO_PREFIX)).is_file():
             raise ConfigError(f"{model}: no such checkpoint file (COCO's: {COCO_WEIGHTS.url})")
         return Path(model)
-    path = WEIGHTS_DIR / f"{model}.pt" if str(model) in PROFILES else Path(model)
+    path = WEIGHTS_DIR / f"{model}.pt" if str(model) in SHIPPED_MODELS else Path(model)
     onnx = path.suffix == ONNX_SUFFIX
     if not path.is_file():
         make = "spotgrasp export-detector" if onnx else "make weights"

@@ -33,6 +33,7 @@ from spotgrasp.perception.data import (
     dataset_info,
 )
 from spotgrasp.perception.detector import (
+    SHIPPED_MODELS,
     ModelSpec,
     build_model,
     load_model,
@@ -214,9 +215,9 @@ def train_detector(
 
 
 def resolve_init(init: str) -> Path:
-    """`--init`: `wrist`, `spot` or a file, weights of ours or a torchvision checkpoint (`coco:`
-    before its name allowed, not needed), checked before training starts (`read_init`)."""
-    if init in PROFILES:
+    """`--init`: `wrist`, `spot`, `photo` or a file, weights of ours or a torchvision checkpoint
+    (`coco:` before its name allowed, not needed), checked before training starts (`read_init`)."""
+    if init in SHIPPED_MODELS:
         return resolve_weights(init)
     path = Path(init.removeprefix(COCO_PREFIX))
     kind, _ = read_init(path)

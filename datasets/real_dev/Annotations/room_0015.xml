@@ -1,0 +1,11 @@
+<annotation>
+  <folder>JPEGImages</folder>
+  <filename>room_0015.jpg</filename>
+  <source>real photograph, camera photo</source>
+  <size>
+    <width>640</width>
+    <height>480</height>
+    <depth>3</depth>
+  </size>
+  <segmented>1</segmented>
+</annotation>

@@ -1,0 +1,23 @@
+<annotation>
+  <folder>JPEGImages</folder>
+  <filename>teddy3_0005.jpg</filename>
+  <source>real photograph, camera photo</source>
+  <size>
+    <width>800</width>
+    <height>800</height>
+    <depth>3</depth>
+  </size>
+  <segmented>1</segmented>
+  <object>
+    <name>teddy_bear</name>
+    <pose>Unspecified</pose>
+    <truncated>0</truncated>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>153</xmin>
+      <ymin>108</ymin>
+      <xmax>629</xmax>
+      <ymax>700</ymax>
+    </bndbox>
+  </object>
+</annotation>

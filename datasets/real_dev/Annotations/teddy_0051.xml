@@ -1,0 +1,23 @@
+<annotation>
+  <folder>JPEGImages</folder>
+  <filename>teddy_0051.jpg</filename>
+  <source>real photograph, camera photo</source>
+  <size>
+    <width>640</width>
+    <height>480</height>
+    <depth>3</depth>
+  </size>
+  <segmented>1</segmented>
+  <object>
+    <name>teddy_bear</name>
+    <pose>Unspecified</pose>
+    <truncated>0</truncated>
+    <difficult>1</difficult>
+    <bndbox>
+      <xmin>300</xmin>
+      <ymin>88</ymin>
+      <xmax>475</xmax>
+      <ymax>125</ymax>
+    </bndbox>
+  </object>
+</annotation>

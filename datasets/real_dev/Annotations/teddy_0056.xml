@@ -1,0 +1,23 @@
+<annotation>
+  <folder>JPEGImages</folder>
+  <filename>teddy_0056.jpg</filename>
+  <source>real photograph, camera photo</source>
+  <size>
+    <width>640</width>
+    <height>480</height>
+    <depth>3</depth>
+  </size>
+  <segmented>1</segmented>
+  <object>
+    <name>teddy_bear</name>
+    <pose>Unspecified</pose>
+    <truncated>0</truncated>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>250</xmin>
+      <ymin>92</ymin>
+      <xmax>525</xmax>
+      <ymax>445</ymax>
+    </bndbox>
+  </object>
+</annotation>

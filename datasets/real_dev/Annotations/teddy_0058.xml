@@ -1,0 +1,23 @@
+<annotation>
+  <folder>JPEGImages</folder>
+  <filename>teddy_0058.jpg</filename>
+  <source>real photograph, camera photo</source>
+  <size>
+    <width>640</width>
+    <height>480</height>
+    <depth>3</depth>
+  </size>
+  <segmented>1</segmented>
+  <object>
+    <name>teddy_bear</name>
+    <pose>Unspecified</pose>
+    <truncated>0</truncated>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>218</xmin>
+      <ymin>14</ymin>
+      <xmax>490</xmax>
+      <ymax>380</ymax>
+    </bndbox>
+  </object>
+</annotation>

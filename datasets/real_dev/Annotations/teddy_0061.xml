@@ -1,0 +1,47 @@
+<annotation>
+  <folder>JPEGImages</folder>
+  <filename>teddy_0061.jpg</filename>
+  <source>real photograph, camera photo</source>
+  <size>
+    <width>600</width>
+    <height>600</height>
+    <depth>3</depth>
+  </size>
+  <segmented>1</segmented>
+  <object>
+    <name>teddy_bear</name>
+    <pose>Unspecified</pose>
+    <truncated>0</truncated>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>153</xmin>
+      <ymin>213</ymin>
+      <xmax>288</xmax>
+      <ymax>426</ymax>
+    </bndbox>
+  </object>
+  <object>
+    <name>teddy_bear</name>
+    <pose>Unspecified</pose>
+    <truncated>0</truncated>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>274</xmin>
+      <ymin>214</ymin>
+      <xmax>391</xmax>
+      <ymax>356</ymax>
+    </bndbox>
+  </object>
+  <object>
+    <name>teddy_bear</name>
+    <pose>Unspecified</pose>
+    <truncated>0</truncated>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>73</xmin>
+      <ymin>235</ymin>
+      <xmax>195</xmax>
+      <ymax>493</ymax>
+    </bndbox>
+  </object>
+</annotation>

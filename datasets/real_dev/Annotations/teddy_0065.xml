@@ -1,0 +1,35 @@
+<annotation>
+  <folder>JPEGImages</folder>
+  <filename>teddy_0065.jpg</filename>
+  <source>real photograph, camera photo</source>
+  <size>
+    <width>500</width>
+    <height>375</height>
+    <depth>3</depth>
+  </size>
+  <segmented>1</segmented>
+  <object>
+    <name>teddy_bear</name>
+    <pose>Unspecified</pose>
+    <truncated>0</truncated>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>193</xmin>
+      <ymin>3</ymin>
+      <xmax>241</xmax>
+      <ymax>56</ymax>
+    </bndbox>
+  </object>
+  <object>
+    <name>teddy_bear</name>
+    <pose>Unspecified</pose>
+    <truncated>0</truncated>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>385</xmin>
+      <ymin>34</ymin>
+      <xmax>425</xmax>
+      <ymax>89</ymax>
+    </bndbox>
+  </object>
+</annotation>

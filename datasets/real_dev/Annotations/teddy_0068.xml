@@ -1,0 +1,35 @@
+<annotation>
+  <folder>JPEGImages</folder>
+  <filename>teddy_0068.jpg</filename>
+  <source>real photograph, camera photo</source>
+  <size>
+    <width>640</width>
+    <height>399</height>
+    <depth>3</depth>
+  </size>
+  <segmented>1</segmented>
+  <object>
+    <name>teddy_bear</name>
+    <pose>Unspecified</pose>
+    <truncated>0</truncated>
+    <difficult>1</difficult>
+    <bndbox>
+      <xmin>438</xmin>
+      <ymin>302</ymin>
+      <xmax>454</xmax>
+      <ymax>320</ymax>
+    </bndbox>
+  </object>
+  <object>
+    <name>teddy_bear</name>
+    <pose>Unspecified</pose>
+    <truncated>0</truncated>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>551</xmin>
+      <ymin>334</ymin>
+      <xmax>588</xmax>
+      <ymax>378</ymax>
+    </bndbox>
+  </object>
+</annotation>

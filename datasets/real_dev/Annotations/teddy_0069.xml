@@ -1,0 +1,35 @@
+<annotation>
+  <folder>JPEGImages</folder>
+  <filename>teddy_0069.jpg</filename>
+  <source>real photograph, camera photo</source>
+  <size>
+    <width>500</width>
+    <height>333</height>
+    <depth>3</depth>
+  </size>
+  <segmented>1</segmented>
+  <object>
+    <name>teddy_bear</name>
+    <pose>Unspecified</pose>
+    <truncated>1</truncated>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>356</xmin>
+      <ymin>1</ymin>
+      <xmax>500</xmax>
+      <ymax>179</ymax>
+    </bndbox>
+  </object>
+  <object>
+    <name>teddy_bear</name>
+    <pose>Unspecified</pose>
+    <truncated>0</truncated>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>182</xmin>
+      <ymin>25</ymin>
+      <xmax>367</xmax>
+      <ymax>140</ymax>
+    </bndbox>
+  </object>
+</annotation>

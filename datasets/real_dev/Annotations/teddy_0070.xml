@@ -1,0 +1,23 @@
+<annotation>
+  <folder>JPEGImages</folder>
+  <filename>teddy_0070.jpg</filename>
+  <source>real photograph, camera photo</source>
+  <size>
+    <width>640</width>
+    <height>433</height>
+    <depth>3</depth>
+  </size>
+  <segmented>1</segmented>
+  <object>
+    <name>teddy_bear</name>
+    <pose>Unspecified</pose>
+    <truncated>0</truncated>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>85</xmin>
+      <ymin>293</ymin>
+      <xmax>217</xmax>
+      <ymax>429</ymax>
+    </bndbox>
+  </object>
+</annotation>
