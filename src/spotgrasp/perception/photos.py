@@ -32,6 +32,7 @@ from spotgrasp.perception.data import (
     VocAnnotation,
     VocObject,
     read_annotation,
+    read_split,
     write_annotation,
     write_splits,
 )
@@ -65,12 +66,14 @@ def hamming(a: int, b: int) -> int:
     return (a ^ b).bit_count()
 
 
-def read_photo(path: Path) -> np.ndarray:
-    """An image file as BGR uint8; an unreadable one is a one-line error."""
-    image = cv2.imread(str(path), cv2.IMREAD_COLOR)
+def read_photo(path: Path) -> tuple[np.ndarray, bytes]:
+    """An image file as BGR uint8, and its bytes (which its sha256 is of); an unreadable one is
+    a one-line error."""
+    data = Path(path).read_bytes()
+    image = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_COLOR)
     if image is None:
         raise ConfigError(f"{path}: not a readable image")
-    return image
+    return image, data
 
 
 @dataclass(frozen=True)
@@ -123,8 +126,7 @@ def load_photos(
     dropped: backgrounds for synthetic images."""
     photos, dropped = [], 0
     for path in image_files(folder):
-        data = path.read_bytes()
-        image = read_photo(path)
+        image, data = read_photo(path)
         if reserved.is_reserved(image, data):
             dropped += 1
             continue
@@ -189,11 +191,13 @@ def gather_photos(
     out = Path(out)
     if out.exists():
         raise ConfigError(f"{out}: exists; gather into a new folder")
-    candidates = [
-        _Candidate(path, folder, True, _split_of(folder, path.stem) if keep_splits else None)
-        for folder in labelled
-        for path in image_files(folder)
-    ]
+    candidates = []
+    for folder in labelled:
+        splits = _splits_by_id(folder) if keep_splits else {}
+        for path in image_files(folder):
+            if keep_splits and path.stem not in splits:
+                raise ConfigError(f"{folder}: {path.stem} is in no split (--keep-splits)")
+            candidates.append(_Candidate(path, folder, True, splits.get(path.stem)))
     candidates += [
         _Candidate(p, folder, False, None) for folder in empty for p in image_files(folder)
     ]
@@ -209,8 +213,7 @@ def gather_photos(
     kept_splits: dict[str, list[str]] = {split: [] for split in SPLITS}
     sources = {c.folder: _read_manifest(c.folder) for c in candidates}
     for done, candidate in enumerate(candidates, 1):
-        data = candidate.path.read_bytes()
-        image = read_photo(candidate.path)
+        image, data = read_photo(candidate.path)
         name = str(candidate.path)
         code = dhash(image)
         if reserved.is_reserved(image, data):
@@ -274,13 +277,14 @@ def gather_photos(
     return report
 
 
-def _split_of(folder: Path, image_id: str) -> str:
-    """Which split of a gathered dataset holds an image; none is a one-line error."""
-    for split in SPLITS:
-        path = Path(folder) / "ImageSets" / "Main" / f"{split}.txt"
-        if path.is_file() and image_id in path.read_text().split():
-            return split
-    raise ConfigError(f"{folder}: {image_id} is in no split (keep-splits needs a split dataset)")
+def _splits_by_id(folder: Path) -> dict[str, str]:
+    """Which split of a gathered dataset holds each image."""
+    return {
+        image_id: split
+        for split in SPLITS
+        if (Path(folder) / "ImageSets" / "Main" / f"{split}.txt").is_file()
+        for image_id in read_split(folder, split)
+    }
 
 
 def _resized(image: np.ndarray, size: tuple[int, int] | None, max_side: int) -> np.ndarray:
