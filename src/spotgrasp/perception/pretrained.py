@@ -91,7 +91,7 @@ def build_ssdlite320(num_classes: int, channels: int = 3, *, score_thresh: float
 def read_checkpoint(path: Path) -> dict[str, Tensor]:
     """A state dict (`torch.load(..., weights_only=True)`); anything else is a one-line error."""
     if not path.is_file():
-        raise ConfigError(f"{path}: no such checkpoint file")
+        raise ConfigError(f"{path}: no detector weights or checkpoint file here")
     try:
         state = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as error:  # on other bytes, the unpickler raises whatever it trips on
