@@ -31,6 +31,7 @@ from spotgrasp.perception.data import (
 from spotgrasp.perception.detector import ModelSpec
 from spotgrasp.perception.paste import paste_dataset
 from spotgrasp.perception.photo_bench import score_voc_folder
+from spotgrasp.perception.photo_restore import restore_photos
 from spotgrasp.perception.photos import ReservedPhotos, dhash, gather_photos
 from spotgrasp.perception.types import Detection
 
@@ -291,6 +292,8 @@ def test_detect_image_runs_the_photo_model_which_sees_fewer_bears_in_rooms() -> 
     from spotgrasp.perception.detector import EVAL_SCORE, PHOTO_MODEL, Detector
 
     dev = REPO / "datasets" / "real_dev"
+    if not (dev / "JPEGImages" / "room_0002.jpg").is_file():
+        pytest.skip("real_dev's photos are not committed: `spotgrasp dataset restore` them")
     result = detect_in_image(dev / "JPEGImages" / "room_0002.jpg")
     assert result["model"] == PHOTO_MODEL
     assert result["score_threshold"] == Detector.load(PHOTO_MODEL).spec.score_threshold
@@ -301,3 +304,57 @@ def test_detect_image_runs_the_photo_model_which_sees_fewer_bears_in_rooms() -> 
         for model in (PHOTO_MODEL, "wrist")
     }
     assert false_bears[PHOTO_MODEL] < false_bears["wrist"], false_bears
+
+
+def test_restore_puts_back_each_photo_as_its_sources_commit_holds_it(tmp_path: Path) -> None:
+    """The committed labels and manifest rebuild a photo dataset from a clone of each photo's
+    source: byte for byte, scaled as the dataset holds it, and only the very file listed."""
+    clone = tmp_path / "sources" / "photos"
+    (clone / "rooms").mkdir(parents=True)
+    cv2.imwrite(str(clone / "rooms" / "small.jpg"), fake_photo(1))  # stored as it came
+    cv2.imwrite(str(clone / "rooms" / "large.jpg"), fake_photo(2, (1600, 1200)))  # scaled
+    git = ["git", "-C", str(clone), "-c", "user.name=t", "-c", "user.email=t@t"]
+    subprocess.run([*git, "init", "-q"], check=True)
+    subprocess.run([*git, "add", "."], check=True)
+    subprocess.run([*git, "commit", "-q", "-m", "photos"], check=True)
+    commit = subprocess.run(
+        [*git, "rev-parse", "HEAD"], check=True, capture_output=True, text=True
+    ).stdout.strip()
+    folder = tmp_path / "rooms"
+    folder.mkdir()
+    lines = []
+    for name in ("small", "large"):
+        data = (clone / "rooms" / f"{name}.jpg").read_bytes()
+        (folder / f"{name}.jpg").write_bytes(data)
+        lines.append(
+            {
+                "id": name,
+                "source_repo": "someone/photos",
+                "source_path": f"rooms/{name}.jpg",
+                "source_commit": commit,
+                "sha256_original": hashlib.sha256(data).hexdigest(),
+            }
+        )
+    (folder / "manifest.jsonl").write_text("".join(json.dumps(line) + "\n" for line in lines))
+    reserved = ReservedPhotos.load(write_reserved(tmp_path / "reserved.json", []))
+    dataset = tmp_path / "real"
+    gather_photos([], [folder], dataset, reserved=reserved, max_side=800)
+    stored = {p.name: p.read_bytes() for p in (dataset / "JPEGImages").iterdir()}
+    for name in stored:
+        (dataset / "JPEGImages" / name).unlink()
+    cv2.imwrite(str(clone / "rooms" / "small.jpg"), fake_photo(3))  # the work tree moved on
+
+    report = restore_photos(dataset, tmp_path / "sources", reserved=reserved)
+
+    assert len(report.restored) == 2 and not report.missing
+    assert {p.name: p.read_bytes() for p in (dataset / "JPEGImages").iterdir()} == stored
+    assert restore_photos(dataset, tmp_path / "sources", reserved=reserved).present
+
+    # without the history, the work tree's changed file is not the one listed: left out
+    subprocess.run(["rm", "-rf", str(clone / ".git")], check=True)
+    small = next(n for n in stored if cv2.imread(str(dataset / "JPEGImages" / n)).shape[1] == 640)
+    (dataset / "JPEGImages" / small).unlink()
+    report = restore_photos(dataset, tmp_path / "sources", reserved=reserved)
+    assert list(report.missing) == [small.removesuffix(".jpg")]
+    assert "not the listed file" in report.missing[small.removesuffix(".jpg")]
+    assert not (dataset / "JPEGImages" / small).exists()

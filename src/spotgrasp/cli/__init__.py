@@ -32,6 +32,7 @@ app.add_typer(run_commands.app)
 app.add_typer(perception_commands.app)
 perception_commands.dataset_app.command("photos")(photo_commands.dataset_photos)
 perception_commands.dataset_app.command("paste")(photo_commands.dataset_paste)
+perception_commands.dataset_app.command("restore")(photo_commands.dataset_restore)
 app.add_typer(spot_commands.app)
 app.add_typer(
     bench_commands.app,

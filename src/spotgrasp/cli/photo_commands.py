@@ -164,3 +164,64 @@ def dataset_paste(
         )
 
     run_command(command, json_output, render)
+
+
+def dataset_restore(
+    dataset: Annotated[
+        Path,
+        typer.Option(
+            "--dataset",
+            file_okay=False,
+            help="A photo dataset whose photos are not committed (datasets/real_dev).",
+        ),
+    ],
+    sources: Annotated[
+        Path,
+        typer.Option(
+            "--sources",
+            file_okay=False,
+            help="A folder of clones of the repositories its manifest names, each as NAME, "
+            "OWNER+NAME or OWNER/NAME (git clone https://github.com/OWNER/NAME).",
+        ),
+    ],
+    reserved: Annotated[
+        Path | None,
+        typer.Option(
+            "--reserved", dir_okay=False, help="The reserved-photo list (as `dataset photos`)."
+        ),
+    ] = None,
+    json_output: JsonOption = False,
+) -> None:
+    """Put a photo dataset's photographs back from local clones of their sources: the project
+    commits the labels and the manifest (source, commit, path, sha256, licence), not other
+    people's photos. Each file is checked against its sha256; nothing is downloaded. Exits 1
+    when a photo could not be restored."""
+    missing: dict[str, str] = {}
+
+    def command() -> dict:
+        from spotgrasp.perception.photo_restore import restore_photos
+        from spotgrasp.perception.photos import ReservedPhotos
+
+        with progress_bar("restore photos") as advance:
+            report = restore_photos(
+                dataset, sources, reserved=ReservedPhotos.load(reserved), progress=advance
+            )
+        missing.update(report.missing)
+        return {
+            "dataset": str(dataset),
+            "restored": len(report.restored),
+            "present": len(report.present),
+            "missing": report.missing,
+        }
+
+    def render(summary: dict) -> str:
+        lines = [
+            f"{summary['dataset']}: {summary['restored']} photos restored, "
+            f"{summary['present']} already there, {len(summary['missing'])} missing"
+        ]
+        lines += [f"  {image_id}: {why}" for image_id, why in summary["missing"].items()]
+        return "\n".join(lines)
+
+    run_command(command, json_output, render)
+    if missing:
+        raise typer.Exit(1)
