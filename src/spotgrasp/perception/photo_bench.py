@@ -24,6 +24,14 @@ from spotgrasp.perception.metrics import ClassAccumulator, match
 def voc_images(folder: Path, split: str | None) -> list[tuple[Path, Path]]:
     """(image, annotation) pairs of a VOC folder: one split's, or every annotated image."""
     folder = Path(folder)
+    unrestored = (folder / "manifest.jsonl").is_file() and not any(
+        (folder / "JPEGImages").glob("*")
+    )
+    if unrestored:  # a committed photo dataset: labels without the photos
+        raise ConfigError(
+            f"{folder}: its photos are not here; put them back with `spotgrasp dataset restore "
+            f"--dataset {folder} --sources DIR` (the folder's README says from where)"
+        )
     if not (folder / "Annotations").is_dir() or not (folder / "JPEGImages").is_dir():
         raise ConfigError(f"{folder}: not a VOC folder (needs Annotations/ and JPEGImages/)")
     if split is None:
