@@ -11,8 +11,8 @@ import pytest
 from spotgrasp.config import load_scene
 from spotgrasp.inprocess.runs import run_dynamic_grasp, run_static_grasp
 from spotgrasp.record import Recorder
-from spotgrasp.tasks.outcome import DISTURBED, LIFT_SUCCESS
 from spotgrasp.tasks.perceive import DetectingPerceiver, TrainedDetectors
+from spotgrasp.verdict import DISTURBED, LIFT_SUCCESS
 
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 UNTOUCHED = 0.005  # m: a box Spot's legs touched moves more than this

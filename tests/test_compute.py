@@ -107,7 +107,6 @@ def test_walking_the_loop_uses_each_look_only_after_its_latency(make_scene):
             SimulatedRobot(world),
             TrainedDetectors(),
             scene=world.scene,
-            judge=world,
             recorder=Recorder.disabled(),
             run_log=RunLogger(world, Recorder.disabled()),
             strategy="continuous",

@@ -14,8 +14,8 @@ from spotgrasp.record import Recorder
 from spotgrasp.sim.base_controller import POSITION_GAIN
 from spotgrasp.tasks.continuous import SLOW_BASE
 from spotgrasp.tasks.dynamic_grasp import STRATEGIES
-from spotgrasp.tasks.outcome import LIFT_SUCCESS
 from spotgrasp.tasks.perceive import TrainedDetectors
+from spotgrasp.verdict import LIFT_SUCCESS
 
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 

@@ -19,12 +19,8 @@ from spotgrasp.sim.planning_scene import PlanningScene
 from spotgrasp.sim.robot import LOOK_POSE
 from spotgrasp.sim.world import World
 from spotgrasp.tasks.dynamic_grasp import DynamicGraspResult
-from spotgrasp.tasks.outcome import (
-    DISTURBED,
-    DisturbanceJudge,
-    judge_disturbance,
-    others_than_target,
-)
+from spotgrasp.tasks.outcome import judged
+from spotgrasp.verdict import DISTURBED
 
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 
@@ -125,7 +121,6 @@ def _result(success: bool) -> DynamicGraspResult:
         strategy="continuous",
         failure=None if success else "grasp_missed",
         grasp_time_s=7.0 if success else None,
-        lift_height_m=0.2 if success else 0.0,
         phases={},
         base_goal=None,
         base_error_m=None,
@@ -145,18 +140,18 @@ def test_the_judge_fails_a_run_that_pushed_a_box(make_scene):
         ]
     )
     with World(scene) as world:
-        judge = DisturbanceJudge.start(world, others_than_target(scene))
-        assert judge_disturbance(_result(True), judge).success, "nothing moved yet"
+        assert world.verdict().disturbed() is None, "nothing moved yet"
         # a push: the box slides ~10 cm along the floor
         world.sim.client.resetBaseVelocity(world.objects["box1"], [0.0, -1.5, 0.0])
         world.run(1.0)
-        judged = judge_disturbance(_result(True), judge)
-        missed = judge_disturbance(_result(False), judge)
-    out = judged.to_json()
-    assert not judged.success
-    assert judged.failure == "disturbed_box1"
-    assert judged.grasp_time_s is None
+        pushed = judged(_result(True), world, world.step)
+        missed = judged(_result(False), world, world.step)
+    out = pushed.to_json()
+    assert not pushed.success
+    assert pushed.failure == "disturbed_box1"
+    assert pushed.grasp_time_s is None
     assert out["moved_m"]["box1"] > DISTURBED
+    assert out["judge"]["moved_m"] == out["moved_m"]
     assert out["moved_m"]["mug1"] < 0.005
     assert "bear" not in out["moved_m"]
     assert missed.failure == "grasp_missed", "a run that failed keeps its first reason"

@@ -295,3 +295,13 @@ def test_a_scene_other_than_the_served_one_is_refused(served, make_scene):
     with pytest.raises(SpotUnavailable, match="serve-spot serves scene"):
         with served_robot(address, make_scene(None)):
             pass
+
+
+def test_the_served_judge_gives_the_served_worlds_verdict(served):
+    """The judge's evidence crosses the wire whole: a client scores the run as in-process."""
+    from spotgrasp.spot.session import served_robot
+
+    server, address = served
+    with served_robot(address, load_scene(SCENE)) as (robot, judge):
+        robot.step()
+        assert judge.verdict() == server.state.run(server.state.world.verdict)

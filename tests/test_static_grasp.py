@@ -15,7 +15,7 @@ from mask_perceiver import mask_perceiver
 from spotgrasp.config import load_scene
 from spotgrasp.inprocess.runs import plan_scene, run_static_grasp
 from spotgrasp.record import Recorder
-from spotgrasp.tasks.outcome import LIFT_SUCCESS
+from spotgrasp.verdict import HOLD_SUCCESS, LIFT_SUCCESS
 
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 
@@ -32,6 +32,7 @@ def test_grasp_static_lifts_the_bear_in_near_teddy():
     assert result.lift_height_m >= LIFT_SUCCESS
     data = result.to_json()
     assert set(data) >= {"success", "strategy", "grasp_time_s", "lift_height_m", "failure"}
+    assert data["judge"]["held_s"] >= HOLD_SUCCESS, "the world saw it held by the gripper alone"
 
 
 @pytest.mark.slow

@@ -179,6 +179,7 @@ def failed_trial(scene: SceneConfig, strategy: str, reason: str) -> dict:
         "grasp_time_s": None,
         "failure": reason,
         "base_error_m": None,
+        "judge": None,  # the world went with the worker
     }
 
 

@@ -32,6 +32,7 @@ FINGER_JOINTS = ("left_finger_joint", "right_finger_joint")
 BASE_JOINTS = ("base_x", "base_y", "base_yaw")
 SWAY_JOINTS = ("base_heave", "base_pitch", "base_roll")  # in the order of `Sway.as_array()`
 BODY_LINK, TOOL_LINK = "body", "tool_frame"
+GRIPPER_LINKS = ("gripper_base_link", "left_finger_link", "right_finger_link")
 # the virtual chain (planar and sway) and the body
 BASE_LINKS = (
     "odom",

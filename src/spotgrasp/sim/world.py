@@ -16,9 +16,11 @@ from spotgrasp.config import ConfigError, SceneConfig
 from spotgrasp.geometry import SE2, Pose
 from spotgrasp.sim.cameras import CAMERAS, CameraFrame, CameraName, DepthNoise, capture
 from spotgrasp.sim.client import Sim
+from spotgrasp.sim.judge import WorldJudge
 from spotgrasp.sim.objects import body_pose, spawn_object
-from spotgrasp.sim.robot import ARM_POSES, SimRobot
+from spotgrasp.sim.robot import ARM_POSES, GRIPPER_LINKS, SimRobot
 from spotgrasp.sim.textures import textured_urdf
+from spotgrasp.verdict import Verdict
 
 FLOOR_FRICTION = 0.9
 FLOOR_URDF = "plane.urdf"  # of pybullet_data
@@ -63,13 +65,29 @@ class World:
         self._depth_noise = DepthNoise() if scene.noise.depth == "realistic" else None
         self._camera_rng = np.random.default_rng(self.rng.integers(2**63))
         if settle:
-            self.run(SETTLE_TIME)
+            for _ in range(round(SETTLE_TIME / self.sim.timestep)):
+                self._physics_step()
+        # the run starts here: the judge takes where everything rests
+        gripper = frozenset(self.robot.links[name] for name in GRIPPER_LINKS)
+        self._judge = WorldJudge(self.sim, self.objects, scene.target, (self.robot.body, gripper))
 
     @property
     def time(self) -> float:
         return self.sim.time
 
     def step(self) -> None:
+        self._physics_step()
+        self._judge.observe()
+
+    def verdict(self) -> Verdict:
+        """The world's judge on the run so far (sim/judge.py)."""
+        return self._judge.verdict()
+
+    def target_lift(self) -> float:
+        """The target's lift now, as the judge measures it (for plots: scoring is `verdict`)."""
+        return self._judge.lift_now
+
+    def _physics_step(self) -> None:
         self.robot.control(self.sim.timestep)
         self.sim.step()
 

@@ -28,6 +28,7 @@ from spotgrasp.robot import (
 from spotgrasp.spot.backend import RPC_TIMEOUT, RoundTrips, SpotAddress, SpotBase
 from spotgrasp.spot.server import API_AUTHORITY, MAX_MESSAGE
 from spotgrasp.spot.simulator import SimulatorLink, joint_limits
+from spotgrasp.verdict import Verdict
 
 USERNAME, PASSWORD = "BOSDYN_CLIENT_USERNAME", "BOSDYN_CLIENT_PASSWORD"  # the SDK's variables
 
@@ -175,12 +176,11 @@ class ServedJudge:
     def __init__(self, robot: ServedRobot):
         self.robot = robot
 
-    @property
-    def time(self) -> float:
-        return self.robot.time
-
     def object_pose(self, name: str) -> Pose:
         return self.robot.guarded(self.robot.link.object_pose, name)
+
+    def verdict(self) -> Verdict:
+        return self.robot.guarded(self.robot.link.verdict)
 
 
 @contextmanager

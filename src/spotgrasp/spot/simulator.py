@@ -10,6 +10,7 @@ repr that reads back the same), the wrist frame as Spot's own `GetImageResponse`
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import re
 import time
@@ -24,6 +25,7 @@ from spotgrasp.geometry import Pose
 from spotgrasp.robot import ArmTrajectory, CameraFrame, JointLimits, Keepout
 from spotgrasp.sim.world import World
 from spotgrasp.spot.convert import frame_of, frame_responses
+from spotgrasp.verdict import Verdict
 
 SERVICE = "spotgrasp.Simulator"
 
@@ -38,6 +40,7 @@ JSON_METHODS = (
     "ServoArm",
     "Gripper",
     "ObjectPose",
+    "Verdict",
     "KeepClear",
 )
 
@@ -149,6 +152,9 @@ class SimulatorService:
         pose = self.world.object_pose(request["name"])
         return {"position": _list(pose.position), "quaternion": _list(pose.quaternion)}
 
+    def verdict(self, request: dict) -> dict:
+        return dataclasses.asdict(self.world.verdict())
+
     def wrist_image(self, request: dict) -> image_pb2.GetImageResponse:
         frame = self.world.capture("wrist", zoom=float(request.get("zoom", 1.0)))
         return image_pb2.GetImageResponse(image_responses=frame_responses(frame, self.now()))
@@ -193,6 +199,9 @@ class SimulatorLink:
     def object_pose(self, name: str) -> Pose:
         pose = self.call("ObjectPose", name=name)
         return Pose(pose["position"], pose["quaternion"])
+
+    def verdict(self) -> Verdict:
+        return Verdict(**self.call("Verdict"))
 
 
 def joint_limits(described: dict) -> JointLimits:

@@ -46,7 +46,6 @@ from spotgrasp.planning.pace import ARRIVED, DESCEND_SPEED, LIFT_SPEED, SETTLE_M
 from spotgrasp.robot import DEFAULT_BASE_LIMITS, LOOK_POSE, BaseStatus
 from spotgrasp.tasks.dynamic_grasp import DynamicGrasp, DynamicGraspResult, standing_still
 from spotgrasp.tasks.execution import FingerWatch
-from spotgrasp.tasks.outcome import HOLD_SUCCESS, LiftWatch
 from spotgrasp.tasks.perceive import DetectingPerceiver, Look
 from spotgrasp.tasks.reach import (
     Grasp,
@@ -56,7 +55,7 @@ from spotgrasp.tasks.reach import (
     pre_grasp_in_reach,
     tool_at,
 )
-from spotgrasp.tasks.static_grasp import CLOSE_TIME, GRIP_FORCE, HOLD_MAX, MISSED_OPENING
+from spotgrasp.tasks.static_grasp import CLOSE_TIME, GRIP_FORCE, HOLD_TIME, MISSED_OPENING
 
 log = logging.getLogger(__name__)
 
@@ -490,9 +489,7 @@ class ContinuousGrasp:
         after = self.compute.cost("servo_ik", wall=time.perf_counter() - started)
         self.executor.send("arm", partial(self.robot.servo_arm, q_next, qd), after=after)
 
-    def _move_tool(
-        self, start: Pose, end: Pose, speed: float, watch: LiftWatch | None = None
-    ) -> None:
+    def _move_tool(self, start: Pose, end: Pose, speed: float) -> None:
         """Slide the odom-frame target along a straight line at `speed`, servoing, until the
         tool is there (or SETTLE_MAX after the target got there)."""
         duration = max(float(np.linalg.norm(end.position - start.position)) / speed, 0.1)
@@ -502,7 +499,7 @@ class ContinuousGrasp:
             share = min((self.robot.time - began) / duration, 1.0)
             target = Pose(start.position + share * (end.position - start.position), end.quaternion)
             self._servo(target, touching=True)
-            self.task.executor.step(watch)
+            self.task.executor.step()
             if share >= 1.0 and self._tool_error(end) < ARRIVED:
                 break
 
@@ -522,23 +519,15 @@ class ContinuousGrasp:
         self.executor.send("arm", partial(robot.close_gripper, GRIP_FORCE))
         self._hold_at(grasp.pose, CLOSE_TIME, until=FingerWatch(self.robot).stopped)
         task.clock.enter("lift")
-        watch = LiftWatch.start(self.task.judge, self.task.scene.target)
         lifted = Pose(grasp.pose.position + np.array([0.0, 0.0, LIFT]), grasp.pose.quaternion)
-        self._move_tool(grasp.pose, lifted, LIFT_SPEED, watch)
-        lifted_at = self.robot.time
-        end = self.robot.time + HOLD_MAX
-        while self.robot.time < end and watch.held_for < HOLD_SUCCESS:
+        self._move_tool(grasp.pose, lifted, LIFT_SPEED)
+        grasp_time = self.robot.time - task.first_seen
+        end = self.robot.time + HOLD_TIME
+        while self.robot.time < end:
             self._servo(lifted, touching=True)
-            task.executor.step(watch)
-        if watch.success:
-            return task.finish(
-                None,
-                lift_height=watch.height(),
-                grasp_time=lifted_at - task.first_seen,
-                attempts=self.attempts,
-            )
-        if robot.gripper_opening() >= MISSED_OPENING:  # holding something, but not high enough
-            return task.finish(watch.failure(), lift_height=watch.height(), attempts=self.attempts)
+            task.executor.step()
+        if robot.gripper_opening() >= MISSED_OPENING:  # holding something: the judge scores it
+            return task.finish(None, grasp_time=grasp_time, attempts=self.attempts)
         self.executor.send("arm", robot.open_gripper)
         self._hold_at(lifted, CLOSE_TIME, until=FingerWatch(self.robot).stopped)
         self.missed.append(grasp.pose.position)

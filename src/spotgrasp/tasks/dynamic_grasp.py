@@ -9,9 +9,11 @@ Description: three strategies over the same robot and perception, chosen by name
 - `continuous`: closed loop at the camera rate, grasping as Spot arrives (tasks/continuous.py).
 Randomisations: those of the scene; with `noise.base_tracking: seed` Spot misses its goals as
 in the report's Table 5.4, worse while the arm moves.
-Success conditions: by physics only (tasks/outcome.py). grasp_time_s runs from the exposure
-of the first frame the target was detected in to the end of the lift, on the simulated clock,
-which charges every look, plan and command its latency (tasks/compute.py); `phases` splits it.
+Success conditions: the world's judge's, from physics alone (spotgrasp/verdict.py); a
+strategy reports only its claim (tasks/outcome.py `judged`, run by tasks/strategies.py).
+grasp_time_s runs from the exposure of the first frame the target was detected in to the end of
+the lift, on the simulated clock, which charges every look, plan and command its latency
+(tasks/compute.py); `phases` splits it.
 """
 
 from __future__ import annotations
@@ -39,6 +41,7 @@ from spotgrasp.planning.base import (
 )
 from spotgrasp.planning.grasp_plan import GraspPlanner, body_matrix
 from spotgrasp.planning.grasps import ObjectEstimate, object_top
+from spotgrasp.planning.pace import STILL_SPEED, STILL_TURN
 from spotgrasp.record import Recorder
 from spotgrasp.robot import (
     CAMERA_NAMES,
@@ -51,15 +54,13 @@ from spotgrasp.robot import (
     BaseStatus,
     CameraName,
     Robot,
-    RobotLost,
-    SimDiverged,
     load_arm_chain,
 )
 from spotgrasp.tasks.execution import Executor
-from spotgrasp.tasks.outcome import DisturbanceJudge, Judge, judge_disturbance, others_than_target
 from spotgrasp.tasks.perceive import DetectingPerceiver
 from spotgrasp.tasks.run_log import RunLog
 from spotgrasp.tasks.static_grasp import StaticGrasp, StaticGraspResult
+from spotgrasp.verdict import Verdict
 
 STRATEGIES = ("sequential", "two-stage", "continuous")
 # The first look: from the arm's pose as it is, then the look pose, then pitched up for far
@@ -84,8 +85,6 @@ WALK_TIMEOUT = 30.0  # s of simulated walking before giving up
 # off the goal (development seed 0, scene 13: 7 cm short beside a box, NEAR for 30 s, then
 # "base_timeout" for both stop-and-go strategies)
 HELD_TIME = 1.0  # s
-STILL_SPEED = 0.03  # m/s: Spot is standing
-STILL_TURN = 0.05  # rad/s: nor turning on the spot
 HOVER = 0.15  # m above the object: the report's artificial object point (FACTS §5)
 HOVER_TURNS = (0.0, math.pi / 2, -math.pi / 2, math.pi)  # tool yaws about the ray to try
 FRONT_CAMERAS: tuple[CameraName, ...] = ("spot_left", "spot_right")
@@ -126,7 +125,6 @@ class DynamicGraspResult:
     strategy: str
     failure: str | None
     grasp_time_s: float | None
-    lift_height_m: float
     phases: dict[str, float]
     base_goal: SE2 | None
     base_error_m: float | None  # where Spot stopped vs the goal it was sent to (odometry)
@@ -135,7 +133,10 @@ class DynamicGraspResult:
     compute_profile: str  # what compute cost on the clock (tasks/compute.py)
     compute_scale: float
     recording: str | None = None
+    # the world's judge's (tasks/outcome.py `judged`)
+    lift_height_m: float = 0.0
     moved_m: dict[str, float] = field(default_factory=dict)  # how far each other object moved
+    judge: Verdict | None = None
 
     def to_json(self) -> dict:
         goal = self.base_goal
@@ -154,12 +155,13 @@ class DynamicGraspResult:
             "compute_profile": self.compute_profile,
             "compute_scale": self.compute_scale,
             "moved_m": self.moved_m,
+            "judge": None if self.judge is None else self.judge.to_json(),
         }
 
 
 class DynamicGrasp:
-    """What the strategies share: the robot, its executor, the planner and the first look; the
-    judge's ground truth scores the lift."""
+    """What the strategies share: the robot, its executor, the planner and the first look. No
+    ground truth: the world's judge scores the run outside it (tasks/strategies.py)."""
 
     def __init__(
         self,
@@ -167,7 +169,6 @@ class DynamicGrasp:
         detect: DetectFn,
         *,
         scene: SceneConfig,
-        judge: Judge,
         recorder: Recorder,
         run_log: RunLog,
         strategy: str,
@@ -176,7 +177,6 @@ class DynamicGrasp:
     ):
         self.robot = robot
         self.scene = scene
-        self.judge = judge
         self.detect = detect
         self.recorder = recorder
         self.strategy = strategy
@@ -319,19 +319,19 @@ class DynamicGrasp:
         self,
         failure: str | None,
         *,
-        lift_height: float = 0.0,
         grasp_time: float | None = None,
         attempts: int = 1,
     ) -> DynamicGraspResult:
-        """The run's result; success is the physics judge's (no failure reason)."""
+        """The run's result as the strategy reports it (no failure: it claims success), with
+        `grasp_time` to the end of its last lift; the world's judge decides it
+        (tasks/outcome.py `judged`)."""
         if failure is not None:
             self.executor.run_log.log_failure(failure)
         return DynamicGraspResult(
             success=failure is None,
             strategy=self.strategy,
             failure=failure,
-            grasp_time_s=grasp_time if failure is None else None,
-            lift_height_m=lift_height,
+            grasp_time_s=grasp_time,
             phases=self.clock.split(),
             base_goal=self.goal,
             base_error_m=self.base_error(),
@@ -346,7 +346,6 @@ class DynamicGrasp:
         """A stationary grasp ended the run: its outcome, on the run's clock."""
         return self.finish(
             None if static.success else static.failure,
-            lift_height=static.lift_height_m,
             grasp_time=static.grasp_time_s,
             attempts=static.attempts,
         )
@@ -358,7 +357,6 @@ class DynamicGrasp:
             self.robot,
             self.perceiver(cameras),
             scene=self.scene,
-            judge=self.judge,
             recorder=self.recorder,
             executor=self.executor,
             generator=self.generator,
@@ -462,54 +460,3 @@ def _plan_hover(
     duration = walk_time(start, goal, DEFAULT_BASE_LIMITS)
     stretch = max(duration / max(trajectory.duration, 1e-6), 1.0)
     return ArmTrajectory(trajectory.times * stretch, trajectory.positions), path.checks
-
-
-def drive_dynamic_grasp(
-    robot: Robot,
-    *,
-    scene: SceneConfig,
-    judge: Judge,
-    run_log: RunLog,
-    strategy: str,
-    detect: DetectFn,
-    recorder: Recorder,
-    generator: str = "pose_aware",
-    standoff: float = STANDOFF,
-) -> DynamicGraspResult:
-    """Run one strategy on any robot standing in `scene` (simulated, or Spot over its SDK)."""
-    from spotgrasp.tasks.continuous import run_continuous
-
-    runners = {
-        "sequential": run_sequential,
-        "two-stage": run_two_stage,
-        "continuous": run_continuous,
-    }
-    task = DynamicGrasp(
-        robot,
-        detect,
-        scene=scene,
-        judge=judge,
-        recorder=recorder,
-        run_log=run_log,
-        strategy=strategy,
-        generator=generator,
-        standoff=standoff,
-    )
-    run_log.log_setup(cameras=CAMERA_NAMES)
-    disturbance = DisturbanceJudge.start(judge, others_than_target(scene))
-    try:
-        result = runners[strategy](task)
-    except SimDiverged:
-        result = task.finish("sim_diverged")
-    except RobotLost as lost:
-        result = task.finish(lost.reason)
-    finally:
-        task.close()
-    try:
-        judged = judge_disturbance(result, disturbance)
-    except RobotLost:  # the served judge went with the link: the run's own reason stands
-        judged = result
-    if judged.failure != result.failure:
-        run_log.log_failure(judged.failure)
-    run_log.log_outcome(judged.to_json())
-    return judged

@@ -14,7 +14,6 @@ from spotgrasp.config import ComputeConfig
 from spotgrasp.planning.pace import ARRIVED_JOINTS, SETTLE_MAX
 from spotgrasp.robot import ArmTrajectory, Robot
 from spotgrasp.tasks.compute import ComputeClock, Link
-from spotgrasp.tasks.outcome import LiftWatch
 from spotgrasp.tasks.run_log import RunLog
 
 COLLISION_ERROR = 0.2  # rad of tracking error: something blocks the arm
@@ -83,14 +82,12 @@ class Executor:
         while self.in_flight(link):
             self.step()
 
-    def step(self, watch: LiftWatch | None = None) -> None:
+    def step(self) -> None:
         for queue in self._in_flight.values():
             while queue and queue[0][0] <= self.robot.time:
                 queue.popleft()[1]()
         self.run_log.log_step()
         self.robot.step()
-        if watch is not None:
-            watch.update()
 
     def think(self, seconds: float) -> None:
         """A computation's result is usable `seconds` from now: physics runs on meanwhile."""
@@ -99,20 +96,18 @@ class Executor:
     def wait(
         self,
         seconds: float,
-        watch: LiftWatch | None = None,
         *,
         until: Callable[[], bool] | None = None,
     ) -> None:
         """Step for `seconds`, or until `until()` says so."""
         end = self.robot.time + seconds
         while self.robot.time < end and not (until is not None and until()):
-            self.step(watch)
+            self.step()
 
     def track(
         self,
         trajectory: ArmTrajectory,
         *,
-        watch: LiftWatch | None = None,
         check_collision: bool = True,
     ) -> bool:
         """Follow a trajectory, then let the arm arrive (planning/pace.py); False if it falls
@@ -121,19 +116,18 @@ class Executor:
         self.command("arm", lambda: robot.command_arm(trajectory))
         started = self.robot.time
         while self.robot.time - started < trajectory.duration:
-            self.step(watch)
+            self.step()
             wanted, _ = trajectory.sample(self.robot.time - started)
             if check_collision and np.max(np.abs(robot.arm_positions() - wanted)) > COLLISION_ERROR:
                 return False
-        self.arrive(trajectory.positions[-1], watch)
+        self.arrive(trajectory.positions[-1])
         return True
 
-    def arrive(self, q: np.ndarray, watch: LiftWatch | None = None) -> None:
+    def arrive(self, q: np.ndarray) -> None:
         """Wait, at most SETTLE_MAX, for the arm to reach `q` after its move's end."""
         robot = self.robot
         self.wait(
             SETTLE_MAX,
-            watch,
             until=lambda: bool(np.max(np.abs(robot.arm_positions() - q)) < ARRIVED_JOINTS),
         )
 

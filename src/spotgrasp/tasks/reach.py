@@ -17,6 +17,7 @@ from spotgrasp.planning import ik, motion, servo
 from spotgrasp.planning.base import STANDOFF
 from spotgrasp.planning.grasp_plan import REACH, GraspPlanner, body_matrix
 from spotgrasp.planning.grasps import GraspCandidate
+from spotgrasp.planning.pace import STILL_SPEED
 from spotgrasp.robot import (
     BODY_HALF_LENGTH,
     BODY_HALF_WIDTH,
@@ -24,7 +25,6 @@ from spotgrasp.robot import (
     NEAR_DISTANCE,
     ArmChain,
 )
-from spotgrasp.tasks.dynamic_grasp import STILL_SPEED
 
 REACH_MARGIN = 0.06  # m inside the arm's reach before the pre-grasp is tracked
 AT_PRE_GRASP = (0.015, 0.06)  # m, rad: the tool is at the pre-grasp

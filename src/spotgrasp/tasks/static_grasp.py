@@ -4,8 +4,9 @@ Description: a state machine over the robot. Perception is an input (a `Perceive
 that renders what it needs through the robot's cameras and returns an `ObjectEstimate`, or a
 failure reason "not_detected" / "no_depth"), so any detector and localiser plug in.
 Randomisations: those of the scene (seed, depth noise).
-Success conditions: by physics only (tasks/outcome.py): the target rises >= 0.10 m and stays
-there >= 1 s, held by the fingers' friction.
+Success conditions: the world's judge's, from physics alone (spotgrasp/verdict.py): the
+target's lowest point rises >= 0.10 m above where it rested and stays there >= 1 s, touched by
+the gripper alone; what the strategy reports is only its claim (tasks/outcome.py `judged`).
 Recoveries (the report's flowchart): a failed perception is retried (re-detect); a missed or
 slipped grasp re-perceives (the object may have moved) and re-plans; a failed plan re-plans with
 new IK seeds; all within `max_attempts`. "unreachable" ends the run: Spot does not walk here.
@@ -39,16 +40,10 @@ from spotgrasp.robot import (
     load_arm_chain,
 )
 from spotgrasp.tasks.execution import Executor, FingerWatch
-from spotgrasp.tasks.outcome import (
-    HOLD_SUCCESS,
-    DisturbanceJudge,
-    Judge,
-    LiftWatch,
-    judge_disturbance,
-    others_than_target,
-)
+from spotgrasp.tasks.outcome import Judge, judged
 from spotgrasp.tasks.perceive import DetectingPerceiver
 from spotgrasp.tasks.run_log import RunLog
+from spotgrasp.verdict import Verdict
 
 log = logging.getLogger(__name__)
 
@@ -57,7 +52,10 @@ Perceiver = Callable[[Robot, str], ObjectEstimate | str]
 
 GRIP_FORCE = 40.0  # N: sinks the pads ~1 cm into the plush; 100 N pops rigid hulls out (FACTS §3)
 CLOSE_TIME = 1.0  # s at most for the fingers to close or open (0.085 m at 0.15 m/s: 0.57 s)
-HOLD_MAX = 2.5  # s of holding at most while waiting for the 1 s hold
+# s the arm holds the object up after the lift before it reports: the 1 s that success asks
+# (DESIGN §1) and a margin; the target passes 0.10 m during the lift. The world's judge watches
+# on where the hold is still undecided (tasks/outcome.py `judged`).
+HOLD_TIME = 1.2
 MISSED_OPENING = 0.01  # m: fingers closer than this hold nothing (the robot's own sensing)
 MAX_ATTEMPTS = 3
 # Where the wrist camera looks when perception fails: the near view (the grasp region, 0.6-1.2 m
@@ -87,14 +85,16 @@ class StaticGraspResult:
     success: bool
     failure: str | None
     grasp_time_s: float | None  # simulated, first detection to the end of the lift
-    lift_height_m: float
     attempts: int
     generator: str
     planning_time_s: float | None  # wall time of the last plan
     compute_profile: str  # what compute cost on the clock (tasks/compute.py)
     compute_scale: float
     recording: str | None = None
+    # the world's judge's (tasks/outcome.py `judged`)
+    lift_height_m: float = 0.0
     moved_m: dict[str, float] = field(default_factory=dict)  # how far each other object moved
+    judge: Verdict | None = None
 
     def to_json(self) -> dict:
         return {
@@ -110,11 +110,13 @@ class StaticGraspResult:
             "compute_profile": self.compute_profile,
             "compute_scale": self.compute_scale,
             "moved_m": self.moved_m,
+            "judge": None if self.judge is None else self.judge.to_json(),
         }
 
 
 class StaticGrasp:
-    """One stationary grasp by a robot standing in a scene, judged by ground truth."""
+    """One stationary grasp by a robot standing in a scene, by its own sensing alone (the
+    world's judge scores it afterwards: `drive_static_grasp`)."""
 
     def __init__(
         self,
@@ -122,7 +124,6 @@ class StaticGrasp:
         perceiver: Perceiver,
         *,
         scene: SceneConfig,
-        judge: Judge,
         recorder: Recorder,
         executor: Executor,
         generator: str = "pose_aware",
@@ -130,7 +131,6 @@ class StaticGrasp:
         grip_force: float = GRIP_FORCE,
     ):
         self.robot = robot
-        self.judge = judge
         self.recorder = recorder
         self.executor = executor
         obstacles = None
@@ -145,7 +145,7 @@ class StaticGrasp:
         self.target_class = scene.target_object.object_class
         limits = ik.planning_limits(robot.arm_limits)
         self.planner = GraspPlanner(load_arm_chain(), limits, seed=scene.seed, obstacles=obstacles)
-        self._lifted_at = 0.0
+        self._lifted_at: float | None = None  # when the last lift ended
 
     def close(self) -> None:
         self.planner.close()
@@ -155,7 +155,6 @@ class StaticGrasp:
         if earlier than this (the clock of grasp_time_s starts there)."""
         failure: str | None = None
         planning_time = None
-        height = 0.0
         attempts = 0
         while attempts < self.max_attempts:
             attempts += 1
@@ -180,13 +179,13 @@ class StaticGrasp:
                 continue
             self.recorder.log_grasp(plan.candidate.pose, pre_grasp=plan.candidate.pre_grasp)
             self.recorder.log_ee_path(plan.ee_path)
-            failure, height, retry = self._execute(plan, estimate)
+            failure, retry = self._execute(plan, estimate)
             if failure is None:
-                return self._result(True, None, first_seen, height, attempts, planning_time)
+                return self._result(None, first_seen, attempts, planning_time)
             self.executor.run_log.log_failure(failure, final=False)
             if not retry or failure not in RETRIED:
                 break
-        return self._result(False, failure, first_seen, height, attempts, planning_time)
+        return self._result(failure, first_seen, attempts, planning_time)
 
     def _look_around(self) -> tuple[ObjectEstimate | str, float]:
         """Perceive from where the arm is, then from each LOOK_AROUND pose until the target
@@ -216,53 +215,49 @@ class StaticGrasp:
         )
         return plan
 
-    def _result(self, success, failure, first_seen, height, attempts, planning_time):
-        elapsed = None if first_seen is None or not success else self._lifted_at - first_seen
+    def _result(self, failure, first_seen, attempts, planning_time) -> StaticGraspResult:
+        """The run as the strategy reports it (no failure: it claims success), timed to the end
+        of its last lift; the world's judge decides it (tasks/outcome.py `judged`)."""
+        lifted = first_seen is not None and self._lifted_at is not None
         return StaticGraspResult(
-            success,
-            failure,
-            elapsed,
-            height,
-            attempts,
-            self.generator,
-            planning_time,
-            self.executor.compute.profile,
-            self.executor.compute.scale,
-            str(self.recorder.path) if self.recorder.path else None,
+            success=failure is None,
+            failure=failure,
+            grasp_time_s=self._lifted_at - first_seen if lifted else None,
+            attempts=attempts,
+            generator=self.generator,
+            planning_time_s=planning_time,
+            compute_profile=self.executor.compute.profile,
+            compute_scale=self.executor.compute.scale,
+            recording=str(self.recorder.path) if self.recorder.path else None,
         )
 
     # --- execution ------------------------------------------------------------------------
-    def _execute(self, plan: GraspPlan, estimate: ObjectEstimate) -> tuple[str | None, float, bool]:
-        """Reach, close, lift and hold: the failure reason (None on success), the lift height,
-        and whether the robot, by its own sensing, sees a reason to try again."""
+    def _execute(self, plan: GraspPlan, estimate: ObjectEstimate) -> tuple[str | None, bool]:
+        """Reach, close, lift and hold: the failure reason (None: it claims success), and
+        whether the robot, by its own sensing, sees a reason to try again."""
         robot = self.robot
         self.executor.command("arm", robot.open_gripper)
         self.executor.run_log.log_phase("reach")
         if not self.executor.track(plan.transit):
             self._back_off(plan)
-            return "collision", 0.0, True
+            return "collision", True
         plan = self._refine(plan, estimate)
         if not self.executor.track(plan.approach):
             self._back_off(plan)
-            return "collision", 0.0, True
+            return "collision", True
         self.executor.run_log.log_phase("close")
         self.executor.command("arm", partial(robot.close_gripper, self.grip_force))
         self.executor.wait(CLOSE_TIME, until=FingerWatch(self.robot).stopped)
         self.executor.run_log.log_phase("lift")
-        watch = LiftWatch.start(self.judge, self.target)
-        self.executor.track(plan.lift, watch=watch, check_collision=False)
+        self.executor.track(plan.lift, check_collision=False)
         self._lifted_at = self.robot.time
-        end = self.robot.time + HOLD_MAX
-        while self.robot.time < end and watch.held_for < HOLD_SUCCESS:
-            self.executor.step(watch)
-        height = watch.height()
-        # The robot decides by its own sensing whether to try again; the reason is scored by
-        # physics either way.
+        self.executor.wait(HOLD_TIME)
+        # By its own sensing: fingers that did not close hold something (it claims success, and
+        # the world's judge scores the lift); fingers closed on nothing try again.
         if robot.gripper_opening() >= MISSED_OPENING:
-            return watch.failure(), height, False
-        reason = watch.failure() or "grasp_missed"
+            return None, False
         self._back_off(plan)
-        return reason, height, True
+        return "grasp_missed", True
 
     def _refine(self, plan: GraspPlan, first: ObjectEstimate) -> GraspPlan:
         """Look again from the pre-grasp, where the wrist camera sees the object from above.
@@ -312,19 +307,18 @@ def drive_static_grasp(
         robot,
         perceiver,
         scene=scene,
-        judge=judge,
         recorder=recorder,
         executor=Executor(robot, scene.compute, run_log),
         generator=generator,
         max_attempts=max_attempts,
     )
     run_log.log_setup(cameras=CAMERA_NAMES)
-    disturbance = DisturbanceJudge.start(judge, others_than_target(scene))
     try:
-        result = judge_disturbance(task.run(), disturbance)
+        result = task.run()
     finally:
         task.close()
-    if result.failure is not None:
-        run_log.log_failure(result.failure)
-    run_log.log_outcome(result.to_json())
-    return result
+    outcome = judged(result, judge, task.executor.step)
+    if outcome.failure is not None:
+        run_log.log_failure(outcome.failure)
+    run_log.log_outcome(outcome.to_json())
+    return outcome

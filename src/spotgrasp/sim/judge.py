@@ -1,0 +1,72 @@
+"""The world's judge (DESIGN §6): watches the true world every physics step of a run, whatever
+drives the robot, and gathers the evidence its verdict is made from (spotgrasp/verdict.py).
+
+The target's lift is its lowest point (its bounding box's floor) above where that point rested
+when the run began; it is held while only the gripper's links touch it (no floor, no other
+object, no other part of the robot). Every other object's displacement is its largest over the
+run, so one pushed aside and back still counts.
+"""
+
+from __future__ import annotations
+
+import math
+
+from spotgrasp.sim.client import Sim
+from spotgrasp.verdict import LIFT_SUCCESS, Verdict
+
+
+class WorldJudge:
+    """Ground truth beside the robot: the target's lift and hold, the others' displacement."""
+
+    def __init__(
+        self, sim: Sim, objects: dict[str, int], target: str, gripper: tuple[int, frozenset[int]]
+    ):
+        """`objects`: name -> body; `gripper`: the robot's body and its gripper's links."""
+        self.sim = sim
+        client = sim.client
+        self.objects = objects
+        self.target = target
+        self.gripper = gripper
+        self.frames = {  # name -> its own frame in pybullet's centre-of-mass frame
+            name: client.invertTransform(*client.getDynamicsInfo(body, -1)[3:5])
+            for name, body in objects.items()
+        }
+        self.rest_z = self._lowest_point()
+        self.others = {name: self._position(name) for name in objects if name != target}
+        self.lift = 0.0  # the highest lift so far
+        self.lift_now = 0.0
+        self.held_since: float | None = None
+        self.held_s = 0.0
+        self.moved = dict.fromkeys(self.others, 0.0)
+
+    def observe(self) -> None:
+        """Call after every physics step."""
+        lift = self.lift_now = self._lowest_point() - self.rest_z
+        self.lift = max(self.lift, lift)
+        if lift >= LIFT_SUCCESS and self._gripper_alone():
+            self.held_since = self.sim.time if self.held_since is None else self.held_since
+            self.held_s = max(self.held_s, self.sim.time - self.held_since)
+        else:
+            self.held_since = None
+        for name, start in self.others.items():
+            moved = math.dist(self._position(name), start)
+            self.moved[name] = max(self.moved[name], moved)
+
+    def verdict(self) -> Verdict:
+        return Verdict(self.lift, self.held_s, self.held_since is not None, dict(self.moved))
+
+    def _position(self, name: str) -> tuple[float, float, float]:
+        """Where `name`'s own frame is (objects.py's `body_pose`), in pybullet's own arithmetic:
+        a `Pose` costs a third of a physics step."""
+        client, body = self.sim.client, self.objects[name]
+        position, quaternion = client.getBasePositionAndOrientation(body)
+        return client.multiplyTransforms(position, quaternion, *self.frames[name])[0]
+
+    def _lowest_point(self) -> float:
+        return float(self.sim.client.getAABB(self.objects[self.target])[0][2])
+
+    def _gripper_alone(self) -> bool:
+        """Nothing but the gripper's links touches the target."""
+        robot, links = self.gripper
+        contacts = self.sim.client.getContactPoints(bodyA=self.objects[self.target])
+        return all(c[2] == robot and c[4] in links for c in contacts)

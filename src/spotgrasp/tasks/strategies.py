@@ -1,0 +1,69 @@
+"""The dynamic-grasp strategies by name, and one run of one, judged by the world.
+
+Apart from the strategies themselves (tasks/dynamic_grasp.py, tasks/continuous.py), so that
+neither imports the other back.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+from spotgrasp.config import SceneConfig
+from spotgrasp.perception.types import DetectFn
+from spotgrasp.planning.base import STANDOFF
+from spotgrasp.record import Recorder
+from spotgrasp.robot import CAMERA_NAMES, Robot, RobotLost, SimDiverged
+from spotgrasp.tasks.continuous import run_continuous
+from spotgrasp.tasks.dynamic_grasp import (
+    STRATEGIES,
+    DynamicGrasp,
+    DynamicGraspResult,
+    run_sequential,
+    run_two_stage,
+)
+from spotgrasp.tasks.outcome import Judge, judged
+from spotgrasp.tasks.run_log import RunLog
+
+RUNNERS: dict[str, Callable[[DynamicGrasp], DynamicGraspResult]] = dict(
+    zip(STRATEGIES, (run_sequential, run_two_stage, run_continuous), strict=True)
+)
+
+
+def drive_dynamic_grasp(
+    robot: Robot,
+    *,
+    scene: SceneConfig,
+    judge: Judge,
+    run_log: RunLog,
+    strategy: str,
+    detect: DetectFn,
+    recorder: Recorder,
+    generator: str = "pose_aware",
+    standoff: float = STANDOFF,
+) -> DynamicGraspResult:
+    """Run one strategy on any robot standing in `scene` (simulated, or Spot over its SDK);
+    `judge` decides its outcome."""
+    task = DynamicGrasp(
+        robot,
+        detect,
+        scene=scene,
+        recorder=recorder,
+        run_log=run_log,
+        strategy=strategy,
+        generator=generator,
+        standoff=standoff,
+    )
+    run_log.log_setup(cameras=CAMERA_NAMES)
+    try:
+        result = RUNNERS[strategy](task)
+    except SimDiverged:
+        result = task.finish("sim_diverged")
+    except RobotLost as lost:
+        result = task.finish(lost.reason)
+    finally:
+        task.close()
+    outcome = judged(result, judge, task.executor.step)
+    if outcome.failure not in (None, result.failure):
+        run_log.log_failure(outcome.failure)
+    run_log.log_outcome(outcome.to_json())
+    return outcome
