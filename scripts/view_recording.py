@@ -3,10 +3,12 @@
 A developer tool, not part of `make test`. It serves the viewer app with `rerun --serve-web`,
 serves the .rrd over HTTP beside it, opens both in Debian's headless Chromium driven by
 Playwright (`pip install -e '.[viewer]'`, `apt-get install chromium`; no browser download),
-and saves one PNG per requested step: it types the step into the time panel's time box (the
-viewer's `#when=` URL fragment does not move the cursor of a recording opened from a file):
+and saves one PNG per requested moment: it types the sim time (s; the blueprint's timeline) into
+the time panel's time box (the viewer's `#when=` URL fragment does not move the cursor of a
+recording opened from a file). It prints how long the viewer took to load the recording: until
+its window stops changing (it opens paused), to within one poll:
 
-    python scripts/view_recording.py runs/demo.rrd --at 120 --at 700 --out docs/demo
+    python scripts/view_recording.py runs/demo.rrd --at 0.5 --at 2.9 --out docs/demo
 """
 
 from __future__ import annotations
@@ -36,7 +38,9 @@ CHROMIUM_ARGS = [
     "--no-first-run",
 ]
 VIEWER_PORT, FILE_PORT = 9190, 9191
-LOAD_WAIT_S = 360.0  # s: the wasm viewer loading a 30 MB recording, on a busy 2-core machine
+LOAD_WAIT_S = 600.0  # s at most for the wasm viewer to load a recording
+POLL_S = 5.0  # s between looks at the window while it loads
+STILL_POLLS = 3  # identical looks in a row: loaded
 SETTLE_S = 15.0  # after moving the time cursor, for the software rasteriser to draw
 TIME_BOX = (45, 14)  # px from the window's bottom-right corner: the collapsed time panel's box
 
@@ -53,9 +57,13 @@ class _CorsFiles(http.server.SimpleHTTPRequestHandler):
 
 
 def screenshots(
-    rrd: Path, steps: list[int], out: Path, size: tuple[int, int], load_wait: float = LOAD_WAIT_S
+    rrd: Path,
+    moments: list[float],
+    out: Path,
+    size: tuple[int, int],
+    load_wait: float = LOAD_WAIT_S,
 ) -> list[Path]:
-    """One PNG per step, `<out>_<step>.png`."""
+    """One PNG per moment (s of sim time), `<out>_<moment>s.png`."""
     handler = functools.partial(_CorsFiles, directory=str(rrd.parent.resolve()))
     files = http.server.ThreadingHTTPServer(("127.0.0.1", FILE_PORT), handler)
     threading.Thread(target=files.serve_forever, daemon=True).start()
@@ -72,17 +80,17 @@ def screenshots(
             page = browser.new_page(viewport={"width": size[0], "height": size[1]})
             data = f"http://127.0.0.1:{FILE_PORT}/{rrd.name}"
             page.goto(f"http://127.0.0.1:{VIEWER_PORT}/?url={urllib.parse.quote(data, safe='')}")
-            time.sleep(load_wait)
             # Playwright's own screenshot waits for an idle page; the viewer never idles
             cdp = page.context.new_cdp_session(page)
-            for step in steps:
+            print(f"loaded in {_wait_until_still(cdp, load_wait):.0f} s", file=sys.stderr)
+            for moment in moments:
                 page.mouse.dblclick(size[0] - TIME_BOX[0], size[1] - TIME_BOX[1])
                 page.keyboard.press("Control+A")
-                page.keyboard.type(str(step))
+                page.keyboard.type(f"{moment:g}s")
                 page.keyboard.press("Enter")
                 time.sleep(SETTLE_S)
                 png = cdp.send("Page.captureScreenshot", {"format": "png"})["data"]
-                path = out.parent / f"{out.name}_{step}.png"
+                path = out.parent / f"{out.name}_{moment:g}s.png"
                 path.write_bytes(base64.b64decode(png))
                 shots.append(path)
             browser.close()
@@ -93,13 +101,25 @@ def screenshots(
     return shots
 
 
+def _wait_until_still(cdp, limit: float) -> float:
+    """Seconds until STILL_POLLS looks in a row show the same window (the recording loaded, the
+    viewer paused at its start), less the still polls themselves; `limit` if it never is."""
+    started, looks = time.monotonic(), []
+    while time.monotonic() - started < limit:
+        time.sleep(POLL_S)
+        looks = [*looks[-(STILL_POLLS - 1) :], cdp.send("Page.captureScreenshot")["data"]]
+        if len(looks) == STILL_POLLS and len(set(looks)) == 1:
+            return time.monotonic() - started - (STILL_POLLS - 1) * POLL_S
+    return limit
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("rrd", type=Path)
-    parser.add_argument("--at", type=int, action="append", required=True, help="step to show")
+    parser.add_argument("--at", type=float, action="append", required=True, help="sim time, s")
     parser.add_argument("--out", type=Path, required=True, help="PNG path prefix")
     parser.add_argument("--size", default="1600x1000", help="viewport, WxH")
-    parser.add_argument("--wait", type=float, default=LOAD_WAIT_S, help="s to let it load")
+    parser.add_argument("--wait", type=float, default=LOAD_WAIT_S, help="s at most to let it load")
     args = parser.parse_args()
     width, height = (int(v) for v in args.size.split("x"))
     for path in screenshots(args.rrd, args.at, args.out, (width, height), args.wait):

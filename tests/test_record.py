@@ -13,13 +13,16 @@ from rerun.chunk import RrdReader
 from spotgrasp.files import partial_path_for
 from spotgrasp.geometry import Intrinsics, Pose
 from spotgrasp.record import (
+    CameraStream,
     Layout,
     Recorder,
     Shape,
+    logged_depth,
     recorded_entity_paths,
     recorded_timelines,
     turn_boxes,
 )
+from spotgrasp.record.frames import DEPTH_STEP_MM
 
 CONTRACT_PATHS = {
     "world/robot/base",
@@ -93,6 +96,7 @@ def record_everything(recorder: Recorder, mesh: Path) -> None:
             depth_mm=np.full((12, 16), 1500, dtype=np.uint16),
             depth_intrinsics=depth,
             depth_pose=DEPTH_POSE,
+            depth_range_m=(0.18, 4.0),
         )
         recorder.log_detections(
             "wrist",
@@ -214,17 +218,87 @@ def test_turned_boxes_follow_the_turned_image() -> None:
         np.testing.assert_allclose(turn_boxes(box, turns, 6, 4)[0], expected)
 
 
-def test_only_the_best_box_of_a_class_is_labelled(tmp_path: Path) -> None:
-    """Overlapping boxes of one class would print their labels over each other."""
+def test_one_labelled_box_per_object(tmp_path: Path) -> None:
+    """The detector suppresses overlaps within a class only: a second box of one object (its
+    part, or another class at the same place) is not drawn, and every drawn box is labelled."""
     with Recorder.to_file(tmp_path / "boxes.rrd") as recorder:
         recorder.set_time(step=0, sim_time=0.0)
         recorder.log_detections(
             "wrist",
-            boxes_xyxy=np.array([[0, 0, 10, 10], [2, 2, 12, 12], [20, 20, 30, 30]]),
-            labels=["teddy_bear", "teddy_bear", "box"],
-            scores=[0.4, 0.9, 0.5],
+            boxes_xyxy=np.array(
+                [[0, 0, 10, 10], [2, 2, 12, 12], [20, 20, 30, 30], [2, 2, 12, 12], [3, 3, 6, 6]]
+            ),
+            labels=["teddy_bear", "teddy_bear", "box", "mug", "teddy_bear"],
+            scores=[0.4, 0.9, 0.5, 0.3, 0.35],
         )
     (_, labels), *_ = logged(
         tmp_path / "boxes.rrd", "world/cameras/wrist/detections", "Boxes2D:labels"
     )
-    assert labels == ["", "teddy_bear 0.90", "box 0.50"]
+    assert labels == ["teddy_bear 0.90", "box 0.50"]
+
+
+def test_depth_colours_span_the_range_in_the_logged_unit(tmp_path: Path) -> None:
+    """A floor pixel 0.55 m away lies inside the colour range (not saturated at its end, as a
+    range in metres over an image in millimetres would leave it); a rolled camera's depth is
+    logged upright too."""
+    floor_mm = 550
+    depth = np.zeros((12, 16), dtype=np.uint16)  # 0: no depth
+    depth[6:, :] = floor_mm
+    depth[:6, :8] = 3000
+    with Recorder.to_file(tmp_path / "depth.rrd") as recorder:
+        recorder.set_time(step=0, sim_time=0.0)
+        recorder.log_camera(
+            "spot_left",
+            intrinsics=Intrinsics.centred(16, 12, 10.0),
+            pose=CAMERA_POSE,
+            depth_mm=depth,
+            depth_range_m=(0.3, 4.0),
+            depth_upright_turns=1,
+        )
+    (raw,) = logged_depth(tmp_path / "depth.rrd", "world/cameras/spot_left/depth")
+    low, high = raw.depth_range
+    value = raw.pixels[9, 3]
+    assert low < value < high
+    assert value / raw.meter == pytest.approx(floor_mm / 1000.0, abs=DEPTH_STEP_MM / 1000.0)
+    assert (low / raw.meter, high / raw.meter) == pytest.approx((0.3, 4.0))
+    np.testing.assert_array_equal(raw.pixels, depth)  # whole centimetres stay exact
+    (upright,) = logged_depth(tmp_path / "depth.rrd", "upright/spot_left/depth")
+    np.testing.assert_array_equal(upright.pixels, np.rot90(depth))
+
+
+def test_a_stream_keeps_one_frame_per_period_at_one_size(tmp_path: Path) -> None:
+    """A zoomed frame is shrunk to its stream's size (its boxes with it); a second frame in one
+    exposure period is not wanted."""
+    path = tmp_path / "stream.rrd"
+    lens = Intrinsics.centred(32, 24, 30.0)
+    with Recorder.to_file(path) as recorder:
+        recorder.set_camera_streams({"wrist": CameraStream(5.0, (32, 24))})
+        for time, scale in ((0.0, 2), (0.2, 1)):
+            recorder.set_time(step=round(time * 240), sim_time=time)
+            assert recorder.wants_frame("wrist", time)
+            recorder.log_camera(
+                "wrist",
+                intrinsics=lens.scaled(scale),
+                pose=CAMERA_POSE,
+                image=np.full((24 * scale, 32 * scale, 3), 120, dtype=np.uint8),
+            )
+            recorder.log_detections(
+                "wrist", boxes_xyxy=np.array([[8.0, 8.0, 24.0, 16.0]]) * scale, labels=["box"]
+            )
+            assert not recorder.wants_frame("wrist", time + 0.1)
+        assert recorder.wants_frame("wrist", 0.4 - 1e-9)  # the boundary opens a new period
+    sizes = [value[0] for _, value in logged(path, "world/cameras/wrist", "Pinhole:resolution")]
+    assert sizes == [[32.0, 24.0]]  # intrinsics logged once: the zoomed frame's were scaled
+    half_sizes = logged(path, "world/cameras/wrist/detections", "Boxes2D:half_sizes")
+    np.testing.assert_allclose([value for _, value in half_sizes], [[[8.0, 4.0]]] * 2)
+
+
+def test_estimates_are_refreshed_with_their_age(tmp_path: Path) -> None:
+    path = tmp_path / "estimate.rrd"
+    with Recorder.to_file(path) as recorder:
+        recorder.set_time(step=0, sim_time=1.0)
+        recorder.log_estimate("bear", position=np.array([1.0, 0.0, 0.1]))
+        recorder.set_time(step=240, sim_time=2.5)
+        recorder.refresh_estimates()
+    labels = [value for _, value in logged(path, "world/estimates/bear", "Points3D:labels")]
+    assert labels == [["estimate, 0.0 s old"], ["estimate, 1.5 s old"]]

@@ -3,10 +3,12 @@ poses, plots and trails each LOG_EVERY steps; every camera at its rate; the phas
 and the outcome as they happen. It reads the simulated world (its shapes, true poses, ground
 truth for the plots): it records a run, and nothing it reads reaches the robot's decisions.
 
-Frames that perception renders are logged with its detections. Between them, when recording, the
-logger renders each camera itself at its rate (a strategy stops looking while it grasps, exactly
-when a user wants to see the cameras), with a random stream of its own for the depth noise: a
-recorded run sees, decides and moves exactly as an unrecorded one.
+Each camera's stream holds one frame per exposure period of its rate (record/frames.py). Frames
+that perception renders are logged with its detections; a period in which perception rendered
+none gets one the logger renders itself at the period's last step (a strategy stops looking while
+it grasps, exactly when a user wants to see the cameras), with a random stream of its own for the
+depth noise: a recorded run sees, decides and moves exactly as an unrecorded one. Everything is
+logged at the world's time at the moment it is logged (the recorder follows the world's clock).
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ import numpy as np
 
 from spotgrasp import __version__
 from spotgrasp.perception.types import Detection
-from spotgrasp.record import Layout, Recorder
+from spotgrasp.record import CameraStream, Layout, Recorder
 from spotgrasp.sim.cameras import CAMERAS, CameraFrame, CameraName
 from spotgrasp.sim.robot import BODY_LINK, TOOL_LINK
 from spotgrasp.sim.visuals import visual_shapes
@@ -27,7 +29,6 @@ from spotgrasp.tasks.run_log import log_frame
 BASE_ENTITY = "base"  # DESIGN §3.4 names Spot's body `world/robot/base`
 LOG_EVERY = 12  # physics steps between logged poses and plot samples (20 Hz at 240 Hz physics)
 RECORDING_STREAM = 0x5EC0  # seeds the recording's own depth noise, beside the scene's seed
-FRAME_SLACK = 1e-6  # s: a frame due now is not skipped for rounding
 TRAIL_HEIGHT = 0.02  # m: the base trail is drawn just above the floor
 # m above where it lay: the target is picked up, and the estimate of where it lay is no longer
 # compared with it (its "error" would plot the lift)
@@ -41,6 +42,7 @@ class RunLogger:
     def __init__(self, world: World, recorder: Recorder):
         self.world = world
         self.recorder = recorder
+        recorder.follow_clock(lambda: (world.sim.steps, world.time))
         robot = world.robot
         shapes = visual_shapes(world.sim.client, robot.body)
         names = {index: name for name, index in robot.links.items()}
@@ -49,7 +51,6 @@ class RunLogger:
         self._rng = np.random.default_rng([world.scene.seed, RECORDING_STREAM])
         self._cameras: tuple[CameraName, ...] = ()
         self._logged_step: int | None = None
-        self._rest_height = 0.0
         self._phases: dict[str, int] = {}
         self._phase: str | None = None
         self._trails: dict[str, list[np.ndarray]] = {"base": [], "tool": []}
@@ -64,7 +65,6 @@ class RunLogger:
         if not recorder.enabled:
             return
         scene = world.scene
-        recorder.set_time(step=world.sim.steps, sim_time=world.time)
         recorder.log_metadata(
             {
                 "scene": scene.name,
@@ -86,8 +86,15 @@ class RunLogger:
             for shapes in visual_shapes(world.sim.client, body).values():
                 recorder.log_object_geometry(name, shapes)
         self._cameras = tuple(c for c in cameras if getattr(scene.cameras, c) > 0)
+        sensor = scene.cameras.images == "sensor"  # the size World.capture renders at, unzoomed
+        lenses = {c: CAMERAS[c].image_lens(sensor=sensor) for c in self._cameras}
+        recorder.set_camera_streams(
+            {
+                c: CameraStream(getattr(scene.cameras, c), (lens.width, lens.height))
+                for c, lens in lenses.items()
+            }
+        )
         base, target = world.robot.base_pose(), world.object_pose(scene.target).position
-        self._rest_height = float(target[2])
         recorder.send_blueprint(
             Layout(
                 cameras=tuple(cameras),
@@ -100,13 +107,13 @@ class RunLogger:
         recorder.log_outcome({"state": "running"})
 
     def log_step(self) -> None:
-        """The current time; every LOG_EVERY steps the poses, plots and trails; the camera
-        frames that are due. Call it once per physics step (or once per still frame)."""
+        """Every LOG_EVERY steps the poses, plots, trails and estimates; at the last step of a
+        camera's exposure period that has no frame yet, one rendered now. Call it once per
+        physics step (or once per still frame)."""
         world, recorder = self.world, self.recorder
         if not recorder.enabled:
             return
         steps = world.sim.steps
-        recorder.set_time(step=steps, sim_time=world.time)
         if self._logged_step is None or steps - self._logged_step >= LOG_EVERY:
             self._logged_step = steps
             recorder.log_link_poses(
@@ -115,9 +122,9 @@ class RunLogger:
             recorder.log_object_poses(world.object_poses())
             self._log_plots()
         for camera in self._cameras:
-            last = recorder.last_frame_time(camera)
-            period = 1.0 / getattr(world.scene.cameras, camera)
-            if last is None or world.time - last >= period - FRAME_SLACK:
+            stream = recorder.camera_stream(camera)
+            closing = stream is not None and stream.closes(world.time, world.sim.timestep)
+            if closing and recorder.wants_frame(camera, world.time):
                 self.log_frame(world.capture(camera, rng=self._rng), detections=())
 
     def log_frame(self, frame: CameraFrame, detections: Sequence[Detection] | None = None) -> None:
@@ -128,6 +135,8 @@ class RunLogger:
         self._phase = name
         self._phases.setdefault(name, len(self._phases) + 1)
         self.recorder.log_event(f"phase: {name}")
+        since = f"{self.world.time:.2f}"
+        self.recorder.log_outcome({"state": "running", "phase": name, "since_s": since})
 
     def log_failure(self, reason: str, *, final: bool = True) -> None:
         """Why the run (or, not final, one attempt that will be retried) failed, when it did."""
@@ -139,7 +148,6 @@ class RunLogger:
         recorder = self.recorder
         if not recorder.enabled:
             return
-        recorder.set_time(step=self.world.sim.steps, sim_time=self.world.time)
         self._log_plots()
         recorder.log_outcome(result)
         recorder.log_event(f"outcome: {_summary(result)}")
@@ -153,7 +161,7 @@ class RunLogger:
         recorder.log_scalar("distance", "base_to_target", np.linalg.norm(target[:2] - base_xy))
         recorder.log_scalar("distance", "tool_to_target", np.linalg.norm(target - tool))
         estimate = recorder.last_estimate(world.scene.target)
-        lift = target[2] - self._rest_height
+        lift = world.target_lift()
         if estimate is not None:
             position, covariance = estimate
             if lift < LIFTED:
@@ -174,6 +182,7 @@ class RunLogger:
         recorder.log_scalar("lift", "height", lift)
         if self._phase is not None:
             recorder.log_scalar("phase", self._phase, self._phases[self._phase])
+        recorder.refresh_estimates()
         self._trails["base"].append(np.array([base.x, base.y, TRAIL_HEIGHT]))
         self._trails["tool"].append(tool)
         for what, points in self._trails.items():

@@ -15,7 +15,6 @@ from scipy.spatial.transform import Rotation
 
 from spotgrasp.geometry import Intrinsics, Pose
 
-DEPTH_MM_PER_M = 1000.0  # depth images are 16-bit millimetres (FACTS.md §1, §2)
 FRUSTUM_DISTANCE_M = 0.15  # drawn image-plane distance: small beside a 1.1 m robot
 PRE_GRASP_M = 0.15  # approach arrow length = the report's pre-grasp offset (FACTS.md §5)
 GOAL_ARROW_M = 0.5  # base goal heading arrow: half Spot's body length, visible from 5 m
@@ -24,10 +23,13 @@ ESTIMATE_RGB = (255, 140, 0)  # orange: stands out on the grey floor and the bro
 GOAL_RGB, GRASP_RGB, PATH_RGB = (30, 120, 255), (230, 30, 200), (255, 220, 0)
 TRAIL_RGB = {"base": GOAL_RGB, "tool": GRASP_RGB}  # where each has been, in its colour
 # Box colours per detected class, in order of first appearance (Rerun's default palette is per
-# entity, so every class would share one colour).
-BOX_PALETTE = ((255, 200, 0), (0, 200, 255), (255, 80, 80), (120, 255, 120), (200, 120, 255))
+# entity, so every class would share one colour); saturated and dark enough that their labels
+# read on a bright floor (yellow and light green did not).
+BOX_PALETTE = ((235, 110, 0), (0, 130, 230), (220, 40, 40), (30, 150, 60), (150, 70, 220))
 # Plot lines in order of first appearance within a panel (Rerun would shade one hue per panel).
 SERIES_PALETTE = ((230, 60, 60), (40, 120, 230), (40, 170, 60), (230, 150, 0), (150, 60, 200))
+
+SAME_OBJECT_OVERLAP = 0.5  # of the smaller box: two boxes are one object (distinct_boxes)
 
 SIZE_LENGTHS = {"box": 3, "sphere": 1, "cylinder": 2, "capsule": 2, "mesh": 3}
 
@@ -86,6 +88,48 @@ def primitives(shapes: Sequence[Shape]) -> rr.AsComponents:
     return rr.Capsules3D(radii=radii, lengths=lengths, translations=starts, **style)
 
 
+def estimate(
+    position: np.ndarray, covariance: np.ndarray | None, age: float
+) -> tuple[rr.Points3D, rr.Ellipsoids3D]:
+    """An estimated position (its age, s, in its label) and its 2-sigma ellipsoid, if known."""
+    label = f"estimate, {age:.1f} s old"
+    point = rr.Points3D([position], radii=0.025, colors=[ESTIMATE_RGB], labels=[label])
+    if covariance is None:
+        return point, rr.Ellipsoids3D.cleared()
+    variances, axes = np.linalg.eigh(covariance)
+    if np.linalg.det(axes) < 0:
+        axes[:, 0] = -axes[:, 0]  # a proper rotation
+    ellipsoid = rr.Ellipsoids3D(
+        half_sizes=[2.0 * np.sqrt(np.clip(variances, 0.0, None))],  # 2 sigma
+        centers=[position],
+        quaternions=[Rotation.from_matrix(axes).as_quat()],
+        colors=[ESTIMATE_RGB],
+        line_radii=0.004,
+    )
+    return point, ellipsoid
+
+
+def goal_arrow() -> rr.Arrows3D:
+    """The base goal's heading, along its frame's +x."""
+    return rr.Arrows3D(
+        origins=[[0.0, 0.0, 0.0]],
+        vectors=[[GOAL_ARROW_M, 0.0, 0.0]],
+        colors=[GOAL_RGB],
+        radii=0.015,
+        labels=["base goal"],
+    )
+
+
+def approach_arrow() -> rr.Arrows3D:
+    """A grasp's approach along the tool's +z, from the pre-grasp offset to the grasp."""
+    return rr.Arrows3D(
+        origins=[[0.0, 0.0, -PRE_GRASP_M]],
+        vectors=[[0.0, 0.0, PRE_GRASP_M]],
+        colors=[GRASP_RGB],
+        radii=0.008,
+    )
+
+
 def turn_boxes(boxes_xyxy: np.ndarray, turns: int, width: int, height: int) -> np.ndarray:
     """Boxes in an image of `width` x `height` pixels, as they lie in `np.rot90(image, turns)`:
     each counter-clockwise quarter turn takes (u, v) to (v, width - u)."""
@@ -95,6 +139,24 @@ def turn_boxes(boxes_xyxy: np.ndarray, turns: int, width: int, height: int) -> n
         corners = np.stack([corners[..., 1], width - corners[..., 0]], axis=-1)
         width, height = height, width
     return np.concatenate([corners.min(axis=1), corners.max(axis=1)], axis=1)
+
+
+def distinct_boxes(boxes_xyxy: np.ndarray, scores: Sequence[float]) -> list[int]:
+    """Indices of the boxes to draw, best first: one per object. The detector suppresses
+    overlaps within a class only, so one object can carry a box per class it resembles, and a
+    part of it (a bear's head) a second box of its class; a box that lies more than
+    SAME_OBJECT_OVERLAP inside a better one, or a better one inside it, is that object again."""
+    boxes = np.asarray(boxes_xyxy, dtype=float).reshape(-1, 4)
+    areas = np.prod(np.clip(boxes[:, 2:] - boxes[:, :2], 0.0, None), axis=1)
+    kept: list[int] = []
+    for i in np.argsort(-np.asarray(scores, dtype=float), kind="stable"):
+        low = np.maximum(boxes[kept, :2], boxes[i, :2])
+        high = np.minimum(boxes[kept, 2:], boxes[i, 2:])
+        overlap = np.prod(np.clip(high - low, 0.0, None), axis=1)
+        smaller = np.minimum(areas[kept], areas[i])
+        if not np.any(overlap > SAME_OBJECT_OVERLAP * np.maximum(smaller, 1e-9)):
+            kept.append(int(i))
+    return kept
 
 
 def table(title: str, rows: Mapping[str, object]) -> rr.TextDocument:

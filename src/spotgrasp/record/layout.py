@@ -1,10 +1,11 @@
 """The viewer's layout: what a person sees on opening a recording.
 
 Left, the 3D world framed on Spot and its target, with the plots of what changes over time under
-it; right, the wrist camera large, Spot's front cameras upright (as its tablet shows them), then
-the outcome beside tabs with the events, the run's description, each depth image and each raw
-image. Back-projected depth is hidden in 3D (toggle it with the eye icon in the blueprint tree):
-at ~400k points a frame it hides the scene.
+it; right, the wrist camera beside a close-up of the target (where the grasp happens), Spot's
+front cameras upright (as its tablet shows them), then the outcome beside tabs with the events,
+the 3D views' legend, the run's description, each depth image and each raw image. Time runs on
+`sim_time` at real-time speed. Back-projected depth is hidden in 3D (toggle it with the eye icon
+in the blueprint tree): at ~400k points a frame it hides the scene.
 """
 
 from __future__ import annotations
@@ -19,11 +20,11 @@ import rerun.blueprint.encodings as rrbc
 
 from spotgrasp.record.paths import (
     EVENTS,
+    LEGEND,
     METADATA,
     METRICS,
     OUTCOME,
     SIM_TIME_TIMELINE,
-    STEP_TIMELINE,
     WORLD,
     camera_path,
     upright_path,
@@ -38,17 +39,37 @@ PLOTS: dict[str, str] = {
     "gripper": "gripper (mm, N)",
     "lift": "lift height (m)",
 }
+# Each plot's legend in the corner its lines leave free: distances and the estimate's error
+# fall, the gripper closes late, the phase and the lift rise at the end, the base stops.
+_LEGEND_CORNERS = {
+    "distance": "RightTop",
+    "estimate": "RightTop",
+    "base": "RightTop",
+    "phase": "LeftTop",
+    "gripper": "LeftBottom",
+    "lift": "LeftTop",
+}
 _PLOT_COLUMNS = 3
-# The 3D eye, relative to the walk's length L, from its middle: back 0.1 L + 0.3 m, to the right
-# 0.8 L + 0.6 m, up 0.4 L + 0.8 m (about 3.7 m away for a 3 m walk): from Spot's right side, so
-# that it walks left to right and it and its target are about as far, filling the view.
-_EYE_BACK, _EYE_RIGHT, _EYE_UP = (0.1, 0.3), (0.8, 0.6), (0.4, 0.8)
-# The 3D view's title is its legend: labels beside the bear (estimate, grasp) hid each other.
-_LEGEND_3D = (
-    "world · orange: estimate (2σ) · magenta: grasp, tool trail · blue: base goal, trail"
-    " · yellow: tool path"
-)
+# The 3D eye, relative to the walk's length L, looking at the point 0.45 L along it: back
+# 0.2 L, to the right 0.85 L + 0.5 m, up 0.3 L + 0.6 m (about 3.4 m away for a 3 m walk): from
+# Spot's right side, so that it walks left to right with all of its body at the start and the
+# target both in view (at 0.6 L and 0.7 L aside, its rear was cut off at the start).
+_LOOK_ALONG = 0.45
+_EYE_BACK, _EYE_RIGHT, _EYE_UP = (0.2, 0.0), (0.85, 0.5), (0.3, 0.6)
+# The close-up of the grasp: from ahead and to the right of the target, where neither the arm
+# nor Spot's body hides the gripper as it closes and lifts.
+_CLOSE_AHEAD, _CLOSE_RIGHT, _CLOSE_UP = 0.5, 0.8, 0.6  # m
 _LOOK_HEIGHT = 0.3  # m: about the bear's and the gripper's height at the grasp
+# Legend of the 3D views, a tab of its own: in a view's title it was cut on narrow windows.
+LEGEND_3D = """\
+| colour | in the 3D views |
+|---|---|
+| orange | the target's estimate (point, 2-sigma ellipsoid), labelled with its age |
+| magenta | the chosen grasp (tool frame, approach arrow), the tool's trail |
+| blue | the base goal (arrow: heading), the base's trail |
+| yellow | the planned tool path |
+| green / red | a camera's measurement of the target, fused / rejected |
+"""
 
 
 @dataclass(frozen=True)
@@ -66,11 +87,9 @@ def blueprint(layout: Layout) -> rrb.Blueprint:
     world = rrb.Vertical(_world_view(layout), _plots(), row_shares=[3, 2])
     cameras = [c for c in layout.cameras if c != "wrist"]
     main = [_image_view(c, upright=c in layout.upright) for c in cameras]
-    right: list[rrb.Container | rrb.View] = []
-    shares: list[float] = []
-    if "wrist" in layout.cameras:
-        right.append(_image_view("wrist", upright=False))
-        shares.append(3)
+    top: list[rrb.View] = [_image_view("wrist", upright=False)] if "wrist" in layout.cameras else []
+    right: list[rrb.Container | rrb.View] = [rrb.Horizontal(*top, _close_up(layout))]
+    shares: list[float] = [3]
     if main:
         right.append(rrb.Horizontal(*reversed(main)))  # as Spot's tablet: right camera left
         shares.append(2)
@@ -84,34 +103,56 @@ def blueprint(layout: Layout) -> rrb.Blueprint:
         rrb.BlueprintPanel(expanded=False),
         rrb.SelectionPanel(expanded=False),
         # paused at the start, the scrub bar only: the views get the room
-        rrb.TimePanel(timeline=STEP_TIMELINE, play_state="paused", state="collapsed"),
+        rrb.TimePanel(
+            timeline=SIM_TIME_TIMELINE, playback_speed=1.0, play_state="paused", state="collapsed"
+        ),
     )
 
 
-def _world_view(layout: Layout) -> rrb.Spatial3DView:
+def _walk(layout: Layout) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    """Spot's start, the unit vectors ahead (to the target) and to its right, the length."""
     start, target = np.asarray(layout.robot_start_xy), np.asarray(layout.target_xy)
     length = float(np.linalg.norm(target - start))
     ahead = (target - start) / max(length, 1e-6)
-    right = np.array([ahead[1], -ahead[0]])
-    middle = (start + target) / 2
+    return start, ahead, np.array([ahead[1], -ahead[0]]), length
+
+
+def _world_view(layout: Layout) -> rrb.Spatial3DView:
+    start, ahead, right, length = _walk(layout)
+    look = start + _LOOK_ALONG * length * ahead
     back = _EYE_BACK[0] * length + _EYE_BACK[1]
     aside = _EYE_RIGHT[0] * length + _EYE_RIGHT[1]
-    eye_xy = middle - back * ahead + aside * right
-    eye_z = _EYE_UP[0] * length + _EYE_UP[1]
+    eye = [*(look - back * ahead + aside * right), _EYE_UP[0] * length + _EYE_UP[1]]
+    return _view_3d(layout, "world", eye, [*look, _LOOK_HEIGHT])
+
+
+def _close_up(layout: Layout) -> rrb.Spatial3DView:
+    _, ahead, right, _ = _walk(layout)
+    target = np.asarray(layout.target_xy)
+    eye = [*(target + _CLOSE_AHEAD * ahead + _CLOSE_RIGHT * right), _CLOSE_UP]
+    return _view_3d(layout, "grasp (close-up)", eye, [*target, _LOOK_HEIGHT / 2])
+
+
+def _view_3d(
+    layout: Layout, name: str, eye: Sequence[float], look: Sequence[float]
+) -> rrb.Spatial3DView:
     hidden = {camera_path(c, "depth"): rrb.EntityBehavior(visible=False) for c in layout.cameras}
     return rrb.Spatial3DView(
         origin=WORLD,
-        name=_LEGEND_3D,
+        name=name,
         overrides=hidden,
-        eye_controls=rrb.EyeControls3D(
-            position=[*eye_xy, eye_z], look_target=[*middle, _LOOK_HEIGHT], eye_up=[0, 0, 1]
-        ),
+        eye_controls=rrb.EyeControls3D(position=eye, look_target=look, eye_up=[0, 0, 1]),
     )
 
 
 def _plots() -> rrb.Grid:
     views = [
-        rrb.TimeSeriesView(origin=f"{METRICS}/{key}", name=title) for key, title in PLOTS.items()
+        rrb.TimeSeriesView(
+            origin=f"{METRICS}/{key}",
+            name=title,
+            plot_legend=rrb.PlotLegend(corner=_LEGEND_CORNERS[key]),
+        )
+        for key, title in PLOTS.items()
     ]
     return rrb.Grid(*views, grid_columns=_PLOT_COLUMNS)
 
@@ -128,7 +169,7 @@ def _image_view(camera: str, *, upright: bool) -> rrb.Spatial2DView:
 def _tabs(layout: Layout) -> rrb.Tabs:
     depth = [
         rrb.Spatial2DView(
-            origin=camera_path(c, "depth"),
+            origin=upright_path(c, "depth") if c in layout.upright else camera_path(c, "depth"),
             name=f"{c} depth {low:g}-{high:g} m (blue near, red far)",
         )
         for c, (low, high) in layout.depth_ranges_m.items()
@@ -143,6 +184,7 @@ def _tabs(layout: Layout) -> rrb.Tabs:
     )
     return rrb.Tabs(
         rrb.TextLogView(origin=EVENTS, name="events", columns=columns),
+        rrb.TextDocumentView(origin=LEGEND, name="legend"),
         rrb.TextDocumentView(origin=METADATA, name="run"),
         *depth,
         *raw,

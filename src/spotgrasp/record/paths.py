@@ -26,6 +26,7 @@ RUN = "run"
 METADATA = f"{RUN}/metadata"
 OUTCOME = f"{RUN}/outcome"
 EVENTS = f"{RUN}/events"
+LEGEND = f"{RUN}/legend"  # what the colours of the 3D views mean
 STEP_TIMELINE = "step"
 SIM_TIME_TIMELINE = "sim_time"
 
@@ -45,9 +46,9 @@ def camera_path(camera: str, part: CameraPart = "") -> str:
     return f"{CAMERAS}/{camera}/{part}" if part else f"{CAMERAS}/{camera}"
 
 
-def upright_path(camera: str, part: Literal["", "image", "detections"] = "") -> str:
-    """`upright/<camera>`: a rolled camera's image and boxes turned upright, as Spot's tablet
-    shows them."""
+def upright_path(camera: str, part: Literal["", "image", "depth", "detections"] = "") -> str:
+    """`upright/<camera>`: a rolled camera's image, depth and boxes turned upright, as Spot's
+    tablet shows them."""
     return f"{UPRIGHT}/{camera}/{part}" if part else f"{UPRIGHT}/{camera}"
 
 

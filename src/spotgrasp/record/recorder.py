@@ -19,39 +19,34 @@ from typing import Concatenate, Literal, ParamSpec
 
 import numpy as np
 import rerun as rr
-from scipy.spatial.transform import Rotation
 
 from spotgrasp.files import partial_path_for
 from spotgrasp.geometry import Intrinsics, Pose
-from spotgrasp.record import draw, layout
+from spotgrasp.record import draw, frames, layout
 from spotgrasp.record.paths import (
     BASE_GOAL,
-    CAMERAS,
     EE_PATH,
     EVENTS,
     GRASP,
+    LEGEND,
     METADATA,
     OUTCOME,
     PRE_GRASP,
     SIM_TIME_TIMELINE,
     STEP_TIMELINE,
     WORLD,
-    camera_path,
     estimate_path,
     measurement_path,
     metric_path,
     object_path,
     robot_link_path,
     trail_path,
-    upright_path,
 )
 
 log = logging.getLogger(__name__)
 
-# The depth sensor's pose is given in the frame of `world/cameras` (identity to the world), not
-# under the colour pinhole: Rerun cannot display a pinhole nested below another pinhole.
-_DEPTH_PARENT_FRAME = f"tf#/{CAMERAS}"
 _VIEWER_PORT = 9876  # Rerun's default gRPC port
+_FILE_BATCHING = {"flush_tick": 60.0, "flush_num_bytes": 32 * 2**20}  # s of wall time, bytes
 _EVENT_LEVELS = {"info": rr.TextLogLevel.INFO, "warn": rr.TextLogLevel.WARN}
 _EVENT_LEVELS["error"] = rr.TextLogLevel.ERROR
 _P = ParamSpec("_P")
@@ -76,11 +71,10 @@ class Recorder:
     def __init__(self, stream: rr.RecordingStream | None, path: Path | None = None) -> None:
         self._stream = stream
         self._path = path
-        self._now = 0.0
-        self._pinholes: dict[str, tuple[Intrinsics, Intrinsics]] = {}
-        self._frame_times: dict[str, float] = {}
-        self._estimates: dict[str, tuple[np.ndarray, np.ndarray | None]] = {}
-        self._box_colours: dict[str, tuple[int, int, int]] = {}
+        self._now = (0, 0.0)  # (step, sim_time) of what is logged now
+        self._clock: Callable[[], tuple[int, float]] | None = None
+        self._cameras = frames.CameraLog(self._log)
+        self._estimates: dict[str, tuple[np.ndarray, np.ndarray | None, float]] = {}
         self._plot_lines: dict[str, list[str]] = {}  # the series of each plot so far
         if stream is not None:
             stream.log(WORLD, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
@@ -97,7 +91,10 @@ class Recorder:
         """Record to `path` (via a partial file renamed on close); optionally also to a viewer."""
         target = Path(path)
         target.parent.mkdir(parents=True, exist_ok=True)
-        stream = rr.RecordingStream(application_id)
+        # A file alone takes few, large chunks (they load fast); a viewer beside it, the SDK's
+        # live batching.
+        batching = None if spawn else rr.ChunkBatcherConfig(**_FILE_BATCHING)
+        stream = rr.RecordingStream(application_id, batcher_config=batching)
         if not stream.is_enabled():  # RERUN=off in the environment wins
             log.warning("RERUN=off: not recording to %s", target)
             return cls.disabled()
@@ -127,13 +124,10 @@ class Recorder:
         """Whether logging does anything, so callers can skip gathering what they would log."""
         return self._stream is not None
 
-    def last_frame_time(self, camera: str) -> float | None:
-        """The sim time of the last frame logged for `camera`, None before the first."""
-        return self._frame_times.get(camera)
-
     def last_estimate(self, name: str) -> tuple[np.ndarray, np.ndarray | None] | None:
         """The last logged estimate of an object: position and covariance (None if not given)."""
-        return self._estimates.get(name)
+        estimate = self._estimates.get(name)
+        return None if estimate is None else estimate[:2]
 
     def close(self, *, failed: bool = False) -> None:
         """Flush and finish the file; idempotent. A failed run keeps only its partial file."""
@@ -159,15 +153,28 @@ class Recorder:
 
     def _log(self, entity: str, *archetypes: rr.AsComponents, static: bool = False) -> None:
         assert self._stream is not None  # guaranteed by @_when_recording
+        self._time()
         self._stream.log(entity, *archetypes, static=static)
+
+    def _time(self) -> float:
+        """The sim time things are logged at now: the followed clock's, if any."""
+        if self._clock is not None and (now := self._clock()) != self._now:
+            self.set_time(step=now[0], sim_time=now[1])
+        return self._now[1]
 
     @_when_recording
     def set_time(self, *, step: int, sim_time: float) -> None:
         """Set the current time on both timelines (sim_time in seconds)."""
         assert self._stream is not None
-        self._now = sim_time
+        self._now = (step, sim_time)
         self._stream.set_time(STEP_TIMELINE, sequence=step)
         self._stream.set_time(SIM_TIME_TIMELINE, duration=sim_time)
+
+    @_when_recording
+    def follow_clock(self, clock: Callable[[], tuple[int, float]]) -> None:
+        """Log everything from now on at `clock()`'s (step, sim_time) at that moment: a world's
+        clock stamps each frame, estimate and event with when it happened, whoever logs it."""
+        self._clock = clock
 
     # --- the run's description and its story --------------------------------------------------
     @_when_recording
@@ -187,9 +194,12 @@ class Recorder:
 
     @_when_recording
     def send_blueprint(self, blueprint: layout.Layout) -> None:
-        """The viewer's layout (record/layout.py)."""
+        """The viewer's layout (record/layout.py), and the legend of its 3D views."""
         assert self._stream is not None
         self._stream.send_blueprint(layout.blueprint(blueprint))
+        self._log(
+            LEGEND, rr.TextDocument(layout.LEGEND_3D, media_type="text/markdown"), static=True
+        )
 
     # --- geometry and poses ---------------------------------------------------------------------
     @_when_recording
@@ -237,7 +247,21 @@ class Recorder:
         )
         self._log(trail_path(what), strip)
 
-    # --- cameras ----------------------------------------------------------------------------
+    # --- cameras (record/frames.py) -------------------------------------------------------
+    @_when_recording
+    def set_camera_streams(self, streams: Mapping[str, frames.CameraStream]) -> None:
+        """Each camera's rate and image size: its stream keeps one frame per exposure period,
+        all of that size."""
+        self._cameras.set_streams(streams)
+
+    def wants_frame(self, camera: str, at: float) -> bool:
+        """Whether a frame of `camera` rendered at `at` (s) would be logged: the first of its
+        exposure period, and the recorder records."""
+        return self.enabled and self._cameras.wants_frame(camera, at)
+
+    def camera_stream(self, camera: str) -> frames.CameraStream | None:
+        return self._cameras.stream(camera)
+
     @_when_recording
     def log_camera(
         self,
@@ -251,43 +275,31 @@ class Recorder:
         depth_pose: Pose | None = None,
         depth_range_m: tuple[float, float] | None = None,
         upright_turns: int | None = None,
+        depth_upright_turns: int | None = None,
         captured_at: float | None = None,
     ) -> None:
         """One camera frame: world poses of the colour and depth optical frames and their images.
 
         Depth defaults to the colour intrinsics and pose (i.e. already registered to colour);
-        `depth_range_m`, the sensor's range, fixes its colour scale. `upright_turns`: the
-        counter-clockwise quarter turns that stand a rolled camera's image upright, logged as
-        its own image. Intrinsics are logged with the first frame and again when they change
-        (a camera may render at another size); logged static, they would pose a frustum at the
-        origin before the first frame. `captured_at`: the sim time it was rendered, if not now
-        (`last_frame_time`)."""
-        self._frame_times[camera] = self._now if captured_at is None else captured_at
-        depth_intrinsics = depth_intrinsics or intrinsics
-        entity, depth_entity = camera_path(camera), camera_path(camera, "depth")
-        if self._pinholes.get(camera) != (intrinsics, depth_intrinsics):
-            self._pinholes[camera] = (intrinsics, depth_intrinsics)
-            self._log(entity, draw.pinhole(intrinsics))
-            self._log(
-                depth_entity, draw.pinhole(depth_intrinsics, parent_frame=_DEPTH_PARENT_FRAME)
-            )
-        self._log(entity, draw.transform(pose))
-        self._log(
-            depth_entity, draw.transform(depth_pose or pose, parent_frame=_DEPTH_PARENT_FRAME)
+        `depth_range_m`, the sensor's range, fixes its colour scale. `upright_turns`,
+        `depth_upright_turns`: the counter-clockwise quarter turns that stand a rolled camera's
+        image and depth upright, logged as their own images. An image of another size than its
+        stream's is resized to it. Intrinsics are logged with the first frame and again when
+        they change; logged static, they would pose a frustum at the origin before the first
+        frame. `captured_at`: the sim time it was rendered (its exposure period), if not now."""
+        self._cameras.log_camera(
+            camera,
+            time=self._time() if captured_at is None else captured_at,
+            intrinsics=intrinsics,
+            pose=pose,
+            image=image,
+            depth_mm=depth_mm,
+            depth_intrinsics=depth_intrinsics,
+            depth_pose=depth_pose,
+            depth_range_m=depth_range_m,
+            upright_turns=upright_turns,
+            depth_upright_turns=depth_upright_turns,
         )
-        if image is not None:
-            self._log(camera_path(camera, "image"), rr.Image(image))
-            if upright_turns is not None:
-                upright = np.ascontiguousarray(np.rot90(image, upright_turns))
-                self._log(upright_path(camera, "image"), rr.Image(upright))
-        if depth_mm is not None:
-            depth = rr.DepthImage(
-                depth_mm,
-                meter=draw.DEPTH_MM_PER_M,
-                colormap=rr.components.Colormap.Turbo,
-                depth_range=depth_range_m,
-            )
-            self._log(depth_entity, depth)
 
     @_when_recording
     def log_detections(
@@ -297,32 +309,11 @@ class Recorder:
         boxes_xyxy: np.ndarray,
         labels: Sequence[str],
         scores: Sequence[float] | None = None,
-        upright: tuple[int, int, int] | None = None,
     ) -> None:
-        """Detector output in the camera's raw pixels; an empty batch clears the last one.
-        Each class has its colour; only its best box is labelled, so that overlapping boxes'
-        labels do not hide each other. `upright`: (quarter turns, raw width, raw height) to
-        draw the boxes on the upright image too."""
-        boxes = np.asarray(boxes_xyxy, dtype=float).reshape(-1, 4)
-        order = np.argsort(-np.asarray(scores)) if scores is not None else range(len(labels))
-        texts = [""] * len(labels)
-        for i in order:
-            if labels[i] not in [labels[j] for j, t in enumerate(texts) if t]:
-                texts[i] = labels[i] if scores is None else f"{labels[i]} {scores[i]:.2f}"
-        for label in labels:
-            self._box_colours.setdefault(
-                label, draw.BOX_PALETTE[len(self._box_colours) % len(draw.BOX_PALETTE)]
-            )
-        colours = [self._box_colours[label] for label in labels]
-
-        def drawn(array: np.ndarray) -> rr.Boxes2D:
-            return rr.Boxes2D(
-                array=array, array_format=rr.Box2DFormat.XYXY, labels=texts, colors=colours
-            )
-
-        self._log(camera_path(camera, "detections"), drawn(boxes))
-        if upright is not None:
-            self._log(upright_path(camera, "detections"), drawn(draw.turn_boxes(boxes, *upright)))
+        """Detector output in the pixels of the camera's last frame; an empty batch clears the
+        last one. One box per object (draw.distinct_boxes), each labelled, each class in its
+        colour; drawn on the upright image too where the frame had one."""
+        self._cameras.log_detections(camera, boxes_xyxy, labels, scores)
 
     # --- perception and the plan ----------------------------------------------------------------
     @_when_recording
@@ -331,24 +322,18 @@ class Recorder:
     ) -> None:
         """An object's estimated position in odom, with its 2-sigma ellipsoid if given."""
         position = np.asarray(position, dtype=float)
-        self._estimates[name] = (position, None if covariance is None else np.asarray(covariance))
-        point = rr.Points3D([position], radii=0.025, colors=[draw.ESTIMATE_RGB])
-        if covariance is None:
-            self._log(estimate_path(name), point, rr.Ellipsoids3D.cleared())
-            return
-        variances, axes = np.linalg.eigh(np.asarray(covariance, dtype=float))
-        if np.linalg.det(axes) < 0:
-            axes[:, 0] = -axes[:, 0]  # a proper rotation
-        half_sizes = [2.0 * np.sqrt(np.clip(variances, 0.0, None))]  # 2 sigma
-        quaternions = [Rotation.from_matrix(axes).as_quat()]
-        ellipsoid = rr.Ellipsoids3D(
-            half_sizes=half_sizes,
-            centers=[position],
-            quaternions=quaternions,
-            colors=[draw.ESTIMATE_RGB],
-            line_radii=0.004,
-        )
-        self._log(estimate_path(name), point, ellipsoid)
+        cov = None if covariance is None else np.asarray(covariance, dtype=float)
+        self._estimates[name] = (position, cov, self._time())
+        self._log(estimate_path(name), *draw.estimate(position, cov, age=0.0))
+
+    @_when_recording
+    def refresh_estimates(self) -> None:
+        """Every estimate again at the current time, labelled with its age: the viewer shows
+        how old the belief is that the strategy acts on (a grasp no longer looks)."""
+        now = self._time()
+        for name, (position, covariance, since) in self._estimates.items():
+            if since != now:  # not just logged
+                self._log(estimate_path(name), *draw.estimate(position, covariance, now - since))
 
     @_when_recording
     def log_measurement(
@@ -376,14 +361,7 @@ class Recorder:
     @_when_recording
     def log_base_goal(self, pose: Pose) -> None:
         """Where Spot's body is commanded to stop (odom frame); the arrow shows its heading."""
-        arrow = rr.Arrows3D(
-            origins=[[0.0, 0.0, 0.0]],
-            vectors=[[draw.GOAL_ARROW_M, 0.0, 0.0]],
-            colors=[draw.GOAL_RGB],
-            radii=0.015,
-            labels=["base goal"],
-        )
-        self._log(BASE_GOAL, draw.transform(pose), rr.TransformAxes3D(0.3), arrow)
+        self._log(BASE_GOAL, draw.transform(pose), rr.TransformAxes3D(0.3), draw.goal_arrow())
         x, y, _ = pose.position
         yaw = pose.rotation.as_euler("xyz")[2]
         self.log_event(f"base goal: x {x:.2f} m, y {y:.2f} m, yaw {np.degrees(yaw):.0f} deg")
@@ -398,13 +376,7 @@ class Recorder:
     def log_grasp(self, pose: Pose, *, pre_grasp: Pose | None = None) -> None:
         """The chosen grasp (tool frame in odom); the arrow is the approach along tool +z, from
         the pre-grasp (its own frame, when given) to the grasp."""
-        arrow = rr.Arrows3D(
-            origins=[[0.0, 0.0, -draw.PRE_GRASP_M]],
-            vectors=[[0.0, 0.0, draw.PRE_GRASP_M]],
-            colors=[draw.GRASP_RGB],
-            radii=0.008,
-        )
-        self._log(GRASP, draw.transform(pose), rr.TransformAxes3D(0.1), arrow)
+        self._log(GRASP, draw.transform(pose), rr.TransformAxes3D(0.1), draw.approach_arrow())
         x, y, z = pose.position
         self.log_event(f"grasp chosen at x {x:.2f}, y {y:.2f}, z {z:.2f} m")
         if pre_grasp is not None:

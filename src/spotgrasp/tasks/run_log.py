@@ -89,11 +89,13 @@ def log_frame(
     recorder: Recorder, frame: CameraFrame, detections: Sequence[Detection] | None = None
 ) -> None:
     """A camera frame (Spot's front ones also upright), and the boxes found in it when a
-    detector ran (an empty batch clears an older frame's boxes)."""
-    if not recorder.enabled:
+    detector ran (an empty batch clears an older frame's boxes); nothing when its exposure
+    period already has a frame."""
+    if not recorder.wants_frame(frame.camera, frame.time):
         return
     spec = CAMERAS[frame.camera]
     turns = upright_turns(frame.image_pose) if spec.rolled else None
+    depth_turns = upright_turns(frame.depth_pose) if spec.rolled else None
     recorder.log_camera(
         frame.camera,
         intrinsics=frame.image_intrinsics,
@@ -104,14 +106,13 @@ def log_frame(
         depth_pose=frame.depth_pose,
         depth_range_m=spec.depth_range,
         upright_turns=turns,
+        depth_upright_turns=depth_turns,
         captured_at=frame.time,
     )
     if detections is not None:
-        height, width = frame.image.shape[:2]
         recorder.log_detections(
             frame.camera,
             boxes_xyxy=np.array([d.box_xyxy for d in detections]).reshape(-1, 4),
             labels=[d.label for d in detections],
             scores=[d.score for d in detections],
-            upright=None if turns is None else (turns, width, height),
         )
