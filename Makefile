@@ -4,7 +4,7 @@ PYTHON ?= python3.11
 VENV ?= .venv
 BIN := $(VENV)/bin
 
-.PHONY: install test demo bench lint format clean screenshots
+.PHONY: install test test-quick demo bench lint format clean screenshots
 
 install: $(BIN)/spotgrasp
 
@@ -13,19 +13,24 @@ $(BIN)/spotgrasp: pyproject.toml
 	$(BIN)/python -m pip install --quiet --editable '.[dev,ray,spot]'
 	touch $@
 
+# Two pytest workers, each test file on one of them (its module fixtures built once).
 test: install
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n 2 --dist loadfile
+
+# All but the long physics runs (@pytest.mark.slow): a few minutes, while working.
+test-quick: install
+	$(BIN)/python -m pytest -q -n 2 --dist loadfile -m "not slow"
 
 demo: install
 	$(BIN)/spotgrasp grasp-dynamic --scene configs/scene.yaml --strategy continuous --record runs/demo.rrd
 
 # Screenshots of the demo recording as Rerun's web viewer shows it (a developer tool, not part of
-# `make test`): at the start, mid-walk and at the lift, into docs/. Needs `apt-get install
-# chromium` and the viewer extra (Playwright, which drives that browser).
+# `make test`): at the start, mid-walk, at the closing and at the lift (s of sim time), into
+# docs/. Needs `apt-get install chromium` and the viewer extra (Playwright, which drives it).
 screenshots: install
 	test -f runs/demo.rrd || $(MAKE) demo
 	$(BIN)/python -m pip install --quiet --editable '.[viewer]'
-	$(BIN)/python scripts/view_recording.py runs/demo.rrd --at 130 --at 600 --at 1350 --out docs/demo
+	$(BIN)/python scripts/view_recording.py runs/demo.rrd --at 0.5 --at 3.0 --at 7.0 --at 8.6 --out docs/demo
 
 # The standard dynamic-grasp benchmark: 200 scenes x 3 strategies (about an hour on 2 cores).
 # --resume: a run cut off part way continues from bench/results/dynamic_grasp.trials.jsonl;

@@ -122,6 +122,7 @@ def walk_errors(world: World, *, arm_moving: bool, walks: int) -> np.ndarray:
     return np.array(errors)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("arm_moving", "row"), [(False, STILL_ARM), (True, MOVING_ARM)], ids=["still", "arm"]
 )
