@@ -45,7 +45,7 @@ def bench_sensitivity_command(
     json_output: JsonOption = False,
 ) -> None:
     """The continuous strategy on the benchmark's scenes with one estimate changed at a time:
-    success and median grasp time per value (each estimate's rows in README's Sensitivity).
+    success and median grasp time per value (each estimate's rows in docs/realism.md, Sensitivity).
 
     Each trial is appended to OUT/sensitivity.trials.jsonl as it finishes; --resume continues
     from them."""

@@ -58,7 +58,7 @@ from spotgrasp.sim.cameras import CameraFrame
 WEIGHTS_DIR = Path(str(resources.files("spotgrasp"))).parents[1] / "weights"
 # The model for photographs from a real camera (`detect --image`'s default): the wrist network
 # fine-tuned on real photos and on objects pasted onto them. The simulated cameras keep their own
-# models, the ones every sealed benchmark ran (README, Real photographs).
+# models, the ones every sealed benchmark ran (docs/perception.md, Real photographs).
 PHOTO_MODEL = "photo"
 SHIPPED_MODELS = (*PROFILES, PHOTO_MODEL)  # names of the weights under weights/
 WIDTH_MULT = 0.5  # MobileNetV3-Large at half width: ~30 FPS on 2 CPU cores at 512 x 288

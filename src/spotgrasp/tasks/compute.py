@@ -33,7 +33,7 @@ class Latencies:
 
     # One detector pass over one camera frame: the report's detector ran at 24 FPS on the
     # Jetson (§5.1), on its GPU. Ours takes ~28 ms a wrist and ~54 ms a Spot frame on one core
-    # of this machine's CPU (README, `bench detection`; 36-60 ms of CPU time when measured for
+    # of this machine's CPU (docs/perception.md, Detection; 36-60 ms of CPU time when measured for
     # this under others' load): the report's on-robot rate is the one to charge.
     detection: float = 1.0 / 24.0
     # Localising one frame's box (depth points, the 36-yaw shape fit near): a median 42 ms of
