@@ -11,10 +11,10 @@ import math
 import numpy as np
 import pytest
 
-from spotgrasp import bench_dynamic
-from spotgrasp.bench_categories import category_breakdown, category_table, scene_categories
-from spotgrasp.bench_dynamic import random_scene
-from spotgrasp.bench_wide import (
+from spotgrasp.bench import dynamic
+from spotgrasp.bench.categories import category_breakdown, category_table, scene_categories
+from spotgrasp.bench.dynamic import bench_dynamic, dynamic_table, random_scene
+from spotgrasp.bench.wide import (
     BEAR_SCALE,
     START_CLEARANCE,
     TARGET_BEARING,
@@ -170,18 +170,16 @@ def test_the_trials_file_and_report_record_the_family(tmp_path, monkeypatch):
             trial = {"strategy": job[3], "success": True, "grasp_time_s": 8.0, "failure": None}
             yield JobResult(job, {"scene": job[2], **trial, "base_error_m": 0.1}, None, 1)
 
-    monkeypatch.setattr(bench_dynamic, "shipped_detectors", lambda: ({}, {"wrist": "w"}))
-    monkeypatch.setattr(bench_dynamic, "run_jobs", fake_jobs)
+    monkeypatch.setattr(dynamic, "shipped_detectors", lambda: ({}, {"wrist": "w"}))
+    monkeypatch.setattr(dynamic, "run_jobs", fake_jobs)
     trials = tmp_path / "trials.jsonl"
-    run = functools.partial(
-        bench_dynamic.bench_dynamic, scenes=2, strategies=["continuous"], trials_file=trials
-    )
+    run = functools.partial(bench_dynamic, scenes=2, strategies=["continuous"], trials_file=trials)
     report = run(family="wide", seed=1)
     header = json.loads(trials.read_text().splitlines()[0])["header"]
     assert header["family"] == "wide" and report["family"] == "wide"
     assert sum(r["scenes"] for r in report["categories"]["range"].values()) == 2
     assert report["scene_categories"][1] == scene_categories(wide_scene(1, 1))
-    assert "`spotgrasp bench --family wide --scenes 2 --seed 1" in bench_dynamic.dynamic_table(
+    assert "`spotgrasp bench --family wide --scenes 2 --seed 1" in dynamic_table(
         {**report, **machine_info()}
     )
     with pytest.raises(ResumeMismatch):

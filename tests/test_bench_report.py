@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from spotgrasp.bench_dynamic import _report, dynamic_table
+from spotgrasp.bench.dynamic import _report, dynamic_table
 from spotgrasp.executors import DEFAULT_EXECUTOR, ExecutorConfig
 from spotgrasp.provenance import machine_info
 from spotgrasp.stats import wilson_interval

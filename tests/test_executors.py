@@ -10,7 +10,8 @@ import sys
 import pytest
 
 import executor_jobs
-from spotgrasp import bench_dynamic
+from spotgrasp.bench import dynamic
+from spotgrasp.bench.dynamic import bench_dynamic
 from spotgrasp.executors import (
     WORKER_DIED,
     ExecutorConfig,
@@ -73,8 +74,8 @@ def test_ray_missing_is_one_clear_error(monkeypatch):
 
 
 def fake_bench(monkeypatch, trial, **options) -> dict:
-    monkeypatch.setattr(bench_dynamic, "_run_one", trial)
-    return bench_dynamic.bench_dynamic(scenes=3, strategies=STRATEGIES, **options)
+    monkeypatch.setattr(dynamic, "_run_one", trial)
+    return bench_dynamic(scenes=3, strategies=STRATEGIES, **options)
 
 
 def per_scene(report: dict) -> list[tuple]:
@@ -131,7 +132,7 @@ def test_a_real_trial_ends_the_same_on_ray_as_on_a_local_worker(ray_cluster):
     """Scene 0 with the continuous strategy, whose servo reaches without OMPL there (planning
     is not seeded yet): 20-60 s of CPU for each of the two runs."""
     options = {"scenes": 1, "strategies": ("continuous",)}
-    local = bench_dynamic.bench_dynamic(**options, executor=ExecutorConfig(workers=1))
-    on_ray = bench_dynamic.bench_dynamic(**options, executor=EXECUTORS[1])
+    local = bench_dynamic(**options, executor=ExecutorConfig(workers=1))
+    on_ray = bench_dynamic(**options, executor=EXECUTORS[1])
     assert per_scene(on_ray) == per_scene(local)
     assert local["trials"][0]["phases"] == on_ray["trials"][0]["phases"]

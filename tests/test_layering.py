@@ -12,9 +12,9 @@ import pytest
 PACKAGE = Path(__file__).resolve().parents[1] / "src" / "spotgrasp"
 TASKS = sorted((PACKAGE / "tasks").glob("*.py"))
 # what a task may not import: the simulator and the Spot backend (the robot's implementations),
-# the layers above the tasks (the commands, the compositions; the benchmarks are bench*), and
+# the layers above the tasks (the commands, the compositions, the benchmarks), and
 # pybullet's own modules
-FORBIDDEN_PARTS = {"sim", "spot", "cli", "deploy", "inprocess"}
+FORBIDDEN_PARTS = {"sim", "spot", "cli", "deploy", "inprocess", "bench"}
 FORBIDDEN_LIBRARIES = {"pybullet", "pybullet_data", "pybullet_utils"}
 
 
@@ -42,7 +42,7 @@ def forbidden(name: str) -> bool:
     if top != "spotgrasp":
         return top in FORBIDDEN_LIBRARIES
     part = rest.partition(".")[0]
-    return part in FORBIDDEN_PARTS or part.startswith("bench")
+    return part in FORBIDDEN_PARTS
 
 
 def forbidden_imports(source: str, module: str) -> list[str]:
@@ -60,7 +60,7 @@ def forbidden_imports(source: str, module: str) -> list[str]:
         "def f():\n    from spotgrasp.spot.backend import SpotRobot",
         "if TYPE_CHECKING:\n    from spotgrasp.sim.cameras import CameraFrame",
         "from spotgrasp.inprocess.runs import run_dynamic_grasp",
-        "from spotgrasp.bench_dynamic import run_trial",
+        "from spotgrasp.bench.dynamic import run_trial",
     ],
 )
 def test_the_check_sees_a_task_reaching_into_the_simulator(source):

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from spotgrasp.bench.localisation import redraw_depth_noise
 from spotgrasp.config import load_scene
 from spotgrasp.geometry import Intrinsics, Pose, wrap_angle
 from spotgrasp.inprocess.runs import run_localise
@@ -19,7 +20,6 @@ from spotgrasp.perception.localise import (
     measure,
     registered_depth,
 )
-from spotgrasp.perception.localise_bench import redraw_depth_noise
 from spotgrasp.perception.obstacles import measure_others
 from spotgrasp.perception.oracle import ORACLE_BOXES, box_from_mask
 from spotgrasp.perception.types import Detection

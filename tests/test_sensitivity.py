@@ -14,12 +14,13 @@ import pytest
 import yaml
 
 import executor_jobs
-from spotgrasp import bench_sensitivity
-from spotgrasp.bench_dynamic import random_scene
-from spotgrasp.bench_sensitivity import (
+from spotgrasp.bench import sensitivity
+from spotgrasp.bench.dynamic import random_scene
+from spotgrasp.bench.sensitivity import (
     ESTIMATES,
     ROWS,
     Row,
+    bench_sensitivity,
     row_scene,
     rows_of,
     sensitivity_table,
@@ -157,9 +158,9 @@ class CutOff(Exception):
 
 
 def fake_run(monkeypatch, trial, **options) -> dict:
-    monkeypatch.setattr(bench_sensitivity, "_run_one", trial)
+    monkeypatch.setattr(sensitivity, "_run_one", trial)
     estimates = ("pad_friction", "bear_mass")
-    return bench_sensitivity.bench_sensitivity(
+    return bench_sensitivity(
         scenes=2, estimates=estimates, executor=ExecutorConfig(workers=1), **options
     )
 
@@ -206,7 +207,7 @@ def test_the_command_writes_json_markdown_and_a_plot_with_provenance(monkeypatch
 
     from spotgrasp.cli import app
 
-    monkeypatch.setattr(bench_sensitivity, "_run_one", executor_jobs.fake_sensitivity_trial)
+    monkeypatch.setattr(sensitivity, "_run_one", executor_jobs.fake_sensitivity_trial)
     options = ["bench", "sensitivity", "--scenes", "1", "--only", "bear_model", "--seed", "4"]
     result = CliRunner().invoke(app, [*options, "--workers", "1", "--out", str(tmp_path)])
     assert result.exit_code == 0, result.output

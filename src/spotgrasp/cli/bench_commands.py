@@ -48,7 +48,7 @@ FamilyOption = Annotated[
 
 def family_option(family: str) -> str:
     """The --family value, checked."""
-    from spotgrasp.bench_dynamic import FAMILIES
+    from spotgrasp.bench.dynamic import FAMILIES
 
     if family not in FAMILIES:
         raise UsageError(f"--family: expected one of {', '.join(FAMILIES)}, got '{family}'")
@@ -93,7 +93,7 @@ def bench_dynamic_command(
         config = executor_option(executor, workers, address)
         chosen_family = family_option(family)
         trials_file = trials_file_option(out, REPORT, resume=resume, what="dynamic-grasp")
-        from spotgrasp.bench_dynamic import bench_dynamic, dynamic_table, plot_dynamic
+        from spotgrasp.bench.dynamic import bench_dynamic, dynamic_table, plot_dynamic
 
         with progress_bar(f"{scenes} scenes x {len(chosen)} strategies") as advance:
             return saved_benchmark(
@@ -115,7 +115,7 @@ def bench_dynamic_command(
             )
 
     def render(report: dict) -> str:
-        from spotgrasp.bench_dynamic import dynamic_table
+        from spotgrasp.bench.dynamic import dynamic_table
 
         return dynamic_table(report) + "\nwritten: " + ", ".join(report["files"])
 
@@ -147,7 +147,7 @@ def bench_scene(
     file then only if --out is given)."""
 
     def command() -> dict:
-        from spotgrasp.bench_dynamic import family_scene
+        from spotgrasp.bench.dynamic import family_scene
         from spotgrasp.config import scene_yaml
         from spotgrasp.tasks.dynamic_grasp import STRATEGIES
 
@@ -182,7 +182,7 @@ def bench_scene(
 
 
 def _record_trial(scene: SceneConfig, index: int, strategy: str, record: Path) -> dict:
-    from spotgrasp.bench_dynamic import run_trial
+    from spotgrasp.bench.dynamic import run_trial
     from spotgrasp.tasks.perceive import TrainedDetectors
 
     with recorder_option(record, spawn=False) as recorder:
@@ -204,7 +204,7 @@ def bench_sim(
 
     def command() -> dict:
         config = load_scene_option(scene, None)
-        from spotgrasp.bench import bench_sim_speed, sim_speed_table
+        from spotgrasp.bench.sim_speed import bench_sim_speed, sim_speed_table
 
         report = bench_sim_speed(
             config, duration=duration, progress=lambda m: logging.info("bench: %s", m)
@@ -213,7 +213,7 @@ def bench_sim(
         return {**report, "files": [str(f) for f in files]}
 
     def render(report: dict) -> str:
-        from spotgrasp.bench import sim_speed_table
+        from spotgrasp.bench.sim_speed import sim_speed_table
 
         return sim_speed_table(report) + "\nwritten: " + ", ".join(report["files"])
 
@@ -239,7 +239,7 @@ def bench_planning_command(
             raise UsageError(
                 f"--planner: unknown planner '{planner}' (choose from {', '.join(PLANNERS)})"
             )
-        from spotgrasp.bench_grasp import bench_planning, planning_table
+        from spotgrasp.bench.grasp import bench_planning, planning_table
         from spotgrasp.provenance import machine_info
 
         report = {**bench_planning(targets, seed=seed, planner=planner), **machine_info()}
@@ -247,7 +247,7 @@ def bench_planning_command(
         return {**report, "files": [str(f) for f in files]}
 
     def render(report: dict) -> str:
-        from spotgrasp.bench_grasp import planning_table
+        from spotgrasp.bench.grasp import planning_table
 
         return planning_table(report) + "\nwritten: " + ", ".join(report["files"])
 
@@ -271,7 +271,7 @@ def bench_localise(
     def command() -> dict:
         if boxes not in ("oracle", "trained"):
             raise UsageError(f"--boxes: expected oracle or trained, got '{boxes}'")
-        from spotgrasp.perception.localise_bench import bench_localisation, localisation_table
+        from spotgrasp.bench.localisation import bench_localisation, localisation_table
         from spotgrasp.perception.oracle import ORACLE_BOXES
         from spotgrasp.provenance import machine_info
         from spotgrasp.tasks.perceive import trained_boxes
@@ -291,7 +291,7 @@ def bench_localise(
         return {**report, "files": [str(f) for f in files]}
 
     def render(report: dict) -> str:
-        from spotgrasp.perception.localise_bench import localisation_table
+        from spotgrasp.bench.localisation import localisation_table
 
         return localisation_table(report) + "\nwritten: " + ", ".join(report["files"])
 
@@ -308,7 +308,7 @@ def bench_localise_edges(
     """Localisation of a bear cut by the wrist image's border: error and covariance honesty."""
 
     def command() -> dict:
-        from spotgrasp.perception.border_bench import bench_cut_views, cut_views_table
+        from spotgrasp.bench.borders import bench_cut_views, cut_views_table
         from spotgrasp.provenance import machine_info
 
         report = bench_cut_views(
@@ -319,7 +319,7 @@ def bench_localise_edges(
         return {**report, "files": [str(f) for f in files]}
 
     def render(report: dict) -> str:
-        from spotgrasp.perception.border_bench import cut_views_table
+        from spotgrasp.bench.borders import cut_views_table
 
         return cut_views_table(report) + "\nwritten: " + ", ".join(report["files"])
 
@@ -338,7 +338,7 @@ def bench_shape_fit(
     scenes apart from `bench localise`'s."""
 
     def command() -> dict:
-        from spotgrasp.perception.localise_bench import calibrate_shape_fit, shape_fit_table
+        from spotgrasp.bench.localisation import calibrate_shape_fit, shape_fit_table
         from spotgrasp.provenance import machine_info
 
         report = calibrate_shape_fit(
@@ -352,7 +352,7 @@ def bench_shape_fit(
         return {**report, "files": [str(f) for f in files]}
 
     def render(report: dict) -> str:
-        from spotgrasp.perception.localise_bench import shape_fit_table
+        from spotgrasp.bench.localisation import shape_fit_table
 
         return shape_fit_table(report) + "\nwritten: " + ", ".join(report["files"])
 
@@ -369,7 +369,7 @@ def bench_grasp_map(
     """Stationary-grasp success over a grid of placements around Spot, with the report's pie."""
 
     def command() -> dict:
-        from spotgrasp.bench_grasp import (
+        from spotgrasp.bench.grasp import (
             MAP_XS,
             MAP_YS,
             bench_stationary_map,
@@ -396,7 +396,7 @@ def bench_grasp_map(
         return {**report, "files": [str(f) for f in files]}
 
     def render(report: dict) -> str:
-        from spotgrasp.bench_grasp import stationary_map_table
+        from spotgrasp.bench.grasp import stationary_map_table
 
         return stationary_map_table(report) + "\nwritten: " + ", ".join(report["files"])
 

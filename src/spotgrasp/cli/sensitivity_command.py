@@ -51,7 +51,7 @@ def bench_sensitivity_command(
     from them."""
 
     def command() -> dict:
-        from spotgrasp.bench_sensitivity import ESTIMATES
+        from spotgrasp.bench.sensitivity import ESTIMATES
 
         chosen = list(dict.fromkeys(only or ESTIMATES))
         unknown = [name for name in chosen if name not in ESTIMATES]
@@ -61,7 +61,7 @@ def bench_sensitivity_command(
             )
         config = executor_option(executor, workers, address)
         trials_file = trials_file_option(out, REPORT, resume=resume, what="sensitivity")
-        from spotgrasp.bench_sensitivity import (
+        from spotgrasp.bench.sensitivity import (
             bench_sensitivity,
             check_rows,
             plot_sensitivity,
@@ -88,7 +88,7 @@ def bench_sensitivity_command(
             )
 
     def render(report: dict) -> str:
-        from spotgrasp.bench_sensitivity import sensitivity_table
+        from spotgrasp.bench.sensitivity import sensitivity_table
 
         return sensitivity_table(report) + "\nwritten: " + ", ".join(report["files"])
 

@@ -99,7 +99,7 @@ def bench_spot_sdk_command(
     grasp times, and every call's round trip (bench/results/spot_sdk.json, .md)."""
 
     def command() -> dict:
-        from spotgrasp.bench_spot import bench_spot_sdk, spot_sdk_table
+        from spotgrasp.bench.spot_sdk import bench_spot_sdk, spot_sdk_table
         from spotgrasp.files import write_report
         from spotgrasp.provenance import machine_info
 
@@ -108,7 +108,7 @@ def bench_spot_sdk_command(
         return {**report, "files": [str(f) for f in files]}
 
     def render(report: dict) -> str:
-        from spotgrasp.bench_spot import spot_sdk_table
+        from spotgrasp.bench.spot_sdk import spot_sdk_table
 
         return spot_sdk_table(report) + "\nwritten: " + ", ".join(report["files"])
 

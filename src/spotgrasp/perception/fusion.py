@@ -29,7 +29,7 @@ from spotgrasp.sim.cameras import CameraFrame
 # the target: on the wide family's brown floor the wrist detector's search tiles read 0.7 m wide
 # "bears" along the horizon (wide bench seed 1, scenes 1, 5, 6), where a 1.2x bear is <= 0.3 m.
 TOO_WIDE = 2.0
-MAX_SCALE = 1.2  # the largest bear any scene family draws (bench_wide.BEAR_SCALE)
+MAX_SCALE = 1.2  # the largest bear any scene family draws (bench/wide.py BEAR_SCALE)
 
 
 @dataclass(frozen=True)

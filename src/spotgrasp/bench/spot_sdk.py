@@ -18,7 +18,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from spotgrasp.bench_dynamic import random_scene, run_trial
+from spotgrasp.bench.dynamic import random_scene, run_trial
 from spotgrasp.config import SceneConfig, scene_yaml
 from spotgrasp.provenance import machine_line
 from spotgrasp.spot.backend import RoundTrips, SpotAddress

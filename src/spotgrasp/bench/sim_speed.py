@@ -1,8 +1,5 @@
-"""Benchmarks: numbers that move with the machine go here, never into tests.
-
-Each benchmark writes `<name>.json` (every number, with the machine, commit and seeds) and
-`<name>.md` (a short table) under the output folder, so runs can be compared run against run.
-"""
+"""How fast the simulator runs a scene, and what each camera's period costs: the physics, the
+renders, the detectors on them (`spotgrasp bench sim`)."""
 
 from __future__ import annotations
 

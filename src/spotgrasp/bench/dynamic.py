@@ -4,8 +4,8 @@ grasp time, speed-up against sequential on the scenes both solved, and the failu
 
 Scenes are drawn from a family and a seed. The standard family (`random_scene`, the earlier
 tables' scenes): the bear 2.5-5 m from Spot within the wrist camera's view at a random yaw, two
-or three distractors off the walking line. The wide family (bench_wide.py) draws wider; its
-report breaks the results down by category of scene (bench_categories.py). Both have Spot's seed
+or three distractors off the walking line. The wide family (wide.py) draws wider; its
+report breaks the results down by category of scene (categories.py). Both have Spot's seed
 tracking error and realistic depth noise. Perception is the shipped detectors; nothing reads
 the truth but the physics judge.
 """
@@ -25,9 +25,9 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from spotgrasp.bench_categories import category_breakdown, category_table, scene_categories
-from spotgrasp.bench_wide import DESCRIPTION as WIDE_DESCRIPTION
-from spotgrasp.bench_wide import wide_scene
+from spotgrasp.bench.categories import category_breakdown, category_table, scene_categories
+from spotgrasp.bench.wide import DESCRIPTION as WIDE_DESCRIPTION
+from spotgrasp.bench.wide import wide_scene
 from spotgrasp.config import SceneConfig, parse_scene
 from spotgrasp.executors import DEFAULT_EXECUTOR, ExecutorConfig, ResultLog, run_jobs
 from spotgrasp.files import save_figure
@@ -375,7 +375,7 @@ def dynamic_table(report: dict) -> str:
     lines.append("\n## By category of scene\n")
     lines.append(
         "Each cell: successes/trials, median grasp time of the successes. A scene's category "
-        "is read off its scene file as drawn (bench_categories.py).\n"
+        "is read off its scene file as drawn (bench/categories.py).\n"
     )
     lines.append(category_table(report["categories"], chosen))
     lines.append("\n![plots](dynamic_grasp.png)\n")

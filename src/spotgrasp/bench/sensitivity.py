@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from spotgrasp.bench_dynamic import (
+from spotgrasp.bench.dynamic import (
     CHECKPOINT_EVERY,
     failed_trial,
     random_scene,
