@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from spotgrasp.config import load_scene
-from spotgrasp.perception.detector import Detector
+from spotgrasp.perception.detection.detector import Detector
 from spotgrasp.sim.egl_shadows import mapped_span
 from spotgrasp.sim.world import World
 

@@ -5,7 +5,7 @@ never part of what the robot runs: it isolates grasping from detection.
 
 from __future__ import annotations
 
-from spotgrasp.perception.oracle import oracle_detector
+from spotgrasp.perception.detection.oracle import oracle_detector
 from spotgrasp.planning.grasps import ObjectEstimate
 from spotgrasp.record import Recorder
 from spotgrasp.sim.simulated import SimulatedRobot

@@ -11,8 +11,8 @@ import pybullet_data
 import pytest
 
 from spotgrasp.config import LightConfig
-from spotgrasp.perception.data import TARGET_CLASS, read_annotation
-from spotgrasp.perception.synth import generate_dataset
+from spotgrasp.perception.datasets.data import TARGET_CLASS, read_annotation
+from spotgrasp.perception.datasets.synth import generate_dataset
 from spotgrasp.sim import randomise
 from spotgrasp.sim.cameras import CAMERAS
 from spotgrasp.sim.objects import CATALOGUE, Looks

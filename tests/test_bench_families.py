@@ -24,8 +24,8 @@ from spotgrasp.bench.wide import (
 from spotgrasp.config import FloorConfig, LightConfig, dump_scene, parse_scene
 from spotgrasp.executors import JobResult, ResumeMismatch
 from spotgrasp.geometry import SE2
-from spotgrasp.perception import synth_scene as synth
-from spotgrasp.perception.synth_scene import UNSEEN_FLOORS, UNSEEN_LIGHTS
+from spotgrasp.perception.datasets import synth_scene as synth
+from spotgrasp.perception.datasets.synth_scene import UNSEEN_FLOORS, UNSEEN_LIGHTS
 from spotgrasp.provenance import machine_info
 
 # sha256 of json.dumps(dump_scene(random_scene(seed, index)), sort_keys=True), computed on main

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from spotgrasp.geometry import Intrinsics
-from spotgrasp.perception.border import completed_box, cut_edges, cut_names
+from spotgrasp.perception.localisation.border import completed_box, cut_edges, cut_names
 
 LENS = Intrinsics.centred(512, 288, 500.0)
 

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from egl_reload_probe import NOT_AVAILABLE
-from spotgrasp.perception.data import PROFILES, profile_of
+from spotgrasp.perception.datasets.data import PROFILES, profile_of
 from spotgrasp.sim.cameras import CAMERAS, DepthNoise
 from spotgrasp.sim.egl_shadows import ShadowSwitch
 from spotgrasp.sim.world import World

@@ -8,8 +8,8 @@ import pytest
 
 from spotgrasp.geometry import SE2
 from spotgrasp.inprocess.run_logger import RunLogger
-from spotgrasp.perception.fusion import ObjectTrack
-from spotgrasp.perception.oracle import oracle_detector
+from spotgrasp.perception.detection.oracle import oracle_detector
+from spotgrasp.perception.localisation.fusion import ObjectTrack
 from spotgrasp.record import Recorder
 from spotgrasp.sim.simulated import SimulatedRobot
 from spotgrasp.sim.world import World

@@ -11,7 +11,7 @@ import torch
 
 from spotgrasp.config import ConfigError
 from spotgrasp.executors import ExecutorConfig
-from spotgrasp.perception.data import (
+from spotgrasp.perception.datasets.data import (
     CLASSES,
     PROFILES,
     SPLITS,
@@ -22,10 +22,10 @@ from spotgrasp.perception.data import (
     read_split,
     write_annotation,
 )
-from spotgrasp.perception.photos import ReservedPhotos, dhash
-from spotgrasp.perception.synth import GENERATION_LOG, generate_dataset
-from spotgrasp.perception.synth_scene import UNSEEN_FLOORS
-from spotgrasp.perception.voc_dataset import VocDetection
+from spotgrasp.perception.datasets.photos import ReservedPhotos, dhash
+from spotgrasp.perception.datasets.synth import GENERATION_LOG, generate_dataset
+from spotgrasp.perception.datasets.synth_scene import UNSEEN_FLOORS
+from spotgrasp.perception.datasets.voc_dataset import VocDetection
 
 BOX_TOLERANCE_PX = 1.5  # boxes are measured at full resolution, masks stored at input size
 

@@ -12,11 +12,11 @@ import pytest
 import torch
 
 from spotgrasp.config import ConfigError, load_scene
-from spotgrasp.perception.data import CLASSES
-from spotgrasp.perception.detect import detect_in_image, detect_in_scene
-from spotgrasp.perception.detector import Detector, load_model
-from spotgrasp.perception.metrics import iou_matrix
-from spotgrasp.perception.oracle import box_from_mask
+from spotgrasp.perception.datasets.data import CLASSES
+from spotgrasp.perception.detection.detect import detect_in_image, detect_in_scene
+from spotgrasp.perception.detection.detector import Detector, load_model
+from spotgrasp.perception.detection.metrics import iou_matrix
+from spotgrasp.perception.detection.oracle import box_from_mask
 from spotgrasp.sim.robot import LOOK_FAR_POSE
 from spotgrasp.sim.world import World
 

@@ -14,11 +14,11 @@ import pytest
 from typer.testing import CliRunner
 
 from spotgrasp.cli import app
-from spotgrasp.perception.backends import prepare_input
-from spotgrasp.perception.data import CLASSES
-from spotgrasp.perception.detect import read_image
-from spotgrasp.perception.detector import Detector
-from spotgrasp.perception.export import (
+from spotgrasp.perception.datasets.data import CLASSES
+from spotgrasp.perception.detection.backends import prepare_input
+from spotgrasp.perception.detection.detect import read_image
+from spotgrasp.perception.detection.detector import Detector
+from spotgrasp.perception.detection.export import (
     ExportCheckFailed,
     compare_backends,
     export_detector,

@@ -12,9 +12,14 @@ from scipy.spatial.transform import Rotation
 
 from spotgrasp.config import load_scene
 from spotgrasp.geometry import Pose
-from spotgrasp.perception.fusion import ObjectTrack, best_measurement, first_in_each_voxel, too_wide
-from spotgrasp.perception.localise import LocaliserConfig, Measurement, measure
-from spotgrasp.perception.oracle import box_from_mask
+from spotgrasp.perception.detection.oracle import box_from_mask
+from spotgrasp.perception.localisation.fusion import (
+    ObjectTrack,
+    best_measurement,
+    first_in_each_voxel,
+    too_wide,
+)
+from spotgrasp.perception.localisation.localise import LocaliserConfig, Measurement, measure
 from spotgrasp.perception.types import Detection
 from spotgrasp.sim.world import World
 

@@ -13,15 +13,15 @@ from spotgrasp.bench.localisation import redraw_depth_noise
 from spotgrasp.config import load_scene
 from spotgrasp.geometry import Intrinsics, Pose, wrap_angle
 from spotgrasp.inprocess.runs import run_localise
-from spotgrasp.perception.localise import (
+from spotgrasp.perception.detection.oracle import ORACLE_BOXES, box_from_mask
+from spotgrasp.perception.localisation.localise import (
     BARE_FLOOR,
     LocaliserConfig,
     horizontal_unit,
     measure,
     registered_depth,
 )
-from spotgrasp.perception.obstacles import measure_others
-from spotgrasp.perception.oracle import ORACLE_BOXES, box_from_mask
+from spotgrasp.perception.maps.obstacles import measure_others
 from spotgrasp.perception.types import Detection
 from spotgrasp.record import Recorder, measurement_path, recorded_entity_paths
 from spotgrasp.sim.cameras import CAMERAS

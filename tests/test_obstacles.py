@@ -10,11 +10,15 @@ import numpy as np
 
 from spotgrasp.config import load_scene
 from spotgrasp.geometry import SE2
-from spotgrasp.perception.localise import LocaliserConfig, Measurement, registered_depth
-from spotgrasp.perception.obstacles import ObstacleMap, floating
-from spotgrasp.perception.oracle import box_from_mask
+from spotgrasp.perception.detection.oracle import box_from_mask
+from spotgrasp.perception.localisation.localise import (
+    LocaliserConfig,
+    Measurement,
+    registered_depth,
+)
+from spotgrasp.perception.maps.obstacles import ObstacleMap, floating
+from spotgrasp.perception.maps.unknown import view_cells
 from spotgrasp.perception.types import Detection
-from spotgrasp.perception.unknown import view_cells
 from spotgrasp.sim.planning_scene import PlanningScene
 from spotgrasp.sim.robot import LOOK_POSE
 from spotgrasp.sim.world import World

@@ -13,8 +13,10 @@ import torch
 from torch.utils.data import DataLoader
 
 from spotgrasp.config import ConfigError
-from spotgrasp.perception.data import PROFILES
-from spotgrasp.perception.detector import (
+from spotgrasp.perception.datasets.data import PROFILES
+from spotgrasp.perception.datasets.synth import generate_dataset
+from spotgrasp.perception.datasets.voc_dataset import VocDetection, collate
+from spotgrasp.perception.detection.detector import (
     Detector,
     ModelSpec,
     boxes_to_raw,
@@ -23,8 +25,8 @@ from spotgrasp.perception.detector import (
     resolve_weights,
     save_weights,
 )
-from spotgrasp.perception.evaluate import benchmark_detector, write_detection_report
-from spotgrasp.perception.metrics import (
+from spotgrasp.perception.detection.evaluate import benchmark_detector, write_detection_report
+from spotgrasp.perception.detection.metrics import (
     SCORE_GRID,
     ClassAccumulator,
     ImageMatch,
@@ -32,10 +34,8 @@ from spotgrasp.perception.metrics import (
     match,
     voc_ap,
 )
-from spotgrasp.perception.presets import train_transforms
-from spotgrasp.perception.synth import generate_dataset
-from spotgrasp.perception.train import CROP_SIZES, TrainConfig, train_detector
-from spotgrasp.perception.voc_dataset import VocDetection, collate
+from spotgrasp.perception.detection.presets import train_transforms
+from spotgrasp.perception.detection.train import CROP_SIZES, TrainConfig, train_detector
 from spotgrasp.sim.world import World
 
 SAMPLES = Path(__file__).resolve().parents[1] / "datasets"

@@ -19,7 +19,7 @@ import pytest
 from typer.testing import CliRunner
 
 from spotgrasp.cli import app
-from spotgrasp.perception.data import (
+from spotgrasp.perception.datasets.data import (
     SPLITS,
     TARGET_CLASS,
     VocAnnotation,
@@ -28,11 +28,11 @@ from spotgrasp.perception.data import (
     read_split,
     write_annotation,
 )
-from spotgrasp.perception.detector import ModelSpec
-from spotgrasp.perception.paste import paste_dataset
-from spotgrasp.perception.photo_bench import score_voc_folder
-from spotgrasp.perception.photo_restore import restore_photos
-from spotgrasp.perception.photos import ReservedPhotos, dhash, gather_photos
+from spotgrasp.perception.datasets.paste import paste_dataset
+from spotgrasp.perception.datasets.photo_restore import restore_photos
+from spotgrasp.perception.datasets.photos import ReservedPhotos, dhash, gather_photos
+from spotgrasp.perception.detection.detector import ModelSpec
+from spotgrasp.perception.detection.photo_bench import score_voc_folder
 from spotgrasp.perception.types import Detection
 
 REPO = Path(__file__).resolve().parents[1]
@@ -288,8 +288,8 @@ def test_detect_image_runs_the_photo_model_which_sees_fewer_bears_in_rooms() -> 
     """`detect --image` without --model is the model for real cameras' photographs
     (DESIGN 3.6), at its own operating point; on the dev set's train rooms it puts fewer false
     bears than the simulator's wrist model (the test split is for the benchmark only)."""
-    from spotgrasp.perception.detect import detect_in_image
-    from spotgrasp.perception.detector import EVAL_SCORE, PHOTO_MODEL, Detector
+    from spotgrasp.perception.detection.detect import detect_in_image
+    from spotgrasp.perception.detection.detector import EVAL_SCORE, PHOTO_MODEL, Detector
 
     dev = REPO / "datasets" / "real_dev"
     if not (dev / "JPEGImages" / "room_0002.jpg").is_file():

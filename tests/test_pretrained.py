@@ -18,10 +18,10 @@ from torchvision.models.detection import ssdlite320_mobilenet_v3_large
 from typer.testing import CliRunner
 
 from spotgrasp.cli import app
-from spotgrasp.perception.detector import Detector, ModelSpec, load_model
-from spotgrasp.perception.export import export_detector
-from spotgrasp.perception.pretrained import COCO_CATEGORIES, COCO_SCORE, IMAGENET_BACKBONE
-from spotgrasp.perception.train import TrainConfig, initial_model, train_detector
+from spotgrasp.perception.detection.detector import Detector, ModelSpec, load_model
+from spotgrasp.perception.detection.export import export_detector
+from spotgrasp.perception.detection.pretrained import COCO_CATEGORIES, COCO_SCORE, IMAGENET_BACKBONE
+from spotgrasp.perception.detection.train import TrainConfig, initial_model, train_detector
 
 REPO = Path(__file__).resolve().parents[1]
 SAMPLE = REPO / "datasets" / "sample_wrist"

@@ -15,10 +15,10 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from spotgrasp.config import parse_scene
-from spotgrasp.perception.border import EDGE_NAMES, cut_edges, cut_names
-from spotgrasp.perception.localise import LocaliserConfig, Measurement, measure
-from spotgrasp.perception.oracle import box_from_mask
-from spotgrasp.perception.synth_scene import floor_spot_at_edge
+from spotgrasp.perception.datasets.synth_scene import floor_spot_at_edge
+from spotgrasp.perception.detection.oracle import box_from_mask
+from spotgrasp.perception.localisation.border import EDGE_NAMES, cut_edges, cut_names
+from spotgrasp.perception.localisation.localise import LocaliserConfig, Measurement, measure
 from spotgrasp.sim import randomise
 from spotgrasp.sim.cameras import CAMERAS
 from spotgrasp.sim.world import World

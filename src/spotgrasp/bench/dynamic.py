@@ -276,7 +276,7 @@ def _report(
 
 
 def _read_weights(name: str) -> dict[str, bytes]:
-    from spotgrasp.perception.detector import resolve_weights
+    from spotgrasp.perception.detection.detector import resolve_weights
 
     source = resolve_weights(name)
     return {suffix: source.with_suffix(suffix).read_bytes() for suffix in (".pt", ".json")}

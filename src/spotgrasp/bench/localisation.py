@@ -20,9 +20,14 @@ from collections.abc import Callable
 import numpy as np
 
 from spotgrasp.config import DEFAULT_CAMERA_RATE, SceneConfig, parse_scene
-from spotgrasp.perception.fusion import ObjectTrack
-from spotgrasp.perception.localise import LocaliserConfig, Measurement, horizontal_unit, measure
-from spotgrasp.perception.oracle import ORACLE_BOXES
+from spotgrasp.perception.detection.oracle import ORACLE_BOXES
+from spotgrasp.perception.localisation.fusion import ObjectTrack
+from spotgrasp.perception.localisation.localise import (
+    LocaliserConfig,
+    Measurement,
+    horizontal_unit,
+    measure,
+)
 from spotgrasp.perception.types import BoxSource, DetectFn
 from spotgrasp.sim.cameras import CAMERAS, CameraFrame, CameraName, DepthNoise, sensor_depth_mm
 from spotgrasp.sim.world import World

@@ -28,7 +28,7 @@ from spotgrasp.sim.cameras import (
 from spotgrasp.sim.world import World
 
 if TYPE_CHECKING:
-    from spotgrasp.perception.detector import Detector
+    from spotgrasp.perception.detection.detector import Detector
 
 IMAGE_SIZES = ("consumer", "sensor")  # scene key cameras.images: the detector's size, the sensor's
 # (renderer, images, light.shadows) per set of runs: EGL with shadows asked for draws the shadow
@@ -105,7 +105,7 @@ def camera_period_breakdown(
     settled scene, with images at the consumer's and at the sensor's size: the render and
     read-back of each sensor, turning the buffers into images (colour conversion, the fisheye
     remap, depth in metres), the depth noise, and detection with `detectors` (by profile)."""
-    from spotgrasp.perception.data import profile_of
+    from spotgrasp.perception.datasets.data import profile_of
 
     with World(scene) as world:
         return {
@@ -120,7 +120,7 @@ def camera_period_breakdown(
 
 
 def _shipped_detectors() -> dict[str, Detector]:
-    from spotgrasp.perception.detector import Detector
+    from spotgrasp.perception.detection.detector import Detector
 
     return {name: Detector.load(name) for name in ("wrist", "spot")}
 

@@ -272,7 +272,7 @@ def bench_localise(
         if boxes not in ("oracle", "trained"):
             raise UsageError(f"--boxes: expected oracle or trained, got '{boxes}'")
         from spotgrasp.bench.localisation import bench_localisation, localisation_table
-        from spotgrasp.perception.oracle import ORACLE_BOXES
+        from spotgrasp.perception.detection.oracle import ORACLE_BOXES
         from spotgrasp.provenance import machine_info
         from spotgrasp.tasks.perceive import trained_boxes
 
@@ -447,7 +447,7 @@ def bench_detection_command(
             return _bench_photos(dataset, models or ["photo", "wrist", "spot"], split, out)
         if models or split:
             raise UsageError("--model and --split go with --dataset")
-        from spotgrasp.perception.evaluate import bench_detection
+        from spotgrasp.perception.detection.evaluate import bench_detection
 
         datasets = {k: v for k, v in (("wrist", wrist), ("spot", spot)) if v is not None}
         for path in datasets.values():
@@ -462,11 +462,11 @@ def bench_detection_command(
 
     def render(report: dict) -> str:
         if "photos" in report:
-            from spotgrasp.perception.photo_bench import photo_table
+            from spotgrasp.perception.detection.photo_bench import photo_table
 
             table = photo_table(report["photos"])
         else:
-            from spotgrasp.perception.evaluate import detection_table
+            from spotgrasp.perception.detection.evaluate import detection_table
 
             table = detection_table(report["results"])
         return table + "\nwritten: " + ", ".join(report["files"])
@@ -476,7 +476,7 @@ def bench_detection_command(
 
 def _bench_photos(dataset: Path, models: list[str], split: str | None, out: Path) -> dict:
     """`bench detection --dataset`: each model on the folder, into detection_<folder>.json/.md."""
-    from spotgrasp.perception.photo_bench import photo_table, score_photos
+    from spotgrasp.perception.detection.photo_bench import photo_table, score_photos
     from spotgrasp.provenance import machine_info
 
     if split is None and (dataset / "ImageSets" / "Main" / "test.txt").is_file():

@@ -111,8 +111,8 @@ def detect(
             raise UsageError(
                 f"--backend: expected one of {', '.join(DETECT_BACKENDS)}, got '{backend}'"
             )
-        from spotgrasp.perception.detect import detect_in_image, detect_in_scene
-        from spotgrasp.perception.detector import ONNX_SUFFIX, PHOTO_MODEL
+        from spotgrasp.perception.detection.detect import detect_in_image, detect_in_scene
+        from spotgrasp.perception.detection.detector import ONNX_SUFFIX, PHOTO_MODEL
 
         if (backend == "onnx") != (model is not None and model.endswith(ONNX_SUFFIX)):
             raise UsageError(
@@ -234,7 +234,7 @@ def train_detector(
     weights kept)."""
 
     def command() -> dict:
-        from spotgrasp.perception.presets import PRESETS
+        from spotgrasp.perception.detection.presets import PRESETS
 
         kind = _dataset_camera(camera)
         if preset not in PRESETS:
@@ -242,8 +242,8 @@ def train_detector(
         for folder in dataset:
             if not (folder / "ImageSets" / "Main").is_dir():
                 raise UsageError(f"--dataset: {folder} is not a VOC dataset (no ImageSets/Main)")
-        from spotgrasp.perception.detector import WEIGHTS_DIR
-        from spotgrasp.perception.train import TrainConfig, resolve_init, train_detector
+        from spotgrasp.perception.detection.detector import WEIGHTS_DIR
+        from spotgrasp.perception.detection.train import TrainConfig, resolve_init, train_detector
 
         if init is not None and resume:
             raise UsageError("--init starts a new schedule; --resume continues one: pick one")
@@ -326,7 +326,7 @@ def export_detector(
     against PyTorch in onnxruntime on the camera's sample dataset before it is written."""
 
     def command() -> dict:
-        from spotgrasp.perception.export import ExportCheckFailed, export_detector
+        from spotgrasp.perception.detection.export import ExportCheckFailed, export_detector
 
         try:
             return export_detector(model, out, force=force)
@@ -445,7 +445,12 @@ def dataset_generate(
                 f"--out: {out} is not empty; choose a new folder, or --resume a generation "
                 "cut off there"
             )
-        from spotgrasp.perception.synth import FRACTIONS, MIXES, DatasetError, generate_dataset
+        from spotgrasp.perception.datasets.synth import (
+            FRACTIONS,
+            MIXES,
+            DatasetError,
+            generate_dataset,
+        )
 
         if mix not in MIXES:
             raise UsageError(f"--mix: expected one of {', '.join(MIXES)}, got '{mix}'")

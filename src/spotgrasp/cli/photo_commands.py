@@ -72,7 +72,7 @@ def dataset_photos(
             raise UsageError("give at least one --labelled or --empty folder of photos")
         if out.exists():
             raise UsageError(f"--out: {out} exists; choose a new folder")
-        from spotgrasp.perception.photos import ReservedPhotos, gather_photos
+        from spotgrasp.perception.datasets.photos import ReservedPhotos, gather_photos
 
         with progress_bar("gather photos") as advance:
             report = gather_photos(
@@ -143,7 +143,7 @@ def dataset_paste(
             raise UsageError("--split test: a test split is for scoring, never for training")
         if out.exists():
             raise UsageError(f"--out: {out} exists; choose a new folder")
-        from spotgrasp.perception.paste import paste_dataset
+        from spotgrasp.perception.datasets.paste import paste_dataset
 
         with progress_bar("paste") as advance:
             return paste_dataset(
@@ -199,8 +199,8 @@ def dataset_restore(
     missing: dict[str, str] = {}
 
     def command() -> dict:
-        from spotgrasp.perception.photo_restore import restore_photos
-        from spotgrasp.perception.photos import ReservedPhotos
+        from spotgrasp.perception.datasets.photo_restore import restore_photos
+        from spotgrasp.perception.datasets.photos import ReservedPhotos
 
         with progress_bar("restore photos") as advance:
             report = restore_photos(

@@ -12,8 +12,8 @@ from collections.abc import Iterator
 from spotgrasp.config import SceneConfig
 from spotgrasp.geometry import SE2
 from spotgrasp.inprocess.run_logger import RunLogger
-from spotgrasp.perception.fusion import FusionConfig
-from spotgrasp.perception.localise import LocaliserConfig
+from spotgrasp.perception.localisation.fusion import FusionConfig
+from spotgrasp.perception.localisation.localise import LocaliserConfig
 from spotgrasp.perception.types import BoxSource, DetectFn
 from spotgrasp.planning.base import STANDOFF
 from spotgrasp.record import Recorder

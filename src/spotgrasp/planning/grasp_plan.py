@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from spotgrasp.geometry import SE2, Pose
-from spotgrasp.perception.obstacles import ObstacleMap
+from spotgrasp.perception.maps.obstacles import ObstacleMap
 from spotgrasp.planning import ik, motion
 from spotgrasp.planning.grasps import GENERATORS, GraspCandidate, ObjectEstimate, footprint
 from spotgrasp.planning.pace import DESCEND_SPEED, LIFT_SPEED

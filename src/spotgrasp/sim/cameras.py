@@ -109,7 +109,10 @@ CAMERAS: dict[CameraName, CameraSpec] = {
         grayscale=False,
         depth_range=(0.18, 4.0),
         rolled=False,
-        read_size=(512, 288),  # the wrist detector's input (perception/data.py), 0.4 x sensor
+        read_size=(
+            512,
+            288,
+        ),  # the wrist detector's input (perception/datasets/data.py), 0.4 x sensor
     ),
     # Spot front-left looks front-right and vice versa (FACTS §2); depth 0.3-4 m
     "spot_left": CameraSpec(

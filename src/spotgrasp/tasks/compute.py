@@ -46,7 +46,7 @@ class Latencies:
     # 3.3 ms; 36 duck, mug and box boxes in the wrist views of configs/clutter.yaml, scene.yaml
     # and box_beside_bear.yaml), against 58 ms with its own registration. Jetson as this core.
     other_localisation: float = 0.003
-    # Mapping one frame's depth for unnamed things (perception/unknown.py: registration, the
+    # Mapping one frame's depth for unnamed things (perception/maps/unknown.py: registration, the
     # floor test and the grid; the registration is the localisation's): a median 25-31 ms of
     # CPU time here (6 wrist frames each of scene.yaml, box_on_the_way.yaml and clutter.yaml,
     # under another run's load), the Jetson as this core.

@@ -27,8 +27,8 @@ import numpy as np
 
 from spotgrasp.config import SceneConfig
 from spotgrasp.geometry import SE2, Pose
-from spotgrasp.perception.fusion import ObjectTrack
-from spotgrasp.perception.obstacles import ObstacleMap
+from spotgrasp.perception.localisation.fusion import ObjectTrack
+from spotgrasp.perception.maps.obstacles import ObstacleMap
 from spotgrasp.perception.types import DetectFn
 from spotgrasp.planning import ik, motion
 from spotgrasp.planning.base import (

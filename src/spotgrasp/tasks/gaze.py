@@ -15,8 +15,8 @@ import logging
 
 import numpy as np
 
-from spotgrasp.perception.fusion import ObjectTrack, best_measurement
-from spotgrasp.perception.localise import LocaliserConfig
+from spotgrasp.perception.localisation.fusion import ObjectTrack, best_measurement
+from spotgrasp.perception.localisation.localise import LocaliserConfig
 from spotgrasp.perception.types import DetectFn
 from spotgrasp.planning import ik, servo
 from spotgrasp.robot import Robot, load_arm_chain

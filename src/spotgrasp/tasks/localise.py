@@ -17,8 +17,8 @@ from collections.abc import Sequence
 import numpy as np
 
 from spotgrasp.config import DEFAULT_CAMERA_RATE, SceneConfig
-from spotgrasp.perception.fusion import FusionConfig, ObjectTrack, best_measurement
-from spotgrasp.perception.localise import LocaliserConfig
+from spotgrasp.perception.localisation.fusion import FusionConfig, ObjectTrack, best_measurement
+from spotgrasp.perception.localisation.localise import LocaliserConfig
 from spotgrasp.perception.types import DetectFn
 from spotgrasp.record import Recorder
 from spotgrasp.robot import CAMERA_NAMES, CameraName, Robot

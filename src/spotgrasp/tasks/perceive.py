@@ -16,13 +16,17 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from spotgrasp.perception.data import profile_of
-from spotgrasp.perception.detector import SEARCH_GRID, Detector
-from spotgrasp.perception.fusion import ObjectTrack, best_measurement
-from spotgrasp.perception.localise import LocaliserConfig, Measurement, registered_depth
-from spotgrasp.perception.obstacles import MAPPING_CAMERAS, ObstacleMap, measure_others
+from spotgrasp.perception.datasets.data import profile_of
+from spotgrasp.perception.detection.detector import SEARCH_GRID, Detector
+from spotgrasp.perception.localisation.fusion import ObjectTrack, best_measurement
+from spotgrasp.perception.localisation.localise import (
+    LocaliserConfig,
+    Measurement,
+    registered_depth,
+)
+from spotgrasp.perception.maps.obstacles import MAPPING_CAMERAS, ObstacleMap, measure_others
+from spotgrasp.perception.maps.unknown import CellView, view_cells
 from spotgrasp.perception.types import SEARCH_ZOOM, BoxSource, DetectFn, Detection
-from spotgrasp.perception.unknown import CellView, view_cells
 from spotgrasp.planning.grasps import MIN_POINTS, ObjectEstimate
 from spotgrasp.record import Recorder
 from spotgrasp.robot import CAMERA_NAMES, CameraFrame, CameraName, Robot
@@ -80,9 +84,9 @@ class DetectingPerceiver:
     """Detect the target's class in every camera, localise each box and fuse the views into one
     estimate with the object's depth points; or say why not ("not_detected", "no_depth").
     Objects of other classes are localised too and fused into `obstacles` (one map for a run,
-    which its planner reads: perception/obstacles.py).
+    which its planner reads: perception/maps/obstacles.py).
     A searching perceiver asks its detector to look harder (the first look at a scene); one
-    with `masks` captures segmentation masks too, for oracle boxes (perception/oracle.py).
+    with `masks` captures segmentation masks too, for oracle boxes (perception/detection/oracle.py).
     Charged on an `executor`, a look takes its latency; otherwise it is free (the commands that
     perceive without running a grasp)."""
 

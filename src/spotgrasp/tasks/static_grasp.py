@@ -25,7 +25,7 @@ from functools import partial
 import numpy as np
 
 from spotgrasp.config import SceneConfig
-from spotgrasp.perception.obstacles import ObstacleMap
+from spotgrasp.perception.maps.obstacles import ObstacleMap
 from spotgrasp.planning import ik
 from spotgrasp.planning.grasp_plan import GraspPlan, GraspPlanner, PlanFailure
 from spotgrasp.planning.grasps import ObjectEstimate

@@ -11,7 +11,7 @@ deviations of the centre's horizontal error, so a far, floor-ray-placed object i
 shrinks as Spot nears it. Ground truth never enters.
 
 Things no detector named (depth points standing off the floor outside every box) are mapped
-on a floor grid (perception/unknown.py), each cluster of cells an obstacle `unknown#k`.
+on a floor grid (perception/maps/unknown.py), each cluster of cells an obstacle `unknown#k`.
 
 Only the wrist camera's views are mapped (`MAPPING_CAMERAS`): on the way to a bear the front
 cameras' grayscale detector, at its recall-first operating point (precision 0.77 on its val
@@ -29,17 +29,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from spotgrasp.perception.fusion import FusionConfig, ObjectTrack
-from spotgrasp.perception.localise import (
+from spotgrasp.perception.localisation.fusion import FusionConfig, ObjectTrack
+from spotgrasp.perception.localisation.localise import (
     BARE_FLOOR,
     LocaliserConfig,
     Measurement,
     Registered,
     measure,
 )
-from spotgrasp.perception.localise_config import FLOOR_Z
+from spotgrasp.perception.localisation.localise_config import FLOOR_Z
+from spotgrasp.perception.maps.unknown import CellView, UnknownCells
 from spotgrasp.perception.types import Detection
-from spotgrasp.perception.unknown import CellView, UnknownCells
 from spotgrasp.sim.avoidance import Keepout
 from spotgrasp.sim.cameras import CameraFrame
 

@@ -21,8 +21,13 @@ import numpy as np
 
 from spotgrasp.config import ConfigError
 from spotgrasp.files import write_text
-from spotgrasp.perception.composite import EDGE_SIGMA, P_HARD_EDGE, camera_response, crop_to
-from spotgrasp.perception.data import (
+from spotgrasp.perception.datasets.composite import (
+    EDGE_SIGMA,
+    P_HARD_EDGE,
+    camera_response,
+    crop_to,
+)
+from spotgrasp.perception.datasets.data import (
     PHOTO,
     SPLITS,
     TARGET_CLASS,
@@ -33,7 +38,7 @@ from spotgrasp.perception.data import (
     write_annotation,
     write_splits,
 )
-from spotgrasp.perception.photos import ReservedPhotos, load_photos
+from spotgrasp.perception.datasets.photos import ReservedPhotos, load_photos
 
 MIN_CUT_SIDE = 40  # px: smaller, difficult or border-cut boxes are not cut out
 GRABCUT_ITERATIONS = 5

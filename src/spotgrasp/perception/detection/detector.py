@@ -7,7 +7,7 @@ crops as on whole images). Weights are a plain state dict (`torch.load(..., weig
 beside a JSON sidecar that holds everything needed to rebuild the model.
 
 Beside them, torchvision's own SSDLite320 (layout `ssdlite320`): its COCO checkpoint run as it
-is (`coco:FILE`, perception/pretrained.py) or fine-tuned from it for our classes.
+is (`coco:FILE`, perception/detection/pretrained.py) or fine-tuned from it for our classes.
 
 `Detector` runs the network as an `SSDGraph` (backbone, head and box decoding: the graph
 `export-detector` writes as ONNX) through a backend, PyTorch or onnxruntime, and post-processes
@@ -37,7 +37,8 @@ from torchvision.ops import batched_nms
 
 from spotgrasp.config import ConfigError
 from spotgrasp.files import write_text, write_whole
-from spotgrasp.perception.backends import (
+from spotgrasp.perception.datasets.data import CLASSES, PROFILES, DatasetCamera, profile_of
+from spotgrasp.perception.detection.backends import (
     DETECTIONS_PER_IMAGE,
     INPUT_MEAN,
     INPUT_STD,
@@ -50,8 +51,12 @@ from spotgrasp.perception.backends import (
     prepare_input,
     select_boxes,
 )
-from spotgrasp.perception.data import CLASSES, PROFILES, DatasetCamera, profile_of
-from spotgrasp.perception.pretrained import COCO_PREFIX, COCO_WEIGHTS, build_ssdlite320, load_coco
+from spotgrasp.perception.detection.pretrained import (
+    COCO_PREFIX,
+    COCO_WEIGHTS,
+    build_ssdlite320,
+    load_coco,
+)
 from spotgrasp.perception.types import SEARCH_ZOOM, Detection
 from spotgrasp.sim.cameras import CameraFrame
 

@@ -16,9 +16,9 @@ import cv2
 import numpy as np
 
 from spotgrasp.config import ConfigError
-from spotgrasp.perception.data import SPLITS, TARGET_CLASS, read_annotation, read_split
-from spotgrasp.perception.detector import EVAL_SCORE, Detector
-from spotgrasp.perception.metrics import ClassAccumulator, match
+from spotgrasp.perception.datasets.data import SPLITS, TARGET_CLASS, read_annotation, read_split
+from spotgrasp.perception.detection.detector import EVAL_SCORE, Detector
+from spotgrasp.perception.detection.metrics import ClassAccumulator, match
 
 
 def voc_images(folder: Path, split: str | None) -> list[tuple[Path, Path]]:

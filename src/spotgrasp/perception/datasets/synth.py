@@ -1,6 +1,6 @@
 """Synthetic, labelled detector datasets rendered by our own simulation (domain randomisation).
 
-Scenes (perception/synth_scene.py) render as independent jobs on an executor, here or on a Ray
+Scenes (synth_scene.py) render as independent jobs on an executor, here or on a Ray
 cluster; this module writes what they return and splits the dataset. Everything derives from
 `seed`, scene by scene, so a dataset is reproducible on any executor, and a test split made with
 another seed shares nothing with training.
@@ -19,8 +19,8 @@ import numpy as np
 
 from spotgrasp.executors import ExecutorConfig, ResultLog, run_jobs
 from spotgrasp.files import write_text
-from spotgrasp.perception.composite import encode_backdrops
-from spotgrasp.perception.data import (
+from spotgrasp.perception.datasets.composite import encode_backdrops
+from spotgrasp.perception.datasets.data import (
     CLASSES,
     PROFILES,
     SPLITS,
@@ -29,8 +29,8 @@ from spotgrasp.perception.data import (
     write_annotation,
     write_splits,
 )
-from spotgrasp.perception.photos import ReservedPhotos, load_photos
-from spotgrasp.perception.synth_scene import (
+from spotgrasp.perception.datasets.photos import ReservedPhotos, load_photos
+from spotgrasp.perception.datasets.synth_scene import (
     MIXES,
     VIEWS_PER_SCENE,
     Looks,
@@ -78,7 +78,7 @@ def generate_dataset(
     (`cameras.images: consumer`), to check that the two look alike to a detector. `looks`: the
     floors and lights the detectors train on, or the unseen ones (UNSEEN_FLOORS, UNSEEN_LIGHTS)
     for a held-out split beyond them. `backgrounds`: a folder of photographs that P_PHOTO of
-    views are pasted onto (perception/composite.py), the `reserved` ones left out."""
+    views are pasted onto (perception/datasets/composite.py), the `reserved` ones left out."""
     profile = PROFILES[camera] if size is None else replace(PROFILES[camera], input_size=size)
     for sub in ("JPEGImages", "Annotations", "SegmentationObject"):
         (out / sub).mkdir(parents=True, exist_ok=True)

@@ -12,8 +12,8 @@ import torch
 from torch import nn
 from torch.optim.swa_utils import AveragedModel
 
-from spotgrasp.perception.data import TARGET_CLASS
-from spotgrasp.perception.metrics import ClassAccumulator, match
+from spotgrasp.perception.datasets.data import TARGET_CLASS
+from spotgrasp.perception.detection.metrics import ClassAccumulator, match
 
 Progress = Callable[[int, int, dict[str, float]], None]  # (step, steps, running losses)
 

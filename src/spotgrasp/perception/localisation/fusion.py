@@ -18,9 +18,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from spotgrasp.perception.floor_ray import azimuth_span
-from spotgrasp.perception.localise import LocaliserConfig, Measurement, Registered, measure
-from spotgrasp.perception.localise_config import GENERIC_PRIOR
+from spotgrasp.perception.localisation.floor_ray import azimuth_span
+from spotgrasp.perception.localisation.localise import (
+    LocaliserConfig,
+    Measurement,
+    Registered,
+    measure,
+)
+from spotgrasp.perception.localisation.localise_config import GENERIC_PRIOR
 from spotgrasp.perception.types import Detection
 from spotgrasp.sim.cameras import CameraFrame
 

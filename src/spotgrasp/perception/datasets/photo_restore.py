@@ -20,8 +20,8 @@ import numpy as np
 
 from spotgrasp.config import ConfigError
 from spotgrasp.files import write_whole
-from spotgrasp.perception.data import read_annotation
-from spotgrasp.perception.photos import JPEG_QUALITY, MANIFEST, ReservedPhotos
+from spotgrasp.perception.datasets.data import read_annotation
+from spotgrasp.perception.datasets.photos import JPEG_QUALITY, MANIFEST, ReservedPhotos
 
 
 @dataclass

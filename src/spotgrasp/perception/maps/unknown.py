@@ -24,8 +24,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from spotgrasp.geometry import SE2
-from spotgrasp.perception.localise import Registered, in_box, standing_off_floor
-from spotgrasp.perception.localise_config import FLOOR_Z, LocaliserConfig
+from spotgrasp.perception.localisation.localise import Registered, in_box, standing_off_floor
+from spotgrasp.perception.localisation.localise_config import FLOOR_Z, LocaliserConfig
 from spotgrasp.perception.types import Detection
 from spotgrasp.sim.avoidance import BODY_HALF_LENGTH, BODY_HALF_WIDTH
 from spotgrasp.sim.cameras import CameraFrame

@@ -16,18 +16,18 @@ import torch
 from torch.utils.data import DataLoader
 
 from spotgrasp.files import save_figure, write_report
-from spotgrasp.perception.data import (
+from spotgrasp.perception.datasets.data import (
     CLASSES,
     PROFILES,
     TARGET_CLASS,
     DatasetCamera,
     dataset_info,
 )
-from spotgrasp.perception.detector import Detector, load_model, resolve_weights
-from spotgrasp.perception.engine import predict, voc_metrics
-from spotgrasp.perception.metrics import iou_matrix, match
-from spotgrasp.perception.presets import eval_transforms
-from spotgrasp.perception.voc_dataset import VocDetection, collate
+from spotgrasp.perception.datasets.voc_dataset import VocDetection, collate
+from spotgrasp.perception.detection.detector import Detector, load_model, resolve_weights
+from spotgrasp.perception.detection.engine import predict, voc_metrics
+from spotgrasp.perception.detection.metrics import iou_matrix, match
+from spotgrasp.perception.detection.presets import eval_transforms
 from spotgrasp.provenance import machine_info
 from spotgrasp.sim.cameras import CAMERAS
 from spotgrasp.stats import wilson_interval

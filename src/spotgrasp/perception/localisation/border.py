@@ -2,7 +2,7 @@
 box completed across a hidden side from the class's nominal width (issue 24).
 
 A detector draws the visible part of an object the border cuts. Its hidden edges say nothing
-of where the object ends, so the localiser (perception/localise.py) replaces what they would
+of where the object ends, so the localiser (localise.py) replaces what they would
 have measured by the class's nominal size, with that size's spread as the error. Edges are in
 the order of the box's edge midpoints in `localise`: y0, y1, x0, x1 (raw image pixels; Spot's
 raw images are rolled, so which one is the object's top is for the viewing rays to say).

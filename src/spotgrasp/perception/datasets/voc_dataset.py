@@ -1,5 +1,5 @@
 """VOC splits as torchvision detection samples: the one part of the dataset code that needs
-torch (rendering and labelling a dataset, perception/synth.py, does not load it)."""
+torch (rendering and labelling a dataset, perception/datasets/synth.py, does not load it)."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ import torch
 from torchvision import tv_tensors
 
 from spotgrasp.config import ConfigError
-from spotgrasp.perception.data import CLASSES, read_annotation, read_split
+from spotgrasp.perception.datasets.data import CLASSES, read_annotation, read_split
 
 
 class VocDetection(torch.utils.data.Dataset):

@@ -11,8 +11,8 @@ box's lowest ray meets the floor refines that estimate along the view (it matter
 one frame's depth noise is centimetres). Without usable depth the viewing rays through the box
 are intersected with the floor the object rests on, with a larger covariance.
 
-The floor rays are perception/floor_ray.py's, the sensor model, shape priors and class sizes
-perception/localise_config.py's. A box the image border cuts (perception/border.py) is measured from
+The floor rays are floor_ray.py's, the sensor model, shape priors and class sizes
+localise_config.py's. A box the image border cuts (border.py) is measured from
 what is visible: its depth points, and its floor contact while its bottom edge is in view. What the
 border hides is the class's nominal size: its height where the top or a side is cut (at least what
 is seen), its width where a side is, each with its spread in the covariance, which so grows along
@@ -32,8 +32,8 @@ from typing import Literal
 
 import numpy as np
 
-from spotgrasp.perception.border import NO_CUT, cut_edges, cut_names
-from spotgrasp.perception.floor_ray import (
+from spotgrasp.perception.localisation.border import NO_CUT, cut_edges, cut_names
+from spotgrasp.perception.localisation.floor_ray import (
     FloorRayEstimate,
     bottom_edge,
     floor_ray_estimate,
@@ -42,7 +42,7 @@ from spotgrasp.perception.floor_ray import (
     hides_height,
     side_edges,
 )
-from spotgrasp.perception.localise_config import (
+from spotgrasp.perception.localisation.localise_config import (
     FLOOR_Z,
     GENERIC_PRIOR,
     HEIGHT_SPREAD,
@@ -51,7 +51,7 @@ from spotgrasp.perception.localise_config import (
     horizontal_unit,
     prior_covariance,
 )
-from spotgrasp.perception.shape_fit import fit_centre, surface_model
+from spotgrasp.perception.localisation.shape_fit import fit_centre, surface_model
 from spotgrasp.sim.cameras import CAMERAS, CameraFrame
 
 Method = Literal["depth", "floor_ray"]

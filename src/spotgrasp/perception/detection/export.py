@@ -26,7 +26,7 @@ from torch import Tensor, nn
 
 from spotgrasp.config import ConfigError
 from spotgrasp.files import partial_path_for, write_text
-from spotgrasp.perception.backends import (
+from spotgrasp.perception.detection.backends import (
     INPUT_NAME,
     OUTPUT_NAMES,
     SPEC_KEY,
@@ -34,8 +34,8 @@ from spotgrasp.perception.backends import (
     OnnxBackend,
     prepare_input,
 )
-from spotgrasp.perception.detect import read_image
-from spotgrasp.perception.detector import (
+from spotgrasp.perception.detection.detect import read_image
+from spotgrasp.perception.detection.detector import (
     INFERENCE_THREADS,
     ONNX_SUFFIX,
     WEIGHTS_DIR,

@@ -1,4 +1,4 @@
-"""What the localiser knows before it looks (perception/localise.py): the depth sensor's noise,
+"""What the localiser knows before it looks (localise.py): the depth sensor's noise,
 each class's shape prior and size, and its robustness settings. Nothing here is measured by a
 run; every number says where it comes from."""
 

@@ -1,5 +1,5 @@
 """`train-detector`: train one detector from scratch (or fine-tune, `init`: weights of ours, or
-torchvision's COCO detector or ImageNet backbone, perception/pretrained.py) on
+torchvision's COCO detector or ImageNet backbone, perception/detection/pretrained.py) on
 VOC datasets (their splits joined), with warm-up and a cosine schedule, a full checkpoint every
 epoch (`resume`), per-epoch VOC mAP on the val split, and the best weights so far (by teddy_bear
 AP@0.5 on val: the bear is what the robot looks for) always on disk with their sidecar and
@@ -26,13 +26,14 @@ from torchvision.models.detection.ssd import SSD
 
 from spotgrasp.config import ConfigError
 from spotgrasp.files import save_figure
-from spotgrasp.perception.data import (
+from spotgrasp.perception.datasets.data import (
     PROFILES,
     TARGET_CLASS,
     DatasetCamera,
     dataset_info,
 )
-from spotgrasp.perception.detector import (
+from spotgrasp.perception.datasets.voc_dataset import VocDetection, collate
+from spotgrasp.perception.detection.detector import (
     SHIPPED_MODELS,
     ModelSpec,
     build_model,
@@ -41,9 +42,9 @@ from spotgrasp.perception.detector import (
     save_weights,
     write_sidecar,
 )
-from spotgrasp.perception.engine import Progress, evaluate, train_one_epoch
-from spotgrasp.perception.presets import Preset, eval_transforms, train_transforms
-from spotgrasp.perception.pretrained import (
+from spotgrasp.perception.detection.engine import Progress, evaluate, train_one_epoch
+from spotgrasp.perception.detection.presets import Preset, eval_transforms, train_transforms
+from spotgrasp.perception.detection.pretrained import (
     COCO_PREFIX,
     IMAGENET_BACKBONE,
     SSDLITE_INPUT,
@@ -51,7 +52,6 @@ from spotgrasp.perception.pretrained import (
     imagenet_into,
     read_init,
 )
-from spotgrasp.perception.voc_dataset import VocDetection, collate
 from spotgrasp.provenance import git_commit
 
 matplotlib.use("Agg")

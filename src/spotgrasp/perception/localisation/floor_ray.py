@@ -1,5 +1,5 @@
 """Where a detection box's viewing rays meet the floor, and what its edges say when the image
-border cuts it (perception/border.py).
+border cuts it (perception/localisation/border.py).
 
 The box's lowest ray meets the floor where the object stands; the opposite edge's ray gives its
 height. A box the border cuts has edges that say nothing: a hidden top or side gives the class's
@@ -13,8 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from spotgrasp.perception.border import NO_CUT, completed_box
-from spotgrasp.perception.localise_config import (
+from spotgrasp.perception.localisation.border import NO_CUT, completed_box
+from spotgrasp.perception.localisation.localise_config import (
     FLOOR_Z,
     HEIGHT_SPREAD,
     LocaliserConfig,

@@ -1,4 +1,4 @@
-"""One randomised scene of a synthetic detector dataset, rendered as a job (perception/synth.py
+"""One randomised scene of a synthetic detector dataset, rendered as a job (synth.py
 runs them): a `World` with a bear (most of the time, mostly in a random fur, tint and shape),
 catalogue distractors and pybullet_data's procedural shapes as unlabelled clutter, a random
 floor and light; several views per scene with the robot, the camera and every object re-posed.
@@ -20,8 +20,8 @@ from scipy.spatial.transform import Rotation
 
 from spotgrasp.config import LightConfig, parse_scene
 from spotgrasp.geometry import SE2
-from spotgrasp.perception.composite import paste_on_photo, pick_backdrop
-from spotgrasp.perception.data import (
+from spotgrasp.perception.datasets.composite import paste_on_photo, pick_backdrop
+from spotgrasp.perception.datasets.data import (
     CLASSES,
     TARGET_CLASS,
     CameraProfile,

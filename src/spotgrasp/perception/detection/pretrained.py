@@ -23,7 +23,7 @@ from torchvision.models.detection import (
 from torchvision.models.detection.ssd import SSD
 
 from spotgrasp.config import ConfigError
-from spotgrasp.perception.backends import (
+from spotgrasp.perception.detection.backends import (
     DETECTIONS_PER_IMAGE,
     INPUT_MEAN,
     INPUT_STD,

@@ -18,6 +18,7 @@ import json
 import logging
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
+from importlib import resources
 from pathlib import Path
 
 import cv2
@@ -25,7 +26,7 @@ import numpy as np
 
 from spotgrasp.config import ConfigError
 from spotgrasp.files import write_text
-from spotgrasp.perception.data import (
+from spotgrasp.perception.datasets.data import (
     PHOTO,
     SPLITS,
     TARGET_CLASS,
@@ -39,7 +40,7 @@ from spotgrasp.perception.data import (
 
 log = logging.getLogger(__name__)
 
-REPO_ROOT = Path(__file__).resolve().parents[3]
+REPO_ROOT = Path(str(resources.files("spotgrasp"))).parents[1]  # src/spotgrasp -> the checkout
 # Where the project's checkout finds the list: shared/ beside the repository (CI lays it there)
 DEFAULT_RESERVED = REPO_ROOT.parent / "shared" / "holdout" / "reserved_photos.json"
 RESERVED_BITS = 10  # a dhash this close to a listed one is that photograph (the list's own rule)

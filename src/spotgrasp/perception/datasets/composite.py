@@ -6,7 +6,7 @@ segmentation masks, so only their visible pixels) onto crops of real photos of r
 edges blended in several ways (Dwibedi et al. 2017, arXiv 1708.01642: a mix of hard and blurred
 edges keeps the network from keying on the seam) and one camera response over the whole
 composite (exposure, white balance, gamma), teaches it what a bear is against the world's clutter
-instead. Photos come in through perception/photos.py, which leaves out the reserved ones.
+instead. Photos come in through perception/datasets/photos.py, which leaves out the reserved ones.
 """
 
 from __future__ import annotations

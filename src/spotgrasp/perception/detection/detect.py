@@ -11,9 +11,9 @@ import numpy as np
 
 from spotgrasp.config import ConfigError, SceneConfig
 from spotgrasp.geometry import Intrinsics, Pose
-from spotgrasp.perception.data import profile_of
-from spotgrasp.perception.detector import PHOTO_MODEL, Detector
-from spotgrasp.perception.metrics import iou_matrix
+from spotgrasp.perception.datasets.data import profile_of
+from spotgrasp.perception.detection.detector import PHOTO_MODEL, Detector
+from spotgrasp.perception.detection.metrics import iou_matrix
 from spotgrasp.perception.types import SEARCH_ZOOM, Detection
 from spotgrasp.record import Recorder
 from spotgrasp.sim.cameras import CameraName
