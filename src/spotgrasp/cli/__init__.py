@@ -15,8 +15,8 @@ import typer
 
 from spotgrasp.cli import (
     bench_commands,
+    dataset_commands,
     perception_commands,
-    photo_commands,
     run_commands,
     spot_commands,
 )
@@ -30,9 +30,7 @@ app = typer.Typer(
 )
 app.add_typer(run_commands.app)
 app.add_typer(perception_commands.app)
-perception_commands.dataset_app.command("photos")(photo_commands.dataset_photos)
-perception_commands.dataset_app.command("paste")(photo_commands.dataset_paste)
-perception_commands.dataset_app.command("restore")(photo_commands.dataset_restore)
+app.add_typer(dataset_commands.app, name="dataset")
 app.add_typer(spot_commands.app)
 app.add_typer(
     bench_commands.app,

@@ -1,4 +1,5 @@
-"""`spotgrasp dataset photos`: real photographs into a VOC dataset, reserved photos left out."""
+"""`spotgrasp dataset generate | photos | paste | restore`: labelled detector datasets, rendered
+by the simulator or gathered from real photographs (reserved photos always left out)."""
 
 from __future__ import annotations
 
@@ -7,11 +8,167 @@ from typing import Annotated
 
 import typer
 
-from spotgrasp.cli.common import JsonOption, UsageError, image_size, progress_bar, run_command
+from spotgrasp.cli.common import (
+    AddressOption,
+    ExecutorOption,
+    JsonOption,
+    UsageError,
+    WorkersOption,
+    executor_option,
+    image_size,
+    progress_bar,
+    run_command,
+)
 
+app = typer.Typer(
+    help="Labelled detector datasets: synthetic renders and real photographs.", no_args_is_help=True
+)
 FolderList = list[Path] | None
+DatasetCameraOption = Annotated[
+    str, typer.Option("--camera", help="wrist (colour) or spot (grayscale front cameras).")
+]
 
 
+def dataset_camera(camera: str) -> str:
+    """The --camera value of a dataset's camera, checked."""
+    if camera not in ("wrist", "spot"):
+        raise UsageError(f"--camera: expected wrist or spot, got '{camera}'")
+    return camera
+
+
+@app.command("generate")
+def dataset_generate(
+    out: Annotated[Path, typer.Option("--out", file_okay=False, help="New dataset folder.")],
+    camera: DatasetCameraOption = "wrist",
+    images: Annotated[int, typer.Option("--images", min=1, help="Images to render.")] = 1000,
+    seed: Annotated[int, typer.Option("--seed", min=0)] = 0,
+    test_only: Annotated[
+        bool, typer.Option("--test-only", help="Put every image in the test split (held out).")
+    ] = False,
+    val_only: Annotated[
+        bool,
+        typer.Option(
+            "--val-only",
+            help="Put every image in the val split: a set to calibrate trained weights on.",
+        ),
+    ] = False,
+    size: Annotated[
+        str | None,
+        typer.Option(
+            "--size",
+            metavar="WxH",
+            help="Stored (upright) image size; default: the camera's detector input size.",
+        ),
+    ] = None,
+    mix: Annotated[
+        str,
+        typer.Option(
+            "--mix",
+            help="What scenes hold: standard; cluttered (3-8 catalogue objects, nearly all in "
+            "view, fewer bears: hard negatives); far (every bear 3.5-6 m away); junk (6-12 "
+            "unlabelled procedural shapes, nearly all in view, fewer bears); or edge (bears cut "
+            "by the image border, labelled with their visible box).",
+        ),
+    ] = "standard",
+    workers: WorkersOption = 1,
+    render_at: Annotated[
+        str,
+        typer.Option(
+            "--render",
+            help="sensor: each image rendered at the sensor's resolution, then shrunk to the "
+            "input size (as a real camera's is); consumer: rendered at the size the simulated "
+            "robot renders it (scene key cameras.images), to compare the two.",
+        ),
+    ] = "sensor",
+    looks: Annotated[
+        str,
+        typer.Option(
+            "--looks",
+            help="training: the floors and lights the detectors train on; unseen: floor tints "
+            "and light directions outside them (the wide benchmark family's), for a held-out "
+            "split beyond the training looks.",
+        ),
+    ] = "training",
+    backgrounds: Annotated[
+        Path | None,
+        typer.Option(
+            "--backgrounds",
+            file_okay=False,
+            help="A folder of photographs (your own lab's, say): most views are pasted onto "
+            "them, objects over the photo instead of the simulated floor. Reserved photos "
+            "(see `dataset photos --help`) are left out.",
+        ),
+    ] = None,
+    executor: ExecutorOption = "local",
+    address: AddressOption = None,
+    resume: Annotated[
+        bool,
+        typer.Option(
+            "--resume", help="Finish a generation cut off part way, from the scenes it wrote."
+        ),
+    ] = False,
+    json_output: JsonOption = False,
+) -> None:
+    """Render labelled images (PASCAL VOC) with domain randomisation, deterministic from --seed
+    (the same images on any executor and number of workers)."""
+
+    def command() -> dict:
+        kind = dataset_camera(camera)
+        size_wh = None if size is None else image_size(size)
+        if test_only and val_only:
+            raise UsageError("--test-only and --val-only each take every image: pick one")
+        config = executor_option(executor, workers, address)
+        if resume and (out / "dataset.json").exists():
+            raise UsageError(f"--resume: {out} is a finished dataset; choose a new --out")
+        if not resume and out.exists() and any(out.iterdir()):
+            raise UsageError(
+                f"--out: {out} is not empty; choose a new folder, or --resume a generation "
+                "cut off there"
+            )
+        from spotgrasp.perception.datasets.synth import (
+            FRACTIONS,
+            MIXES,
+            DatasetError,
+            generate_dataset,
+        )
+
+        if mix not in MIXES:
+            raise UsageError(f"--mix: expected one of {', '.join(MIXES)}, got '{mix}'")
+        if render_at not in ("sensor", "consumer"):
+            raise UsageError(f"--render: expected sensor or consumer, got '{render_at}'")
+        if looks not in ("training", "unseen"):
+            raise UsageError(f"--looks: expected training or unseen, got '{looks}'")
+        fractions = (0.0, 0.0, 1.0) if test_only else (0.0, 1.0, 0.0) if val_only else FRACTIONS
+        with progress_bar(f"render {kind}") as advance:
+            try:
+                return generate_dataset(
+                    out,
+                    kind,
+                    images,
+                    seed=seed,
+                    fractions=fractions,
+                    size=size_wh,
+                    mix=mix,
+                    render=render_at,
+                    looks=looks,
+                    backgrounds=backgrounds,
+                    executor=config,
+                    progress=advance,
+                )
+            except DatasetError as error:
+                typer.echo(f"error: {error}", err=True)
+                raise typer.Exit(code=1) from None
+
+    def render(summary: dict) -> str:
+        return (
+            f"{summary['dataset']}: {summary['images']} images, splits {summary['splits']}, "
+            f"instances {summary['instances']} ({summary['wall_time_s']:.0f} s)"
+        )
+
+    run_command(command, json_output, render)
+
+
+@app.command("photos")
 def dataset_photos(
     out: Annotated[Path, typer.Option("--out", file_okay=False, help="New dataset folder.")],
     labelled: Annotated[
@@ -105,6 +262,7 @@ def dataset_photos(
     run_command(command, json_output, render)
 
 
+@app.command("paste")
 def dataset_paste(
     out: Annotated[Path, typer.Option("--out", file_okay=False, help="New dataset folder.")],
     objects: Annotated[
@@ -166,6 +324,7 @@ def dataset_paste(
     run_command(command, json_output, render)
 
 
+@app.command("restore")
 def dataset_restore(
     dataset: Annotated[
         Path,
