@@ -20,9 +20,11 @@ from spotgrasp.verdict import LIFT_SUCCESS
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 
 
-def grasp(scene_file: str, strategy: str) -> dict:
+def grasp(scene_file: str, strategy: str, seed: int | None = None) -> dict:
+    """One run of a shipped scene, with its own seed or `seed`."""
+    scene = load_scene(CONFIGS / scene_file)
     result = run_dynamic_grasp(
-        load_scene(CONFIGS / scene_file),
+        scene if seed is None else scene.model_copy(update={"seed": seed}),
         strategy=strategy,
         detect=TrainedDetectors(),
         recorder=Recorder.disabled(),
@@ -106,12 +108,13 @@ def test_a_walk_held_near_its_goal_ends_there_and_the_sequential_grasp_lifts():
 def test_the_same_seed_replays_a_stalled_servo_to_the_same_grasp_time(caplog):
     """Compute charged on the simulated clock, sway on, IK and OMPL seeded from the scene's seed
     (test_motion replays OMPL's own search): a scene whose continuous servo stalls and follows
-    an OMPL plan (configs/box_on_the_way.yaml since EGL draws no shadow map: 17.4 s; the
-    blocked-arm scene no longer stalls) ends alike twice, to the grasp time."""
+    an OMPL plan ends alike twice, to the grasp time. Since every search is charged for its
+    work, no shipped scene stalls with its own seed; configs/regression_blocked_arm.yaml with
+    seed 7 does (15.05 s; seeds 1-8 of it and of box_on_the_way.yaml were tried)."""
     with caplog.at_level(logging.INFO, logger="spotgrasp.tasks.continuous"):
-        first = grasp("box_on_the_way.yaml", "continuous")
+        first = grasp("regression_blocked_arm.yaml", "continuous", seed=7)
     assert "following a planned way" in caplog.text  # the scene still stalls into a search
-    again = grasp("box_on_the_way.yaml", "continuous")
+    again = grasp("regression_blocked_arm.yaml", "continuous", seed=7)
     assert first["success"], first
     assert first["compute_profile"] == "onboard"
     assert first == again

@@ -32,7 +32,7 @@ def test_grasp_static_lifts_the_bear_in_near_teddy():
     assert result.lift_height_m >= LIFT_SUCCESS
     data = result.to_json()
     assert set(data) >= {"success", "strategy", "grasp_time_s", "lift_height_m", "failure"}
-    assert data["judge"]["held_s"] >= HOLD_SUCCESS, "the world saw it held by the gripper alone"
+    assert data["judge"]["held_s"] >= HOLD_SUCCESS, "the world saw it held by the hand alone"
 
 
 @pytest.mark.slow

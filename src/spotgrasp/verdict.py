@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 LIFT_SUCCESS = 0.10  # m the target's lowest point rises above the floor it rested on (DESIGN §1)
-HOLD_SUCCESS = 1.0  # s held at that height, touched by the gripper alone (DESIGN §1)
+HOLD_SUCCESS = 1.0  # s held at that height, touched by the hand alone (DESIGN §1)
 DISTURBED = 0.05  # m another object may move before the run fails (DESIGN §3.5)
 TOLERANCE = 1e-9  # s: a hold of HOLD_SUCCESS counted in whole physics steps
 
@@ -21,7 +21,7 @@ class Verdict:
     """The world's evidence on one run (true poses and contacts: for scoring only)."""
 
     lift_m: float  # highest lift of the target's lowest point above its rest at the run's start
-    held_s: float  # longest time held at >= LIFT_SUCCESS, touched by the gripper alone
+    held_s: float  # longest time held at >= LIFT_SUCCESS, touched by the hand alone
     holding: bool  # held that way now: the hold may yet reach HOLD_SUCCESS
     moved_m: dict[str, float] = field(default_factory=dict)  # other objects' max displacement
 

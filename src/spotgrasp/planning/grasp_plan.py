@@ -18,6 +18,7 @@ from spotgrasp.perception.maps.obstacles import ObstacleMap
 from spotgrasp.planning import ik, motion
 from spotgrasp.planning.grasps import GENERATORS, GraspCandidate, ObjectEstimate, footprint
 from spotgrasp.planning.pace import DESCEND_SPEED, LIFT_SPEED
+from spotgrasp.planning.work import Work
 from spotgrasp.sim.kinematics import ArmChain
 from spotgrasp.sim.planning_scene import OBJECT_PADDING, PlanningScene
 from spotgrasp.sim.robot import ArmTrajectory
@@ -40,7 +41,6 @@ class GraspPlan:
     lift: ArmTrajectory  # grasp -> LIFT above, a straight tool line
     joint_waypoints: int  # OMPL transit waypoints + line states
     planning_time_s: float  # wall time
-    plan_checks: int  # states the transit searches checked (a failed one: its whole budget)
     candidates: list[GraspCandidate] = field(default_factory=list)
     ee_path: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
 
@@ -49,7 +49,6 @@ class GraspPlan:
 class PlanFailure:
     reason: str  # unreachable | planning_failed
     planning_time_s: float
-    plan_checks: int
     candidates: list[GraspCandidate] = field(default_factory=list)
 
 
@@ -63,7 +62,8 @@ def body_matrix(chain: ArmChain, body: SE2 | Pose, pose: Pose) -> np.ndarray:
 class GraspPlanner:
     """Owns the planning scene; one `plan()` per estimate. With `obstacles` (the run's map of
     the other perceived objects), every estimate put into the scene brings them as they are
-    estimated now."""
+    estimated now. `work` tallies every IK iteration and collision check its searches (and
+    those handed its scene) make, for the clock to charge."""
 
     def __init__(
         self,
@@ -78,6 +78,7 @@ class GraspPlanner:
         self.obstacles = obstacles
         self.scene = PlanningScene()
         self.rng = np.random.default_rng(seed)
+        self.work = Work()
         # joint_2's axis in the body frame: reach is measured from there (FACTS §1)
         self.shoulder = ik.forward_frames(chain, np.zeros(7))[0][1][:3, 3]
 
@@ -108,7 +109,7 @@ class GraspPlanner:
         candidates, feasible = self.feasible(estimate, base=base, q_now=q_now, generator=generator)
         free = self.scene.collision_fn()
         if not feasible:
-            return PlanFailure("unreachable", time.perf_counter() - started, 0, candidates)
+            return PlanFailure("unreachable", time.perf_counter() - started, candidates)
         checks = 0
         for candidate, approach, lift in feasible:
             budget = max(motion.MAX_CHECKS - checks, int(MIN_SEARCH_SHARE * motion.MAX_CHECKS))
@@ -116,6 +117,7 @@ class GraspPlanner:
                 q_now, approach[0], free, self.limits, seed=self.ompl_seed(), max_checks=budget
             )
             checks += budget if path is None else path.checks
+            self.work.collision_checks += budget if path is None else path.checks
             if path is None:
                 continue
             transit = motion.time_parametrise(path.waypoints, self.limits)
@@ -131,11 +133,10 @@ class GraspPlanner:
                 ),
                 joint_waypoints=len(path.waypoints) + len(approach) + len(lift) - 2,
                 planning_time_s=time.perf_counter() - started,
-                plan_checks=checks,
                 candidates=candidates,
                 ee_path=self._ee_path(base, [transit.positions, approach, lift]),
             )
-        return PlanFailure("planning_failed", time.perf_counter() - started, checks, candidates)
+        return PlanFailure("planning_failed", time.perf_counter() - started, candidates)
 
     def ompl_seed(self) -> int:
         """A seed for one OMPL search, drawn from the planner's (the scene's) seed."""
@@ -187,6 +188,7 @@ class GraspPlanner:
             rng=self.rng,
             reference=q_now,
             random_seeds=CANDIDATE_SEEDS,
+            work=self.work,
         )
         for q_pre in solutions:
             approach = ik.straight_line(
@@ -195,6 +197,7 @@ class GraspPlanner:
                 body_matrix(self.chain, base, candidate.pose),
                 self.limits,
                 touching,
+                work=self.work,
             )
             if approach is None:
                 continue
@@ -206,6 +209,7 @@ class GraspPlanner:
                 body_matrix(self.chain, base, Pose.from_matrix(lifted)),
                 self.limits,
                 touching,
+                work=self.work,
             )
             if lift is not None:
                 return approach, lift

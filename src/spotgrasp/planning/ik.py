@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from spotgrasp.planning.work import Work
 from spotgrasp.sim.kinematics import ArmChain
 from spotgrasp.sim.robot import JointLimits
 
@@ -100,22 +101,34 @@ def pose_error(target: np.ndarray, tool: np.ndarray) -> np.ndarray:
     return np.concatenate([target[:3, 3] - tool[:3, 3], rotation])
 
 
+def dls_step(
+    chain: ArmChain, q: np.ndarray, target: np.ndarray, limits: Limits
+) -> tuple[np.ndarray, np.ndarray]:
+    """The tool's pose error at `q` (position, rotation vector) and one damped-least-squares
+    step from `q` towards `target` (4x4, body frame), limits kept."""
+    frames, tool = forward_frames(chain, q)
+    error = pose_error(target, tool)
+    j = jacobian(frames, tool)
+    step = j.T @ np.linalg.solve(j @ j.T + DAMPING_TERM, error)
+    return error, np.clip(q + np.clip(step, -MAX_STEP, MAX_STEP), limits.lower, limits.upper)
+
+
 def solve_one(
-    chain: ArmChain, target: np.ndarray, seed: np.ndarray, limits: Limits
+    chain: ArmChain, target: np.ndarray, seed: np.ndarray, limits: Limits, work: Work | None = None
 ) -> np.ndarray | None:
-    """One damped-least-squares descent from `seed`; None if it does not converge."""
+    """One damped-least-squares descent from `seed`; None if it does not converge. Each
+    iteration is tallied in `work`."""
     q = np.clip(np.asarray(seed, dtype=float), limits.lower, limits.upper)
     for _ in range(MAX_ITERATIONS):
-        frames, tool = forward_frames(chain, q)
-        error = pose_error(target, tool)
+        if work is not None:
+            work.ik_iterations += 1
+        error, q_next = dls_step(chain, q, target, limits)
         if (
             np.linalg.norm(error[:3]) < POSITION_TOLERANCE
             and np.linalg.norm(error[3:]) < ANGLE_TOLERANCE
         ):
             return q
-        j = jacobian(frames, tool)
-        step = j.T @ np.linalg.solve(j @ j.T + DAMPING_TERM, error)
-        q = np.clip(q + np.clip(step, -MAX_STEP, MAX_STEP), limits.lower, limits.upper)
+        q = q_next
     return None
 
 
@@ -130,16 +143,20 @@ def solve(
     reference: np.ndarray,
     random_seeds: int = RANDOM_SEEDS,
     max_solutions: int = MAX_SOLUTIONS,
+    work: Work | None = None,
 ) -> list[np.ndarray]:
     """Collision-free solutions for a tool pose (4x4, body frame), nearest to `reference` first.
 
     The caller's seeds (e.g. the current configuration) come first so that a small change in the
-    target gives a small change in the answer; random seeds find the other branches.
+    target gives a small change in the answer; random seeds find the other branches. The
+    iterations and collision checks are tallied in `work`.
     """
+    if work is not None:
+        is_valid = work.counted(is_valid)
     randoms = rng.uniform(limits.lower, limits.upper, size=(random_seeds, len(limits.lower)))
     found: list[np.ndarray] = []
     for seed in [*seeds, *randoms]:
-        q = solve_one(chain, target, seed, limits)
+        q = solve_one(chain, target, seed, limits, work)
         if q is None or not is_valid(q):
             continue
         if all(np.max(np.abs(q - other)) > 1e-3 for other in found):
@@ -162,10 +179,14 @@ def straight_line(
     is_valid: StateValidity,
     *,
     step: float = LINE_STEP,
+    work: Work | None = None,
 ) -> np.ndarray | None:
     """Joint waypoints that move the tool along a straight line to `target` (4x4, body frame),
     orientation interpolated; None if IK fails, a joint jumps (a branch change) or a state
-    collides. Approach and lift are such segments, so the fingers meet the object head-on."""
+    collides. Approach and lift are such segments, so the fingers meet the object head-on.
+    The iterations and collision checks are tallied in `work`."""
+    if work is not None:
+        is_valid = work.counted(is_valid)
     start = forward(chain, q_start)
     count = max(int(np.ceil(np.linalg.norm(target[:3, 3] - start[:3, 3]) / step)), 1)
     turn = Rotation.from_matrix(target[:3, :3] @ start[:3, :3].T).as_rotvec()
@@ -174,7 +195,7 @@ def straight_line(
         pose = np.eye(4)
         pose[:3, :3] = Rotation.from_rotvec(s * turn).as_matrix() @ start[:3, :3]
         pose[:3, 3] = start[:3, 3] + s * (target[:3, 3] - start[:3, 3])
-        nxt = solve_one(chain, pose, q, limits)
+        nxt = solve_one(chain, pose, q, limits, work)
         if nxt is None or np.max(np.abs(nxt - q)) > MAX_LINE_JUMP or not is_valid(nxt):
             return None
         out.append(nxt)

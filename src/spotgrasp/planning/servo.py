@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from spotgrasp.planning import ik
+from spotgrasp.planning.work import Work
 from spotgrasp.sim.kinematics import ArmChain
 
 JOINT_GAIN = 4.0  # 1/s: the joints close on their goal at this rate
@@ -17,17 +18,20 @@ ITERATIONS = 3  # damped least-squares iterations per tick: the target moves lit
 
 
 def solve_near(
-    chain: ArmChain, q_goal: np.ndarray, target_body: np.ndarray, limits: ik.Limits
+    chain: ArmChain,
+    q_goal: np.ndarray,
+    target_body: np.ndarray,
+    limits: ik.Limits,
+    work: Work | None = None,
 ) -> np.ndarray:
     """Track a body-frame tool target (4x4) from the last solution: a few IK iterations keep
-    the arm on the branch it started on, so it never swings through itself to follow."""
+    the arm on the branch it started on, so it never swings through itself to follow. The
+    iterations are tallied in `work` (a servo tick's are charged per tick instead)."""
     q = np.asarray(q_goal, dtype=float)
     for _ in range(ITERATIONS):
-        frames, tool = ik.forward_frames(chain, q)
-        error = ik.pose_error(target_body, tool)
-        j = ik.jacobian(frames, tool)
-        step = j.T @ np.linalg.solve(j @ j.T + ik.DAMPING_TERM, error)
-        q = np.clip(q + np.clip(step, -ik.MAX_STEP, ik.MAX_STEP), limits.lower, limits.upper)
+        _, q = ik.dls_step(chain, q, target_body, limits)
+    if work is not None:
+        work.ik_iterations += ITERATIONS
     return q
 
 

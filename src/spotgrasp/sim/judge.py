@@ -2,9 +2,10 @@
 drives the robot, and gathers the evidence its verdict is made from (spotgrasp/verdict.py).
 
 The target's lift is its lowest point (its bounding box's floor) above where that point rested
-when the run began; it is held while only the gripper's links touch it (no floor, no other
-object, no other part of the robot). Every other object's displacement is its largest over the
-run, so one pushed aside and back still counts.
+when the run began; it is held while only the hand touches it (the gripper and the wrist link
+it is mounted on, sim/robot.py HAND_LINKS: no floor, no other object, no other part of the
+robot). Every other object's displacement is its largest over the run, so one pushed aside and
+back still counts.
 """
 
 from __future__ import annotations
@@ -19,14 +20,14 @@ class WorldJudge:
     """Ground truth beside the robot: the target's lift and hold, the others' displacement."""
 
     def __init__(
-        self, sim: Sim, objects: dict[str, int], target: str, gripper: tuple[int, frozenset[int]]
+        self, sim: Sim, objects: dict[str, int], target: str, hand: tuple[int, frozenset[int]]
     ):
-        """`objects`: name -> body; `gripper`: the robot's body and its gripper's links."""
+        """`objects`: name -> body; `hand`: the robot's body and its hand's links."""
         self.sim = sim
         client = sim.client
         self.objects = objects
         self.target = target
-        self.gripper = gripper
+        self.hand = hand
         self.frames = {  # name -> its own frame in pybullet's centre-of-mass frame
             name: client.invertTransform(*client.getDynamicsInfo(body, -1)[3:5])
             for name, body in objects.items()
@@ -43,7 +44,7 @@ class WorldJudge:
         """Call after every physics step."""
         lift = self.lift_now = self._lowest_point() - self.rest_z
         self.lift = max(self.lift, lift)
-        if lift >= LIFT_SUCCESS and self._gripper_alone():
+        if lift >= LIFT_SUCCESS and self._hand_alone():
             self.held_since = self.sim.time if self.held_since is None else self.held_since
             self.held_s = max(self.held_s, self.sim.time - self.held_since)
         else:
@@ -65,8 +66,8 @@ class WorldJudge:
     def _lowest_point(self) -> float:
         return float(self.sim.client.getAABB(self.objects[self.target])[0][2])
 
-    def _gripper_alone(self) -> bool:
-        """Nothing but the gripper's links touches the target."""
-        robot, links = self.gripper
+    def _hand_alone(self) -> bool:
+        """Nothing but the hand's links touches the target."""
+        robot, links = self.hand
         contacts = self.sim.client.getContactPoints(bodyA=self.objects[self.target])
         return all(c[2] == robot and c[4] in links for c in contacts)

@@ -26,6 +26,7 @@ from spotgrasp.sim.robot import (
     BODY_LINK,
     FINGER_JOINTS,
     FINGER_OPEN,
+    GRIPPER_LINKS,
     HOME_POSE,
     SWAY_JOINTS,
     URDF_PATH,
@@ -35,8 +36,6 @@ from spotgrasp.sim.robot import (
 # arm's sag under load (the report's arm dug into the floor, FACTS §5).
 FLOOR_CLEARANCE = 0.02
 OBJECT_PADDING = 0.02  # m around the estimated object box: localisation error (FACTS §5 Table 5.3)
-# Links that may touch the target while grasping (the approach and lift segments).
-GRIPPER_LINKS = ("gripper_base_link", "left_finger_link", "right_finger_link")
 FLOOR_THICKNESS = 0.1  # m: a slab whose top is the floor plus clearance
 # m the arm, fingers and wrist camera (inside the bracelet's hull) keep from every other
 # perceived object, beyond its estimated extent: the arm's tracking error under the servo's

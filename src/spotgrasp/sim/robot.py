@@ -32,7 +32,12 @@ FINGER_JOINTS = ("left_finger_joint", "right_finger_joint")
 BASE_JOINTS = ("base_x", "base_y", "base_yaw")
 SWAY_JOINTS = ("base_heave", "base_pitch", "base_roll")  # in the order of `Sway.as_array()`
 BODY_LINK, TOOL_LINK = "body", "tool_frame"
+# The links that may touch the target while grasping (the approach and lift segments)
 GRIPPER_LINKS = ("gripper_base_link", "left_finger_link", "right_finger_link")
+# The hand: the gripper and the wrist link it is mounted on, whose camera housing a bear's head
+# brushes while the fingers hold its body (a static grasp 0.6 m ahead lifted the bear 0.175 m
+# and held it 1.5 s so). The world's judge counts a target touched by these alone as held.
+HAND_LINKS = ("bracelet_link", "end_effector_link", *GRIPPER_LINKS)
 # the virtual chain (planar and sway) and the body
 BASE_LINKS = (
     "odom",

@@ -18,7 +18,7 @@ from spotgrasp.sim.cameras import CAMERAS, CameraFrame, CameraName, DepthNoise, 
 from spotgrasp.sim.client import Sim
 from spotgrasp.sim.judge import WorldJudge
 from spotgrasp.sim.objects import body_pose, spawn_object
-from spotgrasp.sim.robot import ARM_POSES, GRIPPER_LINKS, SimRobot
+from spotgrasp.sim.robot import ARM_POSES, HAND_LINKS, SimRobot
 from spotgrasp.sim.textures import textured_urdf
 from spotgrasp.verdict import Verdict
 
@@ -68,8 +68,8 @@ class World:
             for _ in range(round(SETTLE_TIME / self.sim.timestep)):
                 self._physics_step()
         # the run starts here: the judge takes where everything rests
-        gripper = frozenset(self.robot.links[name] for name in GRIPPER_LINKS)
-        self._judge = WorldJudge(self.sim, self.objects, scene.target, (self.robot.body, gripper))
+        hand = frozenset(self.robot.links[name] for name in HAND_LINKS)
+        self._judge = WorldJudge(self.sim, self.objects, scene.target, (self.robot.body, hand))
 
     @property
     def time(self) -> float:

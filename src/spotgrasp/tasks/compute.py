@@ -17,14 +17,22 @@ commands. The scene's `compute` key picks the profile:
 from __future__ import annotations
 
 import logging
+import time
+from collections.abc import Callable
 from dataclasses import dataclass, fields
-from typing import Literal
+from typing import Literal, TypeVar
 
 from spotgrasp.config import ComputeConfig
+from spotgrasp.planning.work import Work
 
 log = logging.getLogger(__name__)
 
 Link = Literal["spot", "arm"]
+Result = TypeVar("Result")
+# What one unit of a search's work costs, in microseconds of CPU time on one core here: the
+# medians of 5 rounds of scripts/unit_costs.py on a quiet 2-core machine (rounds within 2 %).
+IK_ITERATION_US = 110.0
+COLLISION_CHECK_US = 89.0
 
 
 @dataclass(frozen=True)
@@ -54,19 +62,18 @@ class Latencies:
     # One ROS message between the Jetson and Spot CORE with a look's result (estimate: a local
     # Ethernet hop with serialisation, a few ms).
     hop: float = 0.005
-    # Choosing a grasp (candidates, IK searches, straight approach and lift for up to three):
-    # a median 200 ms of CPU time here (4 choices, as above); Spot CORE's Intel i5 is taken as
-    # fast as this core (an estimate).
-    grasp_choice: float = 0.2
-    # A base goal from which a grasp is feasible (`reachable_goal`: stand-offs tried until
-    # one candidate works): 37 ms of CPU time here (as above), Spot CORE as this core.
-    base_goal: float = 0.04
+    # One damped-least-squares IK iteration (planning/ik.py `dls_step`: forward kinematics,
+    # the Jacobian, a 6x6 solve), the unit of every search's IK (grasp choices, base goals,
+    # hovers, planned ways, the descent check): IK_ITERATION_US above, measured here; Spot
+    # CORE's Intel i5 is taken as fast as this core (an estimate).
+    ik_iteration: float = IK_ITERATION_US * 1e-6
     # One 60 Hz servo tick's IK and collision checks: a median 1.6 ms (p90 2.3 ms) of CPU time
     # here (400 ticks, as above), Spot CORE as this core.
     servo_ik: float = 0.002
-    # One collision check of the arm in the planning scene, charged per state an OMPL search
-    # checks: 40-80 us measured here (FACTS §4), Spot CORE as this core.
-    collision_check: float = 60e-6
+    # One collision check of the arm in the planning scene, charged per state a search checks
+    # (IK solutions, straight-line states, OMPL's): COLLISION_CHECK_US above, measured here
+    # (FACTS §4 gives 40-80 us), Spot CORE as this core.
+    collision_check: float = COLLISION_CHECK_US * 1e-6
     # A command from Spot CORE reaching Spot's locomotion: a gRPC RobotCommand over the payload
     # network (estimate: a typical local gRPC round trip, a few tens of ms).
     spot_command: float = 0.05
@@ -86,6 +93,7 @@ class ComputeClock:
         self.profile = config.profile
         self.scale = config.scale
         self.latencies = FREE if config.profile == "none" else ONBOARD
+        self.charged = Work()  # all the search work charged so far (tests: none goes free)
 
     def cost(self, result: str, *, wall: float, count: float = 1.0) -> float:
         """Seconds that `count` results of kind `result` (a `Latencies` field) cost, which took
@@ -115,13 +123,25 @@ class ComputeClock:
         )
         return seconds * self.scale
 
-    def plan(self, *, wall: float, checks: int) -> float:
-        """A grasp choice and OMPL searches that checked `checks` states (`wall` seconds)."""
+    def search(self, work: Work, *, wall: float) -> float:
+        """A search that did `work` (IK iterations, collision checks), in `wall` seconds here:
+        each unit at its cost, so a search that found nothing pays for all it tried."""
+        self.charged.add(work)
         if self.profile == "measured":
-            return self.cost("grasp_choice", wall=wall)
-        return self.cost("grasp_choice", wall=wall) + self.cost(
-            "collision_check", wall=wall, count=checks
+            return wall * self.scale
+        latencies = self.latencies
+        seconds = (
+            work.ik_iterations * latencies.ik_iteration
+            + work.collision_checks * latencies.collision_check
         )
+        log.debug("compute: search of %s costs %.1f ms", work, 1e3 * seconds * self.scale)
+        return seconds * self.scale
+
+    def run_search(self, work: Work, search: Callable[[], Result]) -> tuple[Result, float]:
+        """Run `search`, which tallies its work in `work`: its result and what it costs."""
+        before, started = work.snapshot(), time.perf_counter()
+        result = search()
+        return result, self.search(work.since(before), wall=time.perf_counter() - started)
 
     def command(self, link: Link | Literal["hop"]) -> float:
         """Seconds a message takes to reach Spot or the arm (or to cross the ROS hop)."""

@@ -28,6 +28,7 @@ import math
 import time
 from collections.abc import Callable
 from functools import partial
+from typing import TypeVar
 
 import numpy as np
 
@@ -58,6 +59,7 @@ from spotgrasp.tasks.reach import (
 from spotgrasp.tasks.static_grasp import CLOSE_TIME, GRIP_FORCE, HOLD_TIME, MISSED_OPENING
 
 log = logging.getLogger(__name__)
+Result = TypeVar("Result")
 
 SERVO_EVERY = 4  # physics steps per servo tick: 60 Hz at 240 Hz physics
 FRONT_RANGE = 2.0  # m from Spot's centre: nearer, the front cameras join the wrist camera
@@ -193,10 +195,12 @@ class ContinuousGrasp:
             self._stop()
         return reachable
 
-    def _compute(self, started: float, result: str) -> None:
-        """Spot CORE computes a `result` begun at wall time `started`: the loop goes on for its
-        cost, deciding nothing new, before the caller adopts it."""
-        self._busy(self.compute.cost(result, wall=time.perf_counter() - started))
+    def _search(self, search: Callable[[], Result]) -> Result:
+        """Spot CORE runs a search over the planner: the loop goes on for the cost of the work
+        it did, deciding nothing new, before the caller adopts its result."""
+        result, seconds = self.compute.run_search(self.task.planner.work, search)
+        self._busy(seconds)
+        return result
 
     def _busy(self, seconds: float) -> None:
         end = self.robot.time + seconds
@@ -292,12 +296,11 @@ class ContinuousGrasp:
 
     def _reachable_goal(self, estimate: ObjectEstimate) -> SE2 | None:
         """Where Spot can grasp from (planning/base.py), after its cost."""
-        started = time.perf_counter()
-        goal = reachable_goal(
-            self.task.planner, estimate, self.robot.base_pose(), self.robot.arm_positions()
+        return self._search(
+            lambda: reachable_goal(
+                self.task.planner, estimate, self.robot.base_pose(), self.robot.arm_positions()
+            )
         )
-        self._compute(started, "base_goal")
-        return goal
 
     def _nearer_look_goal(self, estimate: ObjectEstimate) -> SE2:
         """Where to walk when no goal is clear of the other objects as seen from afar: short of
@@ -314,11 +317,14 @@ class ContinuousGrasp:
     def _choose_grasp(self, estimate: ObjectEstimate, base: SE2) -> bool:
         """The grasp as seen from `base` (where Spot will stand), least arm motion first,
         adopted after its cost; whether there is one (if not, the last one is kept)."""
-        started = time.perf_counter()
-        _, feasible = self.task.planner.feasible(
-            estimate, base=base, q_now=self.robot.arm_positions(), generator=self.task.generator
+        _, feasible = self._search(
+            lambda: self.task.planner.feasible(
+                estimate,
+                base=base,
+                q_now=self.robot.arm_positions(),
+                generator=self.task.generator,
+            )
         )
-        self._compute(started, "grasp_choice")
         if not feasible:
             return False
         untried = [
@@ -371,12 +377,16 @@ class ContinuousGrasp:
         return speed < SLOW_BASE and tool_at(self.task.chain, self.robot.arm_positions(), body)
 
     def _descent_reachable(self) -> bool:
-        return descent_in_reach(
-            self.task.chain,
-            self.task.limits,
-            self.robot.body_pose(),
-            self.robot.arm_positions(),
-            self.grasp,
+        """Whether the way down is within reach from here, after the check's cost."""
+        return self._search(
+            lambda: descent_in_reach(
+                self.task.chain,
+                self.task.limits,
+                self.robot.body_pose(),
+                self.robot.arm_positions(),
+                self.grasp,
+                self.task.planner.work,
+            )
         )
 
     def _refresh_grasp(self) -> bool:
@@ -416,16 +426,16 @@ class ContinuousGrasp:
         if self.planned_for is self.grasp:
             return False
         self.planned_for = self.grasp
-        started = time.perf_counter()
-        way, checks = planned_way(
-            self.task.planner,
-            self.task.limits,
-            self.robot.body_pose(),
-            self.robot.arm_positions(),
-            self.q_goal,
-            self.grasp,
+        way = self._search(
+            lambda: planned_way(
+                self.task.planner,
+                self.task.limits,
+                self.robot.body_pose(),
+                self.robot.arm_positions(),
+                self.q_goal,
+                self.grasp,
+            )
         )
-        self._busy(self.compute.plan(wall=time.perf_counter() - started, checks=checks))
         if way is None:
             return False
         log.info("continuous: the servo is blocked; following a planned way")

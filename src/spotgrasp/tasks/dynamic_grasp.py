@@ -19,9 +19,9 @@ the lift, on the simulated clock, which charges every look, plan and command its
 from __future__ import annotations
 
 import math
-import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from functools import partial
 
 import numpy as np
 
@@ -198,9 +198,11 @@ class DynamicGrasp:
         self.planner.close()
 
     def _keep_clear(self, obstacles: ObstacleMap) -> None:
-        """Tell Spot's own obstacle avoidance what its cameras now perceive besides the target."""
+        """Tell Spot's own obstacle avoidance what its cameras now perceive besides the target:
+        a command like any other, arriving after its latency."""
         target = self.track.position if self.track.initialised else None
-        self.robot.keep_clear_of(obstacles.keepouts(target=target))
+        keepouts = obstacles.keepouts(target=target)
+        self.executor.send("spot", partial(self.robot.keep_clear_of, keepouts))
 
     def perceiver(
         self, cameras: Sequence[CameraName], *, search: bool = False
@@ -296,17 +298,17 @@ class DynamicGrasp:
     def reachable_goal(self, estimate: ObjectEstimate) -> SE2 | None:
         """Where Spot can grasp from (planning/base.py), usable after its cost: Spot stands."""
         robot = self.robot
-        started = time.perf_counter()
-        goal = reachable_goal(
-            self.planner,
-            estimate,
-            robot.base_pose(),
-            robot.arm_positions(),
-            generator=self.generator,
+        goal, seconds = self.executor.compute.run_search(
+            self.planner.work,
+            lambda: reachable_goal(
+                self.planner,
+                estimate,
+                robot.base_pose(),
+                robot.arm_positions(),
+                generator=self.generator,
+            ),
         )
-        self.executor.think(
-            self.executor.compute.cost("base_goal", wall=time.perf_counter() - started)
-        )
+        self.executor.think(seconds)
         return goal
 
     def base_error(self) -> float | None:
@@ -419,19 +421,17 @@ def _hover_trajectory(
     the report's point was on the object's surface), planned
     as if Spot will stand exactly at `goal`, stretched to last as long as the walk; usable after
     its cost (Spot stands)."""
-    started = time.perf_counter()
-    hover = _plan_hover(task, estimate, start, goal)
-    checks = motion.MAX_CHECKS if hover is None else hover[1]
-    task.executor.think(
-        task.executor.compute.plan(wall=time.perf_counter() - started, checks=checks)
+    hover, seconds = task.executor.compute.run_search(
+        task.planner.work, lambda: _plan_hover(task, estimate, start, goal)
     )
-    return None if hover is None else hover[0]
+    task.executor.think(seconds)
+    return hover
 
 
 def _plan_hover(
     task: DynamicGrasp, estimate: ObjectEstimate, start: SE2, goal: SE2
-) -> tuple[ArmTrajectory, int] | None:
-    """The hover trajectory and the states its search checked, or None."""
+) -> ArmTrajectory | None:
+    """The hover trajectory, or None; its work tallied in the planner's."""
     point = np.array([*estimate.position[:2], object_top(estimate) + HOVER])
     down = Pose.from_matrix(np.diag([1.0, -1.0, -1.0, 1.0]))  # tool z pointing at the floor
     ray = math.atan2(point[1] - goal.y, point[0] - goal.x)
@@ -448,15 +448,17 @@ def _plan_hover(
             seeds=[q_now],
             rng=task.planner.rng,
             reference=q_now,
+            work=task.planner.work,
         )
         if solutions:
             break
     if not solutions:
         return None
     path = motion.plan(q_now, solutions[0], free, task.limits, seed=task.planner.ompl_seed())
+    task.planner.work.collision_checks += motion.MAX_CHECKS if path is None else path.checks
     if path is None:
         return None
     trajectory = motion.time_parametrise(path.waypoints, task.limits)
     duration = walk_time(start, goal, DEFAULT_BASE_LIMITS)
     stretch = max(duration / max(trajectory.duration, 1e-6), 1.0)
-    return ArmTrajectory(trajectory.times * stretch, trajectory.positions), path.checks
+    return ArmTrajectory(trajectory.times * stretch, trajectory.positions)

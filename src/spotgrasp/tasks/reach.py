@@ -18,6 +18,7 @@ from spotgrasp.planning.base import STANDOFF
 from spotgrasp.planning.grasp_plan import REACH, GraspPlanner, body_matrix
 from spotgrasp.planning.grasps import GraspCandidate
 from spotgrasp.planning.pace import STILL_SPEED
+from spotgrasp.planning.work import Work
 from spotgrasp.robot import (
     BODY_HALF_LENGTH,
     BODY_HALF_WIDTH,
@@ -62,18 +63,19 @@ def pre_grasp_in_reach(planner: GraspPlanner, body_pose: Pose, grasp: Grasp) -> 
 
 
 def descent_in_reach(
-    chain: ArmChain, limits: ik.Limits, body_pose: Pose, q: np.ndarray, grasp: Grasp
+    chain: ArmChain, limits: ik.Limits, body_pose: Pose, q: np.ndarray, grasp: Grasp, work: Work
 ) -> bool:
     """The arm, at joints `q`, can follow the straight line down to the grasp from `body_pose`:
     it was checked from where Spot was to stop, and a pre-grasp within reach may still leave
-    the grasp, lower and farther, a few cm beyond it (the fingers then close on air)."""
+    the grasp, lower and farther, a few cm beyond it (the fingers then close on air). Its IK
+    iterations are tallied in `work`."""
     for share in np.linspace(0.0, 1.0, DESCENT_CHECKS + 1)[1:]:
         position = grasp.pre_grasp.position + share * (
             grasp.pose.position - grasp.pre_grasp.position
         )
         body = body_matrix(chain, body_pose, Pose(position, grasp.pose.quaternion))
         for _ in range(DESCENT_SOLVES):
-            q = servo.solve_near(chain, q, body, limits)
+            q = servo.solve_near(chain, q, body, limits, work)
     return servo.tool_error(chain, q, body)[0] < DESCENT_TOLERANCE
 
 
@@ -105,20 +107,21 @@ def planned_way(
     q: np.ndarray,
     q_servo: np.ndarray,
     grasp: Grasp,
-) -> tuple[np.ndarray | None, int]:
+) -> np.ndarray | None:
     """A way with OMPL from joints `q` to collision-free joints at the grasp's pre-grasp (the
     servo's goal `q_servo` if it gets there, else IK's nearest few), as the stationary grasp
-    plans: its waypoints or None, and the states checked. A blocked arm rests on a padding's
-    edge, where a contact test comes out either way (pybullet keeps contacts from the last
+    plans: its waypoints or None, its work tallied in the planner's. A blocked arm rests on a
+    padding's edge, where a contact test comes out either way (pybullet keeps contacts from the last
     test), so near where it is, states up to ESCAPE_DEPTH into a padding count as free: the
     way out."""
     chain = planner.chain
     planner.scene.set_base(body_pose)
     free = planner.scene.collision_fn()
     depth = planner.scene.penetration_fn()
+    planner.work.collision_checks += 1
     start_depth = depth(q)
     if start_depth is not None and start_depth > ESCAPE_DEPTH:
-        return None, 0
+        return None
 
     def free_or_out(x: np.ndarray) -> bool:
         d = depth(x)
@@ -134,14 +137,16 @@ def planned_way(
         seeds=[grasp.q_pre],
         rng=planner.rng,
         reference=q,
+        work=planner.work,
     )
     # where the servo was pulling, unless its solver stalled short of the pre-grasp: a way
     # there, where the arm already stood, changed nothing (bench scenes 52 and 73)
-    goals = [q_servo] if tool_at(chain, q_servo, body) and free(q_servo) else []
-    checks = 0
+    goals = (
+        [q_servo] if tool_at(chain, q_servo, body) and planner.work.counted(free)(q_servo) else []
+    )
     for goal in [*goals, *solved][:PLANNED_GOALS]:
         path = motion.plan(q, goal, free_or_out, limits, seed=planner.ompl_seed())
+        planner.work.collision_checks += motion.MAX_CHECKS if path is None else path.checks
         if path is not None:
-            return path.waypoints, checks + path.checks
-        checks += motion.MAX_CHECKS
-    return None, checks
+            return path.waypoints
+    return None

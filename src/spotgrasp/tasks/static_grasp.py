@@ -6,7 +6,7 @@ failure reason "not_detected" / "no_depth"), so any detector and localiser plug 
 Randomisations: those of the scene (seed, depth noise).
 Success conditions: the world's judge's, from physics alone (spotgrasp/verdict.py): the
 target's lowest point rises >= 0.10 m above where it rested and stays there >= 1 s, touched by
-the gripper alone; what the strategy reports is only its claim (tasks/outcome.py `judged`).
+the hand alone; what the strategy reports is only its claim (tasks/outcome.py `judged`).
 Recoveries (the report's flowchart): a failed perception is retried (re-detect); a missed or
 slipped grasp re-perceives (the object may have moved) and re-plans; a failed plan re-plans with
 new IK seeds; all within `max_attempts`. "unreachable" ends the run: Spot does not walk here.
@@ -17,7 +17,6 @@ or a plan is computed, and commands reach the arm after their latency.
 from __future__ import annotations
 
 import logging
-import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from functools import partial
@@ -203,16 +202,16 @@ class StaticGrasp:
 
     def _plan(self, estimate: ObjectEstimate) -> GraspPlan | PlanFailure:
         """A grasp plan from where Spot stands, usable after its cost (the arm holding)."""
-        started = time.perf_counter()
-        plan = self.planner.plan(
-            estimate,
-            base=self.robot.base_pose(),
-            q_now=self.robot.arm_positions(),
-            generator=self.generator,
+        plan, seconds = self.executor.compute.run_search(
+            self.planner.work,
+            lambda: self.planner.plan(
+                estimate,
+                base=self.robot.base_pose(),
+                q_now=self.robot.arm_positions(),
+                generator=self.generator,
+            ),
         )
-        self.executor.think(
-            self.executor.compute.plan(wall=time.perf_counter() - started, checks=plan.plan_checks)
-        )
+        self.executor.think(seconds)
         return plan
 
     def _result(self, failure, first_seen, attempts, planning_time) -> StaticGraspResult:
