@@ -30,7 +30,7 @@ demo: install
 screenshots: install
 	test -f runs/demo.rrd || $(MAKE) demo
 	$(BIN)/python -m pip install --quiet --editable '.[viewer]'
-	$(BIN)/python scripts/view_recording.py runs/demo.rrd --at 0.5 --at 3.0 --at 7.0 --at 8.6 --out docs/demo
+	$(BIN)/python scripts/view_recording.py runs/demo.rrd --at 0.5 --at 2.5 --at 5.3 --at 6.8 --out docs/demo
 
 # The standard dynamic-grasp benchmark: 200 scenes x 3 strategies (about an hour on 2 cores).
 # --resume: a run cut off part way continues from bench/results/dynamic_grasp.trials.jsonl;
