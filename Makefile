@@ -14,12 +14,14 @@ $(BIN)/spotgrasp: pyproject.toml
 	touch $@
 
 # Two pytest workers, each test file on one of them (its module fixtures built once).
+PYTEST := $(BIN)/python -m pytest -q -n 2 --dist loadfile
+
 test: install
-	$(BIN)/python -m pytest -q -n 2 --dist loadfile
+	$(PYTEST)
 
 # All but the long physics runs (@pytest.mark.slow): a few minutes, while working.
 test-quick: install
-	$(BIN)/python -m pytest -q -n 2 --dist loadfile -m "not slow"
+	$(PYTEST) -m "not slow"
 
 demo: install
 	$(BIN)/spotgrasp grasp-dynamic --scene configs/scene.yaml --strategy continuous --record runs/demo.rrd

@@ -116,13 +116,14 @@ def test_profile_none_charges_nothing_and_scale_multiplies(make_scene):
         assert _executor(world).compute.search(work, wall=0.3) == 0.3
 
 
-def test_a_grasp_search_that_finds_nothing_pays_for_all_it_tried(make_scene):
+def test_a_grasp_search_that_finds_nothing_pays_for_all_it_tried(make_scene, monkeypatch):
     """The same planner searches for a grasp of a bear in easy reach and of one just past it
     (1.05 m ahead: inside the shoulder's nominal reach, so every candidate's IK is tried from
     every seed, and none converges):
     the clock charges each its IK iterations and collision checks, so the failed search costs
     many times the one that succeeds at once (the flat 200 ms of before charged both alike)."""
     compute = ComputeClock(_scene(make_scene, "onboard").compute)
+    charged = _charged_work(monkeypatch)
     costs = {}
     with World(_scene(make_scene, "onboard"), settle=False) as world:
         limits = ik.planning_limits(world.robot.arm_limits)
@@ -141,7 +142,7 @@ def test_a_grasp_search_that_finds_nothing_pays_for_all_it_tried(make_scene):
         planner.close()
     assert costs["in reach"][0] and not costs["past reach"][0]
     assert costs["past reach"][1] > 5 * costs["in reach"][1] > 0.0
-    assert compute.charged == planner.work, "every unit tallied was charged"
+    assert charged == planner.work, "every unit tallied was charged"
 
 
 def test_walking_the_loop_uses_each_look_only_after_its_latency(make_scene):
@@ -196,22 +197,32 @@ def test_every_search_a_strategy_runs_is_charged(strategy, monkeypatch):
     choices, base goals, the hover, planned ways, the descent check, the stationary grasp's
     plans) was charged on the run's clock: a search added without its charge fails here."""
     planners: list[GraspPlanner] = []
-    clocks: list[ComputeClock] = []
-    for cls, made in ((GraspPlanner, planners), (ComputeClock, clocks)):
-        monkeypatch.setattr(cls, "__init__", _recording(cls.__init__, made))
+    monkeypatch.setattr(GraspPlanner, "__init__", _recording(GraspPlanner.__init__, planners))
+    charged = _charged_work(monkeypatch)
     result = run_dynamic_grasp(
         load_scene(CONFIGS / "dynamic_exact.yaml"),
         strategy=strategy,
         detect=TrainedDetectors(),
         recorder=Recorder.disabled(),
     )
-    tallied, charged = Work(), Work()
+    tallied = Work()
     for planner in planners:
         tallied.add(planner.work)
-    for clock in clocks:
-        charged.add(clock.charged)
     assert tallied.ik_iterations > 0, result.failure
     assert charged == tallied
+
+
+def _charged_work(monkeypatch) -> Work:
+    """The work every clock charges from now on, summed (ComputeClock.search spied on)."""
+    charged = Work()
+    search = ComputeClock.search
+
+    def spied(self, work: Work, *, wall: float) -> float:
+        charged.add(work)
+        return search(self, work, wall=wall)
+
+    monkeypatch.setattr(ComputeClock, "search", spied)
+    return charged
 
 
 def _recording(init, made: list):

@@ -7,6 +7,8 @@ from __future__ import annotations
 import ast
 from pathlib import Path
 
+from imports import import_statements
+
 PACKAGE = Path(__file__).resolve().parents[1] / "src" / "spotgrasp"
 
 
@@ -17,26 +19,14 @@ def module_name(path: Path, root: Path) -> str:
 
 
 def imports(tree: ast.AST, module: str, is_package: bool, known: set[str]) -> set[str]:
-    """The package's modules that `tree`, module `module`, imports: relative ones resolved;
-    `from a import b` is `a.b` where that is a module, else `a`."""
-    package = module if is_package else module.rpartition(".")[0]
+    """The package's modules that `tree`, module `module`, imports: `from a import b` is `a.b`
+    where that is a module, else `a`."""
     found: set[str] = set()
-    for node in ast.walk(tree):
-        if isinstance(node, ast.Import):
-            names = [alias.name for alias in node.names]
-        elif isinstance(node, ast.ImportFrom):
-            base = node.module or ""
-            if node.level:
-                anchor = package.rsplit(".", node.level - 1)[0] if node.level > 1 else package
-                base = f"{anchor}.{base}" if base else anchor
-            names = [
-                f"{base}.{alias.name}" if f"{base}.{alias.name}" in known else base
-                for alias in node.names
-            ]
-        else:
-            continue
-        found.update(name for name in names if name in known and name != module)
-    return found
+    for base, names in import_statements(tree, module, is_package=is_package):
+        if not names:
+            found.add(base)
+        found.update(f"{base}.{name}" if f"{base}.{name}" in known else base for name in names)
+    return {name for name in found if name in known and name != module}
 
 
 def import_graph(root: Path) -> dict[str, set[str]]:

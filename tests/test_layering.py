@@ -9,6 +9,8 @@ from pathlib import Path
 
 import pytest
 
+from imports import import_statements
+
 PACKAGE = Path(__file__).resolve().parents[1] / "src" / "spotgrasp"
 TASKS = sorted((PACKAGE / "tasks").glob("*.py"))
 # what a task may not import: the simulator and the Spot backend (the robot's implementations),
@@ -19,20 +21,11 @@ FORBIDDEN_LIBRARIES = {"pybullet", "pybullet_data", "pybullet_utils"}
 
 
 def imported_modules(source: str, module: str) -> set[str]:
-    """Every module `source` (the text of module `module`, dotted) imports, relative ones
-    resolved; `from a import b` names both `a` and `a.b`."""
-    package = module.rsplit(".", 1)[0]
+    """Every module `source` (the text of module `module`, dotted) imports; `from a import b`
+    names both `a` and `a.b`."""
     found: set[str] = set()
-    for node in ast.walk(ast.parse(source)):
-        if isinstance(node, ast.Import):
-            found.update(alias.name for alias in node.names)
-        elif isinstance(node, ast.ImportFrom):
-            base = node.module or ""
-            if node.level:
-                anchor = package.rsplit(".", node.level - 1)[0] if node.level > 1 else package
-                base = f"{anchor}.{base}" if base else anchor
-            found.add(base)
-            found.update(f"{base}.{alias.name}" for alias in node.names)
+    for base, names in import_statements(ast.parse(source), module):
+        found.update([base, *(f"{base}.{name}" for name in names)])
     return found
 
 

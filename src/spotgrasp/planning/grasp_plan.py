@@ -114,10 +114,15 @@ class GraspPlanner:
         for candidate, approach, lift in feasible:
             budget = max(motion.MAX_CHECKS - checks, int(MIN_SEARCH_SHARE * motion.MAX_CHECKS))
             path = motion.plan(
-                q_now, approach[0], free, self.limits, seed=self.ompl_seed(), max_checks=budget
+                q_now,
+                approach[0],
+                free,
+                self.limits,
+                seed=self.ompl_seed(),
+                max_checks=budget,
+                work=self.work,
             )
             checks += budget if path is None else path.checks
-            self.work.collision_checks += budget if path is None else path.checks
             if path is None:
                 continue
             transit = motion.time_parametrise(path.waypoints, self.limits)

@@ -22,6 +22,7 @@ from ompl import geometric as og
 from ompl import util as ou
 
 from spotgrasp.planning.ik import Limits, StateValidity
+from spotgrasp.planning.work import Work
 from spotgrasp.sim.robot import ArmTrajectory
 
 # Edge checking step (rad of the largest joint motion): at the arm's 0.9 m reach (FACTS §1) it
@@ -100,9 +101,27 @@ def plan(
     seed: int,
     max_checks: int = MAX_CHECKS,
     planner: str = "RRTConnect",
+    work: Work | None = None,
 ) -> JointPath | None:
     """A collision-free joint path from start to goal, or None (invalid ends, or no path within
-    `max_checks` checked states). `seed` (>= 1) fixes OMPL's random numbers."""
+    `max_checks` checked states). `seed` (>= 1) fixes OMPL's random numbers. The states checked
+    are tallied in `work`; a search that finds no path pays its whole budget."""
+    path = _search(start, goal, is_valid, limits, seed, max_checks, planner)
+    if work is not None:
+        work.collision_checks += max_checks if path is None else path.checks
+    return path
+
+
+def _search(
+    start: np.ndarray,
+    goal: np.ndarray,
+    is_valid: StateValidity,
+    limits: Limits,
+    seed: int,
+    max_checks: int,
+    planner: str,
+) -> JointPath | None:
+    """`plan`'s search: a straight move where it is free, else OMPL within the budget."""
     started = time.perf_counter()
     start, goal = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
     counted = _Counted(is_valid)

@@ -93,7 +93,6 @@ class ComputeClock:
         self.profile = config.profile
         self.scale = config.scale
         self.latencies = FREE if config.profile == "none" else ONBOARD
-        self.charged = Work()  # all the search work charged so far (tests: none goes free)
 
     def cost(self, result: str, *, wall: float, count: float = 1.0) -> float:
         """Seconds that `count` results of kind `result` (a `Latencies` field) cost, which took
@@ -126,7 +125,6 @@ class ComputeClock:
     def search(self, work: Work, *, wall: float) -> float:
         """A search that did `work` (IK iterations, collision checks), in `wall` seconds here:
         each unit at its cost, so a search that found nothing pays for all it tried."""
-        self.charged.add(work)
         if self.profile == "measured":
             return wall * self.scale
         latencies = self.latencies

@@ -454,8 +454,14 @@ def _plan_hover(
             break
     if not solutions:
         return None
-    path = motion.plan(q_now, solutions[0], free, task.limits, seed=task.planner.ompl_seed())
-    task.planner.work.collision_checks += motion.MAX_CHECKS if path is None else path.checks
+    path = motion.plan(
+        q_now,
+        solutions[0],
+        free,
+        task.limits,
+        seed=task.planner.ompl_seed(),
+        work=task.planner.work,
+    )
     if path is None:
         return None
     trajectory = motion.time_parametrise(path.waypoints, task.limits)

@@ -145,8 +145,9 @@ def planned_way(
         [q_servo] if tool_at(chain, q_servo, body) and planner.work.counted(free)(q_servo) else []
     )
     for goal in [*goals, *solved][:PLANNED_GOALS]:
-        path = motion.plan(q, goal, free_or_out, limits, seed=planner.ompl_seed())
-        planner.work.collision_checks += motion.MAX_CHECKS if path is None else path.checks
+        path = motion.plan(
+            q, goal, free_or_out, limits, seed=planner.ompl_seed(), work=planner.work
+        )
         if path is not None:
             return path.waypoints
     return None
