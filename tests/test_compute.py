@@ -24,9 +24,10 @@ from spotgrasp.sim.kinematics import load_arm_chain
 from spotgrasp.sim.robot import LOOK_POSE
 from spotgrasp.sim.simulated import SimulatedRobot
 from spotgrasp.sim.world import World
+from spotgrasp.strategies import STRATEGIES
+from spotgrasp.strategies.continuous import ContinuousGrasp
+from spotgrasp.strategies.session import Session
 from spotgrasp.tasks.compute import ONBOARD, ComputeClock
-from spotgrasp.tasks.continuous import ContinuousGrasp
-from spotgrasp.tasks.dynamic_grasp import STRATEGIES, DynamicGrasp
 from spotgrasp.tasks.execution import Executor
 from spotgrasp.tasks.perceive import DetectingPerceiver, TrainedDetectors
 
@@ -153,7 +154,7 @@ def test_walking_the_loop_uses_each_look_only_after_its_latency(make_scene):
     scale = 3.0
     latency = scale * WRIST_LOOK  # the least a look costs: the wrist camera alone
     with World(_scene(make_scene, "onboard", scale=scale, x=3.5)) as world:
-        task = DynamicGrasp(
+        session = Session(
             SimulatedRobot(world),
             TrainedDetectors(),
             scene=world.scene,
@@ -161,16 +162,16 @@ def test_walking_the_loop_uses_each_look_only_after_its_latency(make_scene):
             run_log=RunLogger(world, Recorder.disabled()),
             strategy="continuous",
         )
-        loop = ContinuousGrasp(task)
-        assert not isinstance(task.first_look(), str)
-        standing = task.track.position
+        loop = ContinuousGrasp(session)
+        assert not isinstance(session.first_look(), str)
+        standing = session.track.position
         walked: dict[float, float] = {}  # Spot's distance from its start at each step
         uses = []  # (time, look, Spot's distance then, the estimate after fusing it)
         fuse = loop._look
 
         def use(look, *, decide):
             fuse(look, decide=decide)
-            uses.append((world.time, look, walked[world.time], task.track.position))
+            uses.append((world.time, look, walked[world.time], session.track.position))
 
         loop._look = use
         loop._send(SE2(2.7, 0.0, 0.0))
@@ -180,7 +181,7 @@ def test_walking_the_loop_uses_each_look_only_after_its_latency(make_scene):
             base = world.robot.base_pose()
             walked[world.time] = float(np.hypot(base.x, base.y))
             loop._tick(decide=False)
-        task.close()
+        session.close()
     assert len(uses) >= 5
     for used_at, look, _, estimate in uses:
         assert used_at >= look.exposed_at + latency - 1e-9

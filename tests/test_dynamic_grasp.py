@@ -12,8 +12,8 @@ from spotgrasp.config import load_scene
 from spotgrasp.inprocess.runs import run_dynamic_grasp
 from spotgrasp.record import Recorder
 from spotgrasp.sim.base_controller import POSITION_GAIN
-from spotgrasp.tasks.continuous import SLOW_BASE
-from spotgrasp.tasks.dynamic_grasp import STRATEGIES
+from spotgrasp.strategies import STRATEGIES
+from spotgrasp.strategies.continuous import CONTINUOUS
 from spotgrasp.tasks.perceive import TrainedDetectors
 from spotgrasp.verdict import LIFT_SUCCESS
 
@@ -42,7 +42,7 @@ def test_each_strategy_grasps_the_bear_without_noise(strategy):
     assert any("walk" in phase for phase in result["phases"])
     # noise none: Spot stops where it was sent, or, grasping on the move, where it was slow
     # enough to go down (its approach slows in proportion to the distance left)
-    stop = SLOW_BASE / POSITION_GAIN if strategy == "continuous" else 0.0
+    stop = CONTINUOUS.slow_base / POSITION_GAIN if strategy == "continuous" else 0.0
     assert result["base_error_m"] < 0.02 + stop
 
 
@@ -111,7 +111,7 @@ def test_the_same_seed_replays_a_stalled_servo_to_the_same_grasp_time(caplog):
     an OMPL plan ends alike twice, to the grasp time. Since every search is charged for its
     work, no shipped scene stalls with its own seed; configs/regression_blocked_arm.yaml with
     seed 7 does (15.05 s; seeds 1-8 of it and of box_on_the_way.yaml were tried)."""
-    with caplog.at_level(logging.INFO, logger="spotgrasp.tasks.continuous"):
+    with caplog.at_level(logging.INFO, logger="spotgrasp.strategies.continuous"):
         first = grasp("regression_blocked_arm.yaml", "continuous", seed=7)
     assert "following a planned way" in caplog.text  # the scene still stalls into a search
     again = grasp("regression_blocked_arm.yaml", "continuous", seed=7)

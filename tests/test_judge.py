@@ -12,8 +12,8 @@ import pytest
 from spotgrasp.inprocess.runs import simulated
 from spotgrasp.record import Recorder
 from spotgrasp.sim.world import World
-from spotgrasp.tasks import strategies
-from spotgrasp.tasks.dynamic_grasp import DynamicGraspResult
+from spotgrasp.strategies import drive
+from spotgrasp.strategies.session import DynamicGraspResult
 from spotgrasp.tasks.outcome import judged
 from spotgrasp.tasks.perceive import TrainedDetectors
 from spotgrasp.verdict import DISTURBED, HOLD_SUCCESS, LIFT_SUCCESS, Verdict
@@ -22,14 +22,14 @@ LIFTED = Verdict(lift_m=0.2, held_s=1.5, holding=False)
 
 
 def test_a_strategy_that_claims_a_lift_it_never_made_fails(make_scene, monkeypatch):
-    def claims_success(task):
-        return task.finish(None, grasp_time=1.0)
+    def claims_success(session):
+        return session.finish(None, grasp_time=1.0)
 
-    monkeypatch.setitem(strategies.RUNNERS, "continuous", claims_success)
+    monkeypatch.setitem(drive.RUNNERS, "continuous", claims_success)
     scene = make_scene()
     recorder = Recorder.disabled()
     with simulated(scene, recorder) as (world, robot, run_log):
-        result = strategies.drive_dynamic_grasp(
+        result = drive.drive_dynamic_grasp(
             robot,
             scene=scene,
             judge=world,

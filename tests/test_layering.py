@@ -1,6 +1,8 @@
-"""The tasks drive a `Robot` (spotgrasp/robot.py) and never reach past it (DESIGN §1): no module
-under tasks/ imports the simulator, pybullet, the Spot backend or a layer above the tasks. Every
-import is read from the source (ast), those inside functions and TYPE_CHECKING blocks too."""
+"""The strategies and the tasks drive a `Robot` (spotgrasp/robot.py) and never reach past it
+(DESIGN §1): no module under strategies/ or tasks/ imports the simulator, pybullet, the Spot
+backend or a layer above them, and no task imports a strategy (the strategies are built of
+tasks). Every import is read from the source (ast), those inside functions and TYPE_CHECKING
+blocks too."""
 
 from __future__ import annotations
 
@@ -12,11 +14,12 @@ import pytest
 from imports import import_statements
 
 PACKAGE = Path(__file__).resolve().parents[1] / "src" / "spotgrasp"
-TASKS = sorted((PACKAGE / "tasks").glob("*.py"))
-# what a task may not import: the simulator and the Spot backend (the robot's implementations),
-# the layers above the tasks (the commands, the compositions, the benchmarks), and
-# pybullet's own modules
+LAYERS = ("strategies", "tasks")  # each above the next
+# what a strategy or task may not import: the simulator and the Spot backend (the robot's
+# implementations), the layers above them (the commands, the compositions, the benchmarks),
+# and pybullet's own modules; a task, not the strategies either
 FORBIDDEN_PARTS = {"sim", "spot", "cli", "deploy", "inprocess", "bench"}
+FORBIDDEN_TO = {"strategies": FORBIDDEN_PARTS, "tasks": FORBIDDEN_PARTS | {"strategies"}}
 FORBIDDEN_LIBRARIES = {"pybullet", "pybullet_data", "pybullet_utils"}
 
 
@@ -29,18 +32,19 @@ def imported_modules(source: str, module: str) -> set[str]:
     return found
 
 
-def forbidden(name: str) -> bool:
-    """Whether a task may not import the module `name`."""
+def forbidden(name: str, layer: str) -> bool:
+    """Whether a module of `layer` may not import the module `name`."""
     top, _, rest = name.partition(".")
     if top != "spotgrasp":
         return top in FORBIDDEN_LIBRARIES
     part = rest.partition(".")[0]
-    return part in FORBIDDEN_PARTS
+    return part in FORBIDDEN_TO[layer]
 
 
 def forbidden_imports(source: str, module: str) -> list[str]:
-    """What `source`, the text of module `module`, imports that a task may not."""
-    return sorted(name for name in imported_modules(source, module) if forbidden(name))
+    """What `source`, the text of module `module` (of one of LAYERS), imports that it may not."""
+    layer = module.split(".")[1]
+    return sorted(name for name in imported_modules(source, module) if forbidden(name, layer))
 
 
 @pytest.mark.parametrize(
@@ -60,16 +64,24 @@ def test_the_check_sees_a_task_reaching_into_the_simulator(source):
     assert forbidden_imports(source, "spotgrasp.tasks.example")
 
 
+def test_the_check_sees_a_task_reaching_up_into_a_strategy():
+    source = "from spotgrasp.strategies.session import Session"
+    assert forbidden_imports(source, "spotgrasp.tasks.example")
+    assert forbidden_imports(source, "spotgrasp.strategies.example") == []
+
+
 def test_the_check_lets_the_robots_vocabulary_through():
     source = "from spotgrasp.robot import HOME_POSE, Robot\nfrom . import outcome\nimport numpy"
     assert forbidden_imports(source, "spotgrasp.tasks.example") == []
 
 
-def test_no_task_imports_the_simulator_pybullet_spot_or_a_layer_above():
-    assert len(TASKS) > 5, f"no task modules found under {PACKAGE / 'tasks'}"
+@pytest.mark.parametrize("layer", LAYERS)
+def test_no_module_imports_the_simulator_pybullet_spot_or_a_layer_above(layer):
+    modules = sorted((PACKAGE / layer).glob("*.py"))
+    assert len(modules) > 5, f"no modules found under {PACKAGE / layer}"
     offenders = {
         path.name: bad
-        for path in TASKS
-        if (bad := forbidden_imports(path.read_text(), f"spotgrasp.tasks.{path.stem}"))
+        for path in modules
+        if (bad := forbidden_imports(path.read_text(), f"spotgrasp.{layer}.{path.stem}"))
     }
     assert offenders == {}

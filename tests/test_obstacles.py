@@ -22,7 +22,7 @@ from spotgrasp.perception.types import Detection
 from spotgrasp.sim.planning_scene import PlanningScene
 from spotgrasp.sim.robot import LOOK_POSE
 from spotgrasp.sim.world import World
-from spotgrasp.tasks.dynamic_grasp import DynamicGraspResult
+from spotgrasp.strategies.session import DynamicGraspResult
 from spotgrasp.tasks.outcome import judged
 from spotgrasp.verdict import DISTURBED
 

@@ -10,9 +10,9 @@ from spotgrasp.planning.base import STANDOFF
 from spotgrasp.record import Recorder
 from spotgrasp.spot.backend import RoundTrips, SpotAddress
 from spotgrasp.spot.session import served_robot
-from spotgrasp.tasks.dynamic_grasp import DynamicGraspResult
+from spotgrasp.strategies.drive import drive_dynamic_grasp
+from spotgrasp.strategies.session import DynamicGraspResult
 from spotgrasp.tasks.run_log import UNRECORDED
-from spotgrasp.tasks.strategies import drive_dynamic_grasp
 
 
 def grasp_over_spot(

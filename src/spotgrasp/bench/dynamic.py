@@ -329,7 +329,7 @@ def _speedup(trials: list[dict], strategy: str) -> dict:
 
 def dynamic_table(report: dict) -> str:
     """The Markdown report."""
-    from spotgrasp.tasks.dynamic_grasp import STRATEGIES
+    from spotgrasp.strategies import STRATEGIES
 
     done = len(report["trials"]) // max(len(report["strategies"]), 1)
     chosen = report["strategies"]

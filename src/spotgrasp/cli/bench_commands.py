@@ -87,7 +87,7 @@ def bench_dynamic_command(
         return
 
     def command() -> dict:
-        from spotgrasp.tasks.dynamic_grasp import STRATEGIES
+        from spotgrasp.strategies import STRATEGIES
 
         chosen = [s.strip() for s in strategies.split(",") if s.strip()]
         unknown = [s for s in chosen if s not in STRATEGIES]
@@ -154,7 +154,7 @@ def bench_scene(
     def command() -> dict:
         from spotgrasp.bench.dynamic import family_scene
         from spotgrasp.config import scene_yaml
-        from spotgrasp.tasks.dynamic_grasp import STRATEGIES
+        from spotgrasp.strategies import STRATEGIES
 
         if strategy not in STRATEGIES:
             raise UsageError(

@@ -275,7 +275,7 @@ def grasp_dynamic(
     """Walk to the object and grasp it: sequential, the report's two-stage, or continuous."""
 
     def command() -> dict:
-        from spotgrasp.tasks.dynamic_grasp import STRATEGIES
+        from spotgrasp.strategies import STRATEGIES
 
         if strategy not in STRATEGIES:
             raise UsageError(

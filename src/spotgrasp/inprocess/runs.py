@@ -19,7 +19,8 @@ from spotgrasp.planning.base import STANDOFF
 from spotgrasp.record import Recorder
 from spotgrasp.sim.simulated import SimulatedRobot
 from spotgrasp.sim.world import World
-from spotgrasp.tasks.dynamic_grasp import DynamicGraspResult
+from spotgrasp.strategies.drive import drive_dynamic_grasp
+from spotgrasp.strategies.session import DynamicGraspResult
 from spotgrasp.tasks.localise import cameras_for, localise_target
 from spotgrasp.tasks.plan_only import plan_from_here
 from spotgrasp.tasks.scene_tour import TourResult, tour_scene
@@ -29,7 +30,6 @@ from spotgrasp.tasks.static_grasp import (
     StaticGraspResult,
     drive_static_grasp,
 )
-from spotgrasp.tasks.strategies import drive_dynamic_grasp
 
 
 @contextlib.contextmanager

@@ -1,7 +1,7 @@
 """Turning the wrist camera to centre a target the image border cuts, with Spot standing.
 
-The continuous grasp gazes at its target while it walks (tasks/continuous.py): the tool turned by
-the smallest rotation that points the camera at the estimate (`planning.servo.gaze_target`),
+The continuous grasp gazes at its target while it walks (strategies/arm.py): the tool turned
+by the smallest rotation that points the camera at the estimate (`planning.servo.gaze_target`),
 tracked by `servo.solve_near`. Standing, the same gaze is solved to convergence and moved to: a
 view that cuts the target is measured (the localiser takes a cut box), the arm turns to that
 estimate, and the command localises from the view that holds it whole. Each step turns the tool

@@ -18,22 +18,26 @@ If Spot stands still and the arm gets no nearer the pre-grasp, the way there is 
 OMPL; if Spot stands with the grasp out of reach (a large tracking error), it is sent a short
 corrective walk, on which the arm gazes; a missed grasp opens, rises back to the pre-grasp and
 tries again. What the arm reaches from where Spot stands, and when Spot must stop short, are
-checked by tasks/reach.py.
+checked by strategies/reach.py; the arm's servo is strategies/arm.py.
+
+Over 400 lines for a reason: one state machine, whose choices (Spot's goal, the grasp, a planned
+way, a corrective walk, another attempt) all read and change the same state; what it drives and
+checks is already apart (arm.py, reach.py, session.py).
 """
 
 from __future__ import annotations
 
 import logging
 import math
-import time
 from collections.abc import Callable
+from dataclasses import dataclass
 from functools import partial
 from typing import TypeVar
 
 import numpy as np
 
 from spotgrasp.geometry import SE2, Pose, wrap_angle
-from spotgrasp.planning import ik, motion, servo
+from spotgrasp.planning import motion, servo
 from spotgrasp.planning.base import (
     base_goal,
     clear_goal,
@@ -43,12 +47,10 @@ from spotgrasp.planning.base import (
 )
 from spotgrasp.planning.grasp_plan import LIFT, body_matrix
 from spotgrasp.planning.grasps import ObjectEstimate, top_part_yaw
-from spotgrasp.planning.pace import ARRIVED, DESCEND_SPEED, LIFT_SPEED, SETTLE_MAX
-from spotgrasp.robot import DEFAULT_BASE_LIMITS, LOOK_POSE, BaseStatus
-from spotgrasp.tasks.dynamic_grasp import DynamicGrasp, DynamicGraspResult, standing_still
-from spotgrasp.tasks.execution import FingerWatch
-from spotgrasp.tasks.perceive import DetectingPerceiver, Look
-from spotgrasp.tasks.reach import (
+from spotgrasp.planning.pace import DESCEND_SPEED, LIFT_SPEED
+from spotgrasp.robot import DEFAULT_BASE_LIMITS, BaseStatus
+from spotgrasp.strategies.arm import ArmServo
+from spotgrasp.strategies.reach import (
     Grasp,
     descent_in_reach,
     must_stop,
@@ -56,48 +58,59 @@ from spotgrasp.tasks.reach import (
     pre_grasp_in_reach,
     tool_at,
 )
+from spotgrasp.strategies.session import DynamicGraspResult, Session, standing_still
+from spotgrasp.tasks.execution import FingerWatch
+from spotgrasp.tasks.perceive import DetectingPerceiver, Look
 from spotgrasp.tasks.static_grasp import CLOSE_TIME, GRIP_FORCE, HOLD_TIME, MISSED_OPENING
 
 log = logging.getLogger(__name__)
 Result = TypeVar("Result")
 
-SERVO_EVERY = 4  # physics steps per servo tick: 60 Hz at 240 Hz physics
-FRONT_RANGE = 2.0  # m from Spot's centre: nearer, the front cameras join the wrist camera
-ARM_SETTLE = 0.5  # s the servo's pull takes to close the last few cm, beyond the travel itself
-SLOW_BASE = 0.25  # m/s: slow enough to go down (the servo absorbs the rest of the stop)
-REPLAN_MOVE = 0.03  # m the estimate moves before the grasp is chosen again
-REPLAN_TURN = math.radians(30.0)  # or its top part's axis turns
-REGRASP_MOVE = 0.02  # m Spot moves before an out-of-reach descent chooses the grasp again
-REFRESH_MOVE = 0.01  # m the estimate moved since the grasp was chosen: chosen again to go down
-REGOAL_MOVE = 0.06  # m it moves before Spot's goal is corrected while walking
-STUCK_TIME = 1.0  # s standing, the arm no nearer its pre-grasp, before a planned way or a walk
-PROGRESS = 0.01  # m (or 0.1 rad): the arm got this much nearer its pre-grasp
-MAX_CORRECTIONS = 2
-MAX_ATTEMPTS = 3  # grasps (closings) before giving up
-MISSED_AGAIN = 0.02  # m: a candidate this near a grasp that closed on nothing is not retried
-PUSHED = 0.05  # m (1 sigma): how far a missed grasp may have pushed the object
-TIMEOUT = 45.0  # s of simulated time after the first detection
-# m from the object: where Spot walks to look again when no goal was clear from afar (its
-# front cameras see from 2 m: FRONT_RANGE; a ring 0.8 m about the object stays ahead of its nose)
-NEARER_LOOK = 1.5
+
+@dataclass(frozen=True)
+class ContinuousPreset:
+    """The continuous strategy's tuning."""
+
+    servo_every: int = 4  # physics steps per servo tick: 60 Hz at 240 Hz physics
+    front_range: float = 2.0  # m from Spot's centre: nearer, the front cameras join the wrist's
+    arm_settle: float = 0.5  # s the servo's pull takes to close the last few cm, beyond travel
+    slow_base: float = 0.25  # m/s: slow enough to go down (the servo absorbs the rest of the stop)
+    replan_move: float = 0.03  # m the estimate moves before the grasp is chosen again
+    replan_turn: float = math.radians(30.0)  # or its top part's axis turns
+    regrasp_move: float = 0.02  # m Spot moves before an out-of-reach descent chooses again
+    refresh_move: float = 0.01  # m the estimate moved since the grasp was chosen: chosen again
+    regoal_move: float = 0.06  # m it moves before Spot's goal is corrected while walking
+    stuck_time: float = 1.0  # s standing, the arm no nearer its pre-grasp, before acting
+    progress: float = 0.01  # m (or 0.1 rad): the arm got this much nearer its pre-grasp
+    max_corrections: int = 2  # corrective walks
+    max_attempts: int = 3  # grasps (closings) before giving up
+    missed_again: float = 0.02  # m: a candidate this near a grasp that closed on nothing
+    pushed: float = 0.05  # m (1 sigma): how far a missed grasp may have pushed the object
+    timeout: float = 45.0  # s of simulated time after the first detection
+    # m from the object: where Spot walks to look again when no goal was clear from afar (its
+    # front cameras see from 2 m: front_range; a ring 0.8 m about the object stays ahead of its
+    # nose)
+    nearer_look: float = 1.5
+
+
+CONTINUOUS = ContinuousPreset()
 
 
 class ContinuousGrasp:
     """One closed-loop grasp on the move; `run()` returns the result."""
 
-    def __init__(self, task: DynamicGrasp):
-        self.task = task
-        self.robot = task.robot
-        self.executor = task.executor
-        self.compute = task.executor.compute
-        self.track = task.track
-        self.look_tool = ik.forward(task.chain, np.asarray(LOOK_POSE))
-        rate = task.scene.cameras.wrist or 5.0
+    def __init__(self, session: Session, preset: ContinuousPreset = CONTINUOUS):
+        self.session = session
+        self.preset = preset
+        self.robot = session.robot
+        self.executor = session.executor
+        self.compute = session.executor.compute
+        self.track = session.track
+        self.arm = ArmServo(session, preset.servo_every)
+        rate = session.scene.cameras.wrist or 5.0
         self.look_period = 1.0 / rate
         self.grasp: Grasp | None = None
         self.missed: list[np.ndarray] = []  # where grasps closed on nothing
-        self.mode = "gaze"
-        self.q_goal = self.robot.arm_positions()
         self.corrections = 0
         self.correcting = False  # on a corrective walk: the arm gazes until Spot stands
         self.attempts = 0
@@ -110,10 +123,10 @@ class ContinuousGrasp:
 
     # --- the loop -----------------------------------------------------------------------
     def run(self) -> DynamicGraspResult:
-        task = self.task
-        estimate = task.first_look()
+        session = self.session
+        estimate = session.first_look()
         if not self.track.initialised:
-            return task.finish(estimate)
+            return session.finish(estimate)
         if isinstance(estimate, str):  # beyond the depth range: walk at it, look on the way
             goal = base_goal(self.robot.base_pose(), self.track.position[:2])
         else:
@@ -121,22 +134,22 @@ class ContinuousGrasp:
             if goal is None:  # nowhere clear of the others as seen from afar: look from nearer
                 goal = self._nearer_look_goal(estimate)
             elif not self._choose_grasp(estimate, goal):
-                return task.finish("unreachable")
+                return session.finish("unreachable")
         self._send(goal)
-        task.clock.enter("walk_and_reach")
+        session.clock.enter("walk_and_reach")
         return self._loop()
 
     def _send(self, goal: SE2) -> None:
-        self.task.goal = goal
-        self.task.recorder.log_base_goal(goal.to_pose(0.0))
+        self.session.goal = goal
+        self.session.recorder.log_base_goal(goal.to_pose(0.0))
         self.executor.send("spot", partial(self.robot.command_base_goal, goal))
 
     def _stop(self) -> None:
         self.executor.send("spot", self.robot.stop_base)
 
     def _loop(self) -> DynamicGraspResult:
-        task = self.task
-        deadline = task.first_seen + TIMEOUT
+        session = self.session
+        deadline = session.first_seen + self.preset.timeout
         self.next_look = self.robot.time + self.look_period
         stuck_since: float | None = None
         blocked_since: float | None = None  # at the pre-grasp, the way down out of reach
@@ -146,11 +159,11 @@ class ContinuousGrasp:
                 stuck_since = None
                 if not self._descent_reachable():  # give Spot time to settle, then act
                     blocked_since = blocked_since or self.robot.time
-                    if self.robot.time - blocked_since > STUCK_TIME:
+                    if self.robot.time - blocked_since > self.preset.stuck_time:
                         blocked_since = None
                         failure = self._regrasp_from_here()
                         if failure is not None:
-                            return task.finish(failure, attempts=max(self.attempts, 1))
+                            return session.finish(failure, attempts=max(self.attempts, 1))
                     continue
                 blocked_since = None
                 if self._refresh_grasp():
@@ -158,8 +171,8 @@ class ContinuousGrasp:
                 outcome = self._grasp()
                 if outcome is not None:
                     return outcome
-                if self.attempts >= MAX_ATTEMPTS:
-                    return task.finish("grasp_missed", attempts=self.attempts)
+                if self.attempts >= self.preset.max_attempts:
+                    return session.finish("grasp_missed", attempts=self.attempts)
                 continue
             # Spot standing still counts as stuck even with its goal not reached: its obstacle
             # avoidance can hold it short between two objects, "near" its goal for good
@@ -169,14 +182,14 @@ class ContinuousGrasp:
                 stuck_since = None
                 continue
             stuck_since = stuck_since or self.robot.time
-            if self.robot.time - stuck_since > STUCK_TIME:
+            if self.robot.time - stuck_since > self.preset.stuck_time:
                 stuck_since = None
                 if reachable and self._plan_the_way():
                     continue
                 failure = self._correct_base()
                 if failure is not None:
-                    return task.finish(failure, attempts=max(self.attempts, 1))
-        return task.finish("timeout", attempts=max(self.attempts, 1))
+                    return session.finish(failure, attempts=max(self.attempts, 1))
+        return session.finish("timeout", attempts=max(self.attempts, 1))
 
     def _tick(self, *, decide: bool = True) -> bool:
         """One physics step of the loop: looks exposed and fused (and, if `decide`, acted on),
@@ -185,11 +198,11 @@ class ContinuousGrasp:
         self.correcting = self.correcting and self._walking()
         reachable = not self.correcting and self._pre_grasp_reachable()
         if reachable:
-            self._servo(self.grasp.pre_grasp)
+            self.arm.tick(self.grasp.pre_grasp)
         elif not self.correcting and self._time_to_reach():
-            self._servo(self.grasp.pre_grasp, seen_from=self.task.goal)
+            self.arm.tick(self.grasp.pre_grasp, seen_from=self.session.goal)
         else:
-            self._servo(None)
+            self.arm.tick(None)
         self.executor.step()
         if self._must_stop():
             self._stop()
@@ -198,7 +211,7 @@ class ContinuousGrasp:
     def _search(self, search: Callable[[], Result]) -> Result:
         """Spot CORE runs a search over the planner: the loop goes on for the cost of the work
         it did, deciding nothing new, before the caller adopts its result."""
-        result, seconds = self.compute.run_search(self.task.planner.work, search)
+        result, seconds = self.compute.run_search(self.session.planner.work, search)
         self._busy(seconds)
         return result
 
@@ -218,16 +231,16 @@ class ContinuousGrasp:
     def _approaching(self) -> bool:
         """The arm is still closing on the pre-grasp: Spot standing is not yet stuck (a grasp
         chosen as Spot stops may need a large arm motion)."""
-        body = body_matrix(self.task.chain, self.robot.body_pose(), self.grasp.pre_grasp)
-        position, angle = servo.tool_error(self.task.chain, self.robot.arm_positions(), body)
+        body = body_matrix(self.session.chain, self.robot.body_pose(), self.grasp.pre_grasp)
+        position, angle = servo.tool_error(self.session.chain, self.robot.arm_positions(), body)
         error = position + 0.1 * angle
-        if error < self.nearest - PROGRESS:
+        if error < self.nearest - self.preset.progress:
             self.nearest = error
             return True
         return False
 
     def _must_stop(self) -> bool:
-        """Spot must stop here (tasks/reach.py's `must_stop`); not while a command to it is on
+        """Spot must stop here (strategies/reach.py's `must_stop`); not while a command to it is on
         its way, nor when it is not walking to a goal."""
         if self.executor.in_flight("spot") or not self._walking():
             return False
@@ -235,7 +248,7 @@ class ContinuousGrasp:
             self.robot.base_pose(),
             self.robot.base_velocity_odom()[:2],
             self.track.position,
-            self.task.goal,
+            self.session.goal,
         )
 
     # --- perception and choices -----------------------------------------------------------
@@ -246,7 +259,7 @@ class ContinuousGrasp:
         if self.in_flight is None and self.robot.time >= self.next_look:
             self.next_look = self.robot.time + self.look_period
             cameras = ("wrist", "spot_left", "spot_right") if self._near() else ("wrist",)
-            self.in_flight = self.task.perceiver(cameras).expose(self.robot, self.track)
+            self.in_flight = self.session.perceiver(cameras).expose(self.robot, self.track)
         look = self.in_flight
         if look is not None and self.robot.time >= look.ready_at:
             self.in_flight = None
@@ -262,23 +275,26 @@ class ContinuousGrasp:
         estimate = DetectingPerceiver.estimate(self.track, seen=seen)
         if isinstance(estimate, str):
             return
-        self.task.recorder.log_estimate(
-            self.task.scene.target, position=estimate.position, covariance=estimate.covariance
+        self.session.recorder.log_estimate(
+            self.session.scene.target, position=estimate.position, covariance=estimate.covariance
         )
         if not decide:
             return
         moved = self.grasp is None or (
-            np.linalg.norm(estimate.position - self.grasp.chosen_at) >= REPLAN_MOVE
+            np.linalg.norm(estimate.position - self.grasp.chosen_at) >= self.preset.replan_move
         )
         if not moved and not self._turned(estimate):
             return
         walking = self._walking()
-        if self._choose_grasp(estimate, self.task.goal if walking else self.robot.base_pose()):
+        if self._choose_grasp(estimate, self.session.goal if walking else self.robot.base_pose()):
             return
         if walking and moved:  # the grasp no longer works from Spot's goal: move the goal
             goal = self._reachable_goal(estimate)
-            old = self.task.goal
-            if goal is not None and np.hypot(goal.x - old.x, goal.y - old.y) > REGOAL_MOVE:
+            old = self.session.goal
+            if (
+                goal is not None
+                and np.hypot(goal.x - old.x, goal.y - old.y) > self.preset.regoal_move
+            ):
                 self._send(goal)
                 self._choose_grasp(estimate, goal)
 
@@ -289,16 +305,16 @@ class ContinuousGrasp:
         reaching it (bench scene 170)."""
         yaw = top_part_yaw(estimate)
         previous, self.turn_seen = self.turn_seen, None
-        if _axis_turn(yaw, self.grasp.chosen_yaw) < REPLAN_TURN:
+        if _axis_turn(yaw, self.grasp.chosen_yaw) < self.preset.replan_turn:
             return False
         self.turn_seen = yaw
-        return previous is not None and _axis_turn(yaw, previous) < REPLAN_TURN
+        return previous is not None and _axis_turn(yaw, previous) < self.preset.replan_turn
 
     def _reachable_goal(self, estimate: ObjectEstimate) -> SE2 | None:
         """Where Spot can grasp from (planning/base.py), after its cost."""
         return self._search(
             lambda: reachable_goal(
-                self.task.planner, estimate, self.robot.base_pose(), self.robot.arm_positions()
+                self.session.planner, estimate, self.robot.base_pose(), self.robot.arm_positions()
             )
         )
 
@@ -308,21 +324,24 @@ class ContinuousGrasp:
         as a circle of 0.2-0.3 m radius (its position's uncertainty) and a ring of them left no
         goal (configs/clutter.yaml); on the way the looks sharpen them and `_look` moves the
         goal to one that is clear, or, once Spot stands, the walk is corrected."""
-        keepouts = perceived_keepouts(self.task.planner, estimate)
+        keepouts = perceived_keepouts(self.session.planner, estimate)
         log.info("continuous: no goal clear of the others from here; looking from nearer")
         return clear_goal(
-            self.robot.base_pose(), estimate.position[:2], keepouts, standoff=NEARER_LOOK
+            self.robot.base_pose(),
+            estimate.position[:2],
+            keepouts,
+            standoff=self.preset.nearer_look,
         )
 
     def _choose_grasp(self, estimate: ObjectEstimate, base: SE2) -> bool:
         """The grasp as seen from `base` (where Spot will stand), least arm motion first,
         adopted after its cost; whether there is one (if not, the last one is kept)."""
         _, feasible = self._search(
-            lambda: self.task.planner.feasible(
+            lambda: self.session.planner.feasible(
                 estimate,
                 base=base,
                 q_now=self.robot.arm_positions(),
-                generator=self.task.generator,
+                generator=self.session.generator,
             )
         )
         if not feasible:
@@ -330,7 +349,10 @@ class ContinuousGrasp:
         untried = [
             f
             for f in feasible
-            if all(np.linalg.norm(f[0].pose.position - p) > MISSED_AGAIN for p in self.missed)
+            if all(
+                np.linalg.norm(f[0].pose.position - p) > self.preset.missed_again
+                for p in self.missed
+            )
         ]
         candidate, approach, _ = (untried or feasible)[0]
         self.grasp = Grasp(
@@ -341,16 +363,18 @@ class ContinuousGrasp:
             estimate.position,
             top_part_yaw(estimate),
         )
-        self.mode = "new grasp"  # the next tick starts from its joints
+        self.arm.aim(self.grasp.q_pre)
         self.nearest = math.inf
         self.turn_seen = None
-        self.task.recorder.log_grasp(candidate.pose, pre_grasp=candidate.pre_grasp)
+        self.session.recorder.log_grasp(candidate.pose, pre_grasp=candidate.pre_grasp)
         return True
 
     def _near(self) -> bool:
         """Near enough for the front cameras to see the object."""
         base = self.robot.base_pose()
-        return bool(np.hypot(*(self.track.position[:2] - [base.x, base.y])) < FRONT_RANGE)
+        return bool(
+            np.hypot(*(self.track.position[:2] - [base.x, base.y])) < self.preset.front_range
+        )
 
     def _time_to_reach(self) -> bool:
         """Spot will be at its goal before the arm, gazing, could get from here to the
@@ -358,47 +382,51 @@ class ContinuousGrasp:
         then looks down; the front cameras take over once near)."""
         if self.grasp is None or not self._walking():
             return False
-        if self.mode == "grasp":  # already reaching: the shrinking travel must not stop it
+        if self.arm.mode == "grasp":  # already reaching: the shrinking travel must not stop it
             return True
-        limits = self.task.limits
+        limits = self.session.limits
         travel = np.abs(self.grasp.q_pre - self.robot.arm_positions())
-        arm_time = float(np.max(travel / (servo.SPEED_SHARE * limits.velocity))) + ARM_SETTLE
-        walk = walk_time(self.robot.base_pose(), self.task.goal, DEFAULT_BASE_LIMITS)
+        arm_time = (
+            float(np.max(travel / (servo.SPEED_SHARE * limits.velocity))) + self.preset.arm_settle
+        )
+        walk = walk_time(self.robot.base_pose(), self.session.goal, DEFAULT_BASE_LIMITS)
         return walk <= arm_time
 
     def _pre_grasp_reachable(self) -> bool:
         return self.grasp is not None and pre_grasp_in_reach(
-            self.task.planner, self.robot.body_pose(), self.grasp
+            self.session.planner, self.robot.body_pose(), self.grasp
         )
 
     def _ready_to_descend(self) -> bool:
         speed = np.linalg.norm(self.robot.base_velocity_odom()[:2])
-        body = body_matrix(self.task.chain, self.robot.body_pose(), self.grasp.pre_grasp)
-        return speed < SLOW_BASE and tool_at(self.task.chain, self.robot.arm_positions(), body)
+        body = body_matrix(self.session.chain, self.robot.body_pose(), self.grasp.pre_grasp)
+        return speed < self.preset.slow_base and tool_at(
+            self.session.chain, self.robot.arm_positions(), body
+        )
 
     def _descent_reachable(self) -> bool:
         """Whether the way down is within reach from here, after the check's cost."""
         return self._search(
             lambda: descent_in_reach(
-                self.task.chain,
-                self.task.limits,
+                self.session.chain,
+                self.session.limits,
                 self.robot.body_pose(),
                 self.robot.arm_positions(),
                 self.grasp,
-                self.task.planner.work,
+                self.session.planner.work,
             )
         )
 
     def _refresh_grasp(self) -> bool:
         """At the pre-grasp, about to go down: a grasp chosen for an estimate that has since
-        moved by more than REFRESH_MOVE is chosen again, from here, for the estimate now. It
+        moved by more than `refresh_move` is chosen again, from here, for the estimate now. It
         holds the bear within +-2 cm, and one chosen from afar (the first look, 3-5 m away) may
         be 2 cm off where the nearer looks put the bear: bench scene 6 missed three times so,
         pushing the bear further each time. Whether it was chosen again."""
         estimate = DetectingPerceiver.estimate(self.track, seen=True)
         if isinstance(estimate, str):
             return False
-        if np.linalg.norm(estimate.position - self.grasp.chosen_at) <= REFRESH_MOVE:
+        if np.linalg.norm(estimate.position - self.grasp.chosen_at) <= self.preset.refresh_move:
             return False
         return self._choose_grasp(estimate, self.robot.base_pose())
 
@@ -408,7 +436,8 @@ class ContinuousGrasp:
         works from here, a corrective walk. Why not, if neither."""
         base = self.robot.base_pose()
         done_here = self.regrasped_at is not None and (
-            np.hypot(base.x - self.regrasped_at.x, base.y - self.regrasped_at.y) < REGRASP_MOVE
+            np.hypot(base.x - self.regrasped_at.x, base.y - self.regrasped_at.y)
+            < self.preset.regrasp_move
         )
         estimate = DetectingPerceiver.estimate(self.track, seen=True)
         if isinstance(estimate, str):
@@ -421,26 +450,26 @@ class ContinuousGrasp:
     def _plan_the_way(self) -> bool:
         """The servo's straight pull in joint space towards the pre-grasp is blocked (the way
         passes through Spot's body, the arm itself or the object), or its solver stalled short
-        of it: plan the way round (tasks/reach.py's `planned_way`) and follow it, after its
+        of it: plan the way round (strategies/reach.py's `planned_way`) and follow it, after its
         cost. Once per grasp; whether the arm got there."""
         if self.planned_for is self.grasp:
             return False
         self.planned_for = self.grasp
         way = self._search(
             lambda: planned_way(
-                self.task.planner,
-                self.task.limits,
+                self.session.planner,
+                self.session.limits,
                 self.robot.body_pose(),
                 self.robot.arm_positions(),
-                self.q_goal,
+                self.arm.q_goal,
                 self.grasp,
             )
         )
         if way is None:
             return False
         log.info("continuous: the servo is blocked; following a planned way")
-        self.q_goal = way[-1]
-        return self.executor.track(motion.time_parametrise(way, self.task.limits))
+        self.arm.q_goal = way[-1]
+        return self.executor.track(motion.time_parametrise(way, self.session.limits))
 
     def _correct_base(self) -> str | None:
         """Spot stopped where it cannot grasp: a short walk from here; or why not. The arm
@@ -451,7 +480,7 @@ class ContinuousGrasp:
         estimate = DetectingPerceiver.estimate(self.track, seen=True)
         if isinstance(estimate, str):
             return estimate
-        if self.corrections > MAX_CORRECTIONS:
+        if self.corrections > self.preset.max_corrections:
             return "unreachable"
         goal = self._reachable_goal(estimate)
         if goal is None:
@@ -462,95 +491,32 @@ class ContinuousGrasp:
         self._choose_grasp(estimate, goal)
         return None
 
-    # --- the arm --------------------------------------------------------------------------
-    def _servo(
-        self, target: Pose | None, *, seen_from: SE2 | None = None, touching: bool = False
-    ) -> None:
-        """One servo tick every SERVO_EVERY steps: towards `target` (odom) as seen from where
-        Spot's body is (odometry's 6-DoF pose, so the arm absorbs the gait's sway; or from the
-        stance `seen_from`), or gazing at the object when None. A state the planning scene finds
-        in collision is not commanded, unless the arm is already in that collision and the step
-        goes no deeper (out of it)."""
-        if self.robot.steps % SERVO_EVERY:
-            return
-        started = time.perf_counter()
-        body_pose = self.robot.body_pose()
-        chain = self.task.chain
-        mode = "gaze" if target is None else "grasp"
-        if mode != self.mode:  # start from the branch the grasp was checked on
-            self.mode = mode
-            self.q_goal = self.robot.arm_positions() if target is None else self.grasp.q_pre
-        if target is None:
-            point = body_pose.inverse().apply(self.track.position)
-            body = servo.gaze_target(self.look_tool, point)
-        else:
-            body = body_matrix(chain, seen_from or body_pose, target)
-        dt = SERVO_EVERY * self.robot.timestep
-        q_goal = servo.solve_near(chain, self.q_goal, body, self.task.limits)
-        goal_velocity, self.q_goal = (q_goal - self.q_goal) / dt, q_goal
-        q = self.robot.arm_positions()
-        q_next, qd = servo.joint_step(q, q_goal, goal_velocity, self.task.limits, dt)
-        scene = self.task.planner.scene
-        scene.set_base(body_pose)
-        depth = scene.penetration_fn(touch_object=touching)
-        blocked = depth(q_next)
-        if blocked is not None and ((now := depth(q)) is None or blocked > now):
-            q_next, qd = q, np.zeros_like(q)
-        after = self.compute.cost("servo_ik", wall=time.perf_counter() - started)
-        self.executor.send("arm", partial(self.robot.servo_arm, q_next, qd), after=after)
-
-    def _move_tool(self, start: Pose, end: Pose, speed: float) -> None:
-        """Slide the odom-frame target along a straight line at `speed`, servoing, until the
-        tool is there (or SETTLE_MAX after the target got there)."""
-        duration = max(float(np.linalg.norm(end.position - start.position)) / speed, 0.1)
-        self.task.recorder.log_ee_path(np.array([start.position, end.position]))
-        began = self.robot.time
-        while self.robot.time - began < duration + SETTLE_MAX:
-            share = min((self.robot.time - began) / duration, 1.0)
-            target = Pose(start.position + share * (end.position - start.position), end.quaternion)
-            self._servo(target, touching=True)
-            self.task.executor.step()
-            if share >= 1.0 and self._tool_error(end) < ARRIVED:
-                break
-
-    def _tool_error(self, target: Pose) -> float:
-        body = body_matrix(self.task.chain, self.robot.body_pose(), target)
-        return servo.tool_error(self.task.chain, self.robot.arm_positions(), body)[0]
-
+    # --- the grasp ------------------------------------------------------------------------
     def _grasp(self) -> DynamicGraspResult | None:
         """Stop Spot, go down, close, lift, hold. The result, or None to try again."""
-        task, robot = self.task, self.robot
+        session, robot = self.session, self.robot
         self.attempts += 1
-        task.clock.enter("grasp")
+        session.clock.enter("grasp")
         self._stop()
         grasp = self.grasp
         self.executor.send("arm", robot.open_gripper)
-        self._move_tool(grasp.pre_grasp, grasp.pose, DESCEND_SPEED)
+        self.arm.move_tool(grasp.pre_grasp, grasp.pose, DESCEND_SPEED)
         self.executor.send("arm", partial(robot.close_gripper, GRIP_FORCE))
-        self._hold_at(grasp.pose, CLOSE_TIME, until=FingerWatch(self.robot).stopped)
-        task.clock.enter("lift")
+        self.arm.hold_at(grasp.pose, CLOSE_TIME, until=FingerWatch(self.robot).stopped)
+        session.clock.enter("lift")
         lifted = Pose(grasp.pose.position + np.array([0.0, 0.0, LIFT]), grasp.pose.quaternion)
-        self._move_tool(grasp.pose, lifted, LIFT_SPEED)
-        grasp_time = self.robot.time - task.first_seen
-        end = self.robot.time + HOLD_TIME
-        while self.robot.time < end:
-            self._servo(lifted, touching=True)
-            task.executor.step()
+        self.arm.move_tool(grasp.pose, lifted, LIFT_SPEED)
+        grasp_time = self.robot.time - session.first_seen
+        self.arm.hold_at(lifted, HOLD_TIME)
         if robot.gripper_opening() >= MISSED_OPENING:  # holding something: the judge scores it
-            return task.finish(None, grasp_time=grasp_time, attempts=self.attempts)
+            return session.finish(None, grasp_time=grasp_time, attempts=self.attempts)
         self.executor.send("arm", robot.open_gripper)
-        self._hold_at(lifted, CLOSE_TIME, until=FingerWatch(self.robot).stopped)
+        self.arm.hold_at(lifted, CLOSE_TIME, until=FingerWatch(self.robot).stopped)
         self.missed.append(grasp.pose.position)
-        self.track.disturb(PUSHED)
+        self.track.disturb(self.preset.pushed)
         self.grasp = None  # the next look chooses again, from where the object is now
-        task.clock.enter("walk_and_reach")
+        session.clock.enter("walk_and_reach")
         return None
-
-    def _hold_at(self, target: Pose, seconds: float, until: Callable[[], bool]) -> None:
-        end = self.robot.time + seconds
-        while self.robot.time < end and not until():
-            self._servo(target, touching=True)
-            self.task.executor.step()
 
 
 def _axis_turn(a: float, b: float) -> float:
@@ -558,5 +524,5 @@ def _axis_turn(a: float, b: float) -> float:
     return abs(wrap_angle(2.0 * (a - b))) / 2
 
 
-def run_continuous(task: DynamicGrasp) -> DynamicGraspResult:
-    return ContinuousGrasp(task).run()
+def run_continuous(session: Session, preset: ContinuousPreset = CONTINUOUS) -> DynamicGraspResult:
+    return ContinuousGrasp(session, preset).run()

@@ -1,8 +1,4 @@
-"""The dynamic-grasp strategies by name, and one run of one, judged by the world.
-
-Apart from the strategies themselves (tasks/dynamic_grasp.py, tasks/continuous.py), so that
-neither imports the other back.
-"""
+"""The strategies by name, and one run of one, judged by the world."""
 
 from __future__ import annotations
 
@@ -13,18 +9,15 @@ from spotgrasp.perception.types import DetectFn
 from spotgrasp.planning.base import STANDOFF
 from spotgrasp.record import Recorder
 from spotgrasp.robot import CAMERA_NAMES, Robot, RobotLost, SimDiverged
-from spotgrasp.tasks.continuous import run_continuous
-from spotgrasp.tasks.dynamic_grasp import (
-    STRATEGIES,
-    DynamicGrasp,
-    DynamicGraspResult,
-    run_sequential,
-    run_two_stage,
-)
+from spotgrasp.strategies import STRATEGIES
+from spotgrasp.strategies.continuous import run_continuous
+from spotgrasp.strategies.sequential import run_sequential
+from spotgrasp.strategies.session import DynamicGraspResult, Session
+from spotgrasp.strategies.two_stage import run_two_stage
 from spotgrasp.tasks.outcome import Judge, judged
 from spotgrasp.tasks.run_log import RunLog
 
-RUNNERS: dict[str, Callable[[DynamicGrasp], DynamicGraspResult]] = dict(
+RUNNERS: dict[str, Callable[[Session], DynamicGraspResult]] = dict(
     zip(STRATEGIES, (run_sequential, run_two_stage, run_continuous), strict=True)
 )
 
@@ -43,7 +36,7 @@ def drive_dynamic_grasp(
 ) -> DynamicGraspResult:
     """Run one strategy on any robot standing in `scene` (simulated, or Spot over its SDK);
     `judge` decides its outcome."""
-    task = DynamicGrasp(
+    session = Session(
         robot,
         detect,
         scene=scene,
@@ -55,14 +48,14 @@ def drive_dynamic_grasp(
     )
     run_log.log_setup(cameras=CAMERA_NAMES)
     try:
-        result = RUNNERS[strategy](task)
+        result = RUNNERS[strategy](session)
     except SimDiverged:
-        result = task.finish("sim_diverged")
+        result = session.finish("sim_diverged")
     except RobotLost as lost:
-        result = task.finish(lost.reason)
+        result = session.finish(lost.reason)
     finally:
-        task.close()
-    outcome = judged(result, judge, task.executor.step)
+        session.close()
+    outcome = judged(result, judge, session.executor.step)
     if outcome.failure not in (None, result.failure):
         run_log.log_failure(outcome.failure)
     run_log.log_outcome(outcome.to_json())

@@ -1,19 +1,12 @@
-"""Dynamic grasping: the object is metres away; Spot must walk to it and grasp it.
+"""What the three strategies share: one run's robot, executor, planner, fused track and clock,
+the first look for the target, walking to a goal, and the result a strategy reports.
 
-Description: three strategies over the same robot and perception, chosen by name.
-- `sequential`: detect with the wrist camera, walk (arm still), stop, re-detect (every camera),
-  plan from where Spot stands, grasp: the stationary grasp after a walk.
-- `two-stage`: the report's method. The arm moves to hover 0.15 m above the object point, planned
-  for the base goal and timed to arrive with Spot (its requirement 5), open loop; Spot stops;
-  the front cameras re-detect; the second stage grasps from the hover.
-- `continuous`: closed loop at the camera rate, grasping as Spot arrives (tasks/continuous.py).
-Randomisations: those of the scene; with `noise.base_tracking: seed` Spot misses its goals as
-in the report's Table 5.4, worse while the arm moves.
-Success conditions: the world's judge's, from physics alone (spotgrasp/verdict.py); a
-strategy reports only its claim (tasks/outcome.py `judged`, run by tasks/strategies.py).
-grasp_time_s runs from the exposure of the first frame the target was detected in to the end of
-the lift, on the simulated clock, which charges every look, plan and command its latency
-(tasks/compute.py); `phases` splits it.
+No ground truth: the world's judge scores the run outside every strategy (spotgrasp/verdict.py,
+run by strategies/drive.py). grasp_time_s runs from the exposure of the first frame the target
+was detected in to the end of the lift, on the simulated clock, which charges every look, plan
+and command its latency (tasks/compute.py); `phases` splits it. The first look's poses and the
+search's steps are the session's, the same for every strategy; each strategy's own tuning is its
+preset (strategies/sequential.py, two_stage.py, continuous.py).
 """
 
 from __future__ import annotations
@@ -26,31 +19,25 @@ from functools import partial
 import numpy as np
 
 from spotgrasp.config import SceneConfig
-from spotgrasp.geometry import SE2, Pose
+from spotgrasp.geometry import SE2
 from spotgrasp.perception.localisation.fusion import ObjectTrack
 from spotgrasp.perception.maps.obstacles import ObstacleMap
 from spotgrasp.perception.types import DetectFn
-from spotgrasp.planning import ik, motion
+from spotgrasp.planning import ik
 from spotgrasp.planning.base import (
-    REPORT_HEADING_OFFSET,
     STANDOFF,
     base_goal,
-    clear_goal,
     reachable_goal,
-    walk_time,
 )
-from spotgrasp.planning.grasp_plan import GraspPlanner, body_matrix
-from spotgrasp.planning.grasps import ObjectEstimate, object_top
+from spotgrasp.planning.grasp_plan import GraspPlanner
+from spotgrasp.planning.grasps import ObjectEstimate
 from spotgrasp.planning.pace import STILL_SPEED, STILL_TURN
 from spotgrasp.record import Recorder
 from spotgrasp.robot import (
-    CAMERA_NAMES,
-    DEFAULT_BASE_LIMITS,
     LOOK_CLOSE_POSE,
     LOOK_FAR_POSE,
     LOOK_NEAR_POSE,
     LOOK_POSE,
-    ArmTrajectory,
     BaseStatus,
     CameraName,
     Robot,
@@ -62,7 +49,6 @@ from spotgrasp.tasks.run_log import RunLog
 from spotgrasp.tasks.static_grasp import StaticGrasp, StaticGraspResult
 from spotgrasp.verdict import Verdict
 
-STRATEGIES = ("sequential", "two-stage", "continuous")
 # The first look: from the arm's pose as it is, then the look pose, then pitched up for far
 # objects; where none saw the object at all, down at the grasp region and in front of the nose
 # for one already near (the look pose sees the floor from 1.54 m: a bear 0.9 m ahead went
@@ -78,16 +64,11 @@ SEARCH_STEP = 1.25  # m
 SEARCH_LOOKS = (LOOK_POSE, LOOK_FAR_POSE)  # the far looks after a step (the arm is not as it was)
 LOOK_PAUSE = 0.2  # s between looks from one pose (one camera period)
 DEPTH_STANDOFF = 2.5  # m: well inside the wrist depth sensor's 4 m range (FACTS §1)
-MAX_CORRECTIONS = 2  # sequential: short walks when the grasp is out of reach where Spot stopped
-CORRECTED = ("unreachable", "not_detected", "no_depth")
 WALK_TIMEOUT = 30.0  # s of simulated walking before giving up
 # Spot standing NEAR its goal this long has arrived where it can: its obstacle avoidance holds it
 # off the goal (development seed 0, scene 13: 7 cm short beside a box, NEAR for 30 s, then
 # "base_timeout" for both stop-and-go strategies)
 HELD_TIME = 1.0  # s
-HOVER = 0.15  # m above the object: the report's artificial object point (FACTS §5)
-HOVER_TURNS = (0.0, math.pi / 2, -math.pi / 2, math.pi)  # tool yaws about the ray to try
-FRONT_CAMERAS: tuple[CameraName, ...] = ("spot_left", "spot_right")
 
 
 def standing_still(robot: Robot) -> bool:
@@ -159,9 +140,9 @@ class DynamicGraspResult:
         }
 
 
-class DynamicGrasp:
-    """What the strategies share: the robot, its executor, the planner and the first look. No
-    ground truth: the world's judge scores the run outside it (tasks/strategies.py)."""
+class Session:
+    """One run of a strategy: the robot, its executor, the planner, the track and the first
+    look. `standoff` is the two-stage strategy's (the report's stand-off, `--standoff`)."""
 
     def __init__(
         self,
@@ -367,104 +348,3 @@ class DynamicGrasp:
             return task.run(first_seen=self.first_seen)
         finally:
             task.close()
-
-
-def run_sequential(task: DynamicGrasp) -> DynamicGraspResult:
-    """Detect, walk with the arm still, stop, re-detect, plan from standing, grasp; if Spot
-    stopped where the grasp is out of reach or out of view, a short corrective walk."""
-    estimate = task.look_from_nearer(task.first_look())
-    if isinstance(estimate, str):
-        return task.finish(estimate)
-    for _ in range(1 + MAX_CORRECTIONS):
-        goal = task.reachable_goal(estimate)
-        if goal is None:
-            return task.finish("unreachable")
-        task.clock.enter("walk")
-        if not task.walk(goal):
-            return task.finish("base_timeout")
-        static = task.grasp_from_here(CAMERA_NAMES)
-        if static.success or static.failure not in CORRECTED:
-            break
-    return task.finish_static(static)
-
-
-def run_two_stage(task: DynamicGrasp) -> DynamicGraspResult:
-    """The report's method: hover planned for the goal, timed with the walk, open loop."""
-    estimate = task.look_from_nearer(task.first_look())
-    if isinstance(estimate, str):
-        return task.finish(estimate)
-    robot = task.robot
-    start = robot.base_pose()
-    keepouts = task.obstacles.keepouts(target=estimate.position)
-    goal = clear_goal(
-        start,
-        estimate.position[:2],
-        keepouts,
-        standoff=task.standoff,
-        heading_offset=REPORT_HEADING_OFFSET,
-    )
-    hover = _hover_trajectory(task, estimate, start, goal)
-    if hover is None:
-        return task.finish("unreachable")
-    task.clock.enter("walk")
-    # both are sent together, timed to arrive together
-    task.executor.send("arm", lambda: robot.command_arm(hover))
-    if not task.walk(goal):
-        return task.finish("base_timeout")
-    return task.finish_static(task.grasp_from_here(FRONT_CAMERAS))
-
-
-def _hover_trajectory(
-    task: DynamicGrasp, estimate: ObjectEstimate, start: SE2, goal: SE2
-) -> ArmTrajectory | None:
-    """The first stage's arm motion: tool pointing down HOVER above the object (above its top:
-    the report's point was on the object's surface), planned
-    as if Spot will stand exactly at `goal`, stretched to last as long as the walk; usable after
-    its cost (Spot stands)."""
-    hover, seconds = task.executor.compute.run_search(
-        task.planner.work, lambda: _plan_hover(task, estimate, start, goal)
-    )
-    task.executor.think(seconds)
-    return hover
-
-
-def _plan_hover(
-    task: DynamicGrasp, estimate: ObjectEstimate, start: SE2, goal: SE2
-) -> ArmTrajectory | None:
-    """The hover trajectory, or None; its work tallied in the planner's."""
-    point = np.array([*estimate.position[:2], object_top(estimate) + HOVER])
-    down = Pose.from_matrix(np.diag([1.0, -1.0, -1.0, 1.0]))  # tool z pointing at the floor
-    ray = math.atan2(point[1] - goal.y, point[0] - goal.x)
-    free = task.planner.prepare(estimate, goal)
-    q_now = task.robot.arm_positions()
-    solutions: list[np.ndarray] = []
-    for turn in HOVER_TURNS:
-        tool = SE2(0.0, 0.0, ray + turn).to_pose(0.0) @ down
-        solutions = ik.solve(
-            task.chain,
-            body_matrix(task.chain, goal, Pose(point, tool.quaternion)),
-            limits=task.limits,
-            is_valid=free,
-            seeds=[q_now],
-            rng=task.planner.rng,
-            reference=q_now,
-            work=task.planner.work,
-        )
-        if solutions:
-            break
-    if not solutions:
-        return None
-    path = motion.plan(
-        q_now,
-        solutions[0],
-        free,
-        task.limits,
-        seed=task.planner.ompl_seed(),
-        work=task.planner.work,
-    )
-    if path is None:
-        return None
-    trajectory = motion.time_parametrise(path.waypoints, task.limits)
-    duration = walk_time(start, goal, DEFAULT_BASE_LIMITS)
-    stretch = max(duration / max(trajectory.duration, 1e-6), 1.0)
-    return ArmTrajectory(trajectory.times * stretch, trajectory.positions)

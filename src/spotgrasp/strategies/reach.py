@@ -1,5 +1,5 @@
 """What the arm can reach from where Spot's body is, and when Spot must stop short: the checks
-the continuous strategy (tasks/continuous.py) decides on, as functions of poses and joints.
+the continuous strategy (strategies/continuous.py) decides on, as functions of poses and joints.
 
 A grasp is checked from where Spot was to stand when it was chosen; Spot stands where its
 tracking error and sway put it, so each check is made again from the body pose now.
