@@ -13,7 +13,8 @@ import pytest
 
 from spotgrasp.bench import dynamic
 from spotgrasp.bench.categories import category_breakdown, category_table, scene_categories
-from spotgrasp.bench.dynamic import bench_dynamic, dynamic_table, random_scene
+from spotgrasp.bench.dynamic import bench_dynamic, dynamic_table
+from spotgrasp.bench.standard import random_scene
 from spotgrasp.bench.wide import (
     BEAR_SCALE,
     START_CLEARANCE,
@@ -24,8 +25,8 @@ from spotgrasp.bench.wide import (
 from spotgrasp.config import FloorConfig, LightConfig, dump_scene, parse_scene
 from spotgrasp.executors import JobResult, ResumeMismatch
 from spotgrasp.geometry import SE2
-from spotgrasp.perception.datasets import synth_scene as synth
-from spotgrasp.perception.datasets.synth_scene import UNSEEN_FLOORS, UNSEEN_LIGHTS
+from spotgrasp.perception.datasets import synth_looks as synth
+from spotgrasp.perception.datasets.synth_looks import UNSEEN_FLOORS, UNSEEN_LIGHTS
 from spotgrasp.provenance import machine_info
 
 # sha256 of json.dumps(dump_scene(random_scene(seed, index)), sort_keys=True), computed on main

@@ -251,7 +251,7 @@ def test_bench_rejects_an_unknown_strategy():
 
 
 def test_a_bench_scene_is_written_as_a_file_that_loads_as_the_same_scene(tmp_path):
-    from spotgrasp.bench.dynamic import random_scene
+    from spotgrasp.bench.standard import random_scene
     from spotgrasp.config import load_scene
 
     path = tmp_path / "trial.yaml"

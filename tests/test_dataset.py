@@ -24,7 +24,7 @@ from spotgrasp.perception.datasets.data import (
 )
 from spotgrasp.perception.datasets.photos import ReservedPhotos, dhash
 from spotgrasp.perception.datasets.synth import GENERATION_LOG, generate_dataset
-from spotgrasp.perception.datasets.synth_scene import UNSEEN_FLOORS
+from spotgrasp.perception.datasets.synth_looks import UNSEEN_FLOORS
 from spotgrasp.perception.datasets.voc_dataset import VocDetection
 
 BOX_TOLERANCE_PX = 1.5  # boxes are measured at full resolution, masks stored at input size

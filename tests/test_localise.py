@@ -14,12 +14,12 @@ from spotgrasp.config import load_scene
 from spotgrasp.geometry import Intrinsics, Pose, wrap_angle
 from spotgrasp.inprocess.runs import run_localise
 from spotgrasp.perception.detection.oracle import ORACLE_BOXES, box_from_mask
+from spotgrasp.perception.localisation.depth_points import registered_depth
 from spotgrasp.perception.localisation.localise import (
     BARE_FLOOR,
     LocaliserConfig,
     horizontal_unit,
     measure,
-    registered_depth,
 )
 from spotgrasp.perception.maps.obstacles import measure_others
 from spotgrasp.perception.types import Detection

@@ -11,11 +11,8 @@ import numpy as np
 from spotgrasp.config import load_scene
 from spotgrasp.geometry import SE2
 from spotgrasp.perception.detection.oracle import box_from_mask
-from spotgrasp.perception.localisation.localise import (
-    LocaliserConfig,
-    Measurement,
-    registered_depth,
-)
+from spotgrasp.perception.localisation.depth_points import registered_depth
+from spotgrasp.perception.localisation.localise import LocaliserConfig, Measurement
 from spotgrasp.perception.maps.obstacles import ObstacleMap, floating
 from spotgrasp.perception.maps.unknown import view_cells
 from spotgrasp.perception.types import Detection

@@ -15,7 +15,6 @@ import yaml
 
 import executor_jobs
 from spotgrasp.bench import sensitivity
-from spotgrasp.bench.dynamic import random_scene
 from spotgrasp.bench.sensitivity import (
     ESTIMATES,
     ROWS,
@@ -25,6 +24,7 @@ from spotgrasp.bench.sensitivity import (
     rows_of,
     sensitivity_table,
 )
+from spotgrasp.bench.standard import random_scene
 from spotgrasp.config import ConfigError, dump_scene, parse_scene
 from spotgrasp.executors import ExecutorConfig
 from spotgrasp.sim.world import World

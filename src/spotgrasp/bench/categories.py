@@ -14,7 +14,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from spotgrasp.config import FloorConfig, LightConfig, SceneConfig
-from spotgrasp.perception.datasets.synth_scene import UNSEEN_FLOORS, UNSEEN_LIGHTS
+from spotgrasp.perception.datasets.synth_looks import UNSEEN_FLOORS, UNSEEN_LIGHTS
 
 RANGE_BINS = (2.5, 3.5, 5.0)  # m: the standard family's 2.5-5 m split at 3.5, and both ends
 BEARING_BINS = (7.0, 14.0)  # deg either side of ahead: thirds of the wide family's 21 deg

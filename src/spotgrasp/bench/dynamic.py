@@ -2,12 +2,10 @@
 scenes, on local worker processes or a Ray cluster (executors.py); success with a 95% interval,
 grasp time, speed-up against sequential on the scenes both solved, and the failure reasons.
 
-Scenes are drawn from a family and a seed. The standard family (`random_scene`, the earlier
-tables' scenes): the bear 2.5-5 m from Spot within the wrist camera's view at a random yaw, two
-or three distractors off the walking line. The wide family (wide.py) draws wider; its
-report breaks the results down by category of scene (categories.py). Both have Spot's seed
-tracking error and realistic depth noise. Perception is the shipped detectors; nothing reads
-the truth but the physics judge.
+Scenes are drawn from a family and a seed: the standard family (standard.py, the sealed tables'
+scenes) or the wide family (wide.py), which draws wider; the report breaks the results down by
+category of scene (categories.py). Perception is the shipped detectors; nothing reads the truth
+but the world's judge.
 """
 
 from __future__ import annotations
@@ -26,9 +24,11 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from spotgrasp.bench.categories import category_breakdown, category_table, scene_categories
+from spotgrasp.bench.standard import DESCRIPTION as STANDARD_DESCRIPTION
+from spotgrasp.bench.standard import random_scene
 from spotgrasp.bench.wide import DESCRIPTION as WIDE_DESCRIPTION
 from spotgrasp.bench.wide import wide_scene
-from spotgrasp.config import SceneConfig, parse_scene
+from spotgrasp.config import SceneConfig
 from spotgrasp.executors import DEFAULT_EXECUTOR, ExecutorConfig, ResultLog, run_jobs
 from spotgrasp.files import save_figure
 from spotgrasp.provenance import machine_line
@@ -38,67 +38,7 @@ if TYPE_CHECKING:  # the CLI imports this module before the heavy libraries
     from spotgrasp.perception.types import DetectFn
     from spotgrasp.record import Recorder
 
-TARGET_RANGE = (2.5, 5.0)  # m from Spot's centre (issue 6)
-TARGET_BEARING = math.radians(20.0)  # the wrist camera sees +-26 deg in the look pose (FACTS §1)
-DISTRACTOR_RANGE = (1.2, 5.5)
-DISTRACTOR_BEARING = math.radians(45.0)
-DISTRACTOR_CLASSES = ("duck", "mug", "box")
-PATH_CLEARANCE = 0.6  # m between a distractor and the line Spot walks (its body is 1.1 m long)
-OBJECT_SPACING = 0.5  # m between objects (configs layout rule: >= 0.35)
 CHECKPOINT_EVERY = 30  # trials between partial reports
-STANDARD_DESCRIPTION = "bear 2.5-5 m away in the wrist camera's view, random yaw, distractors"
-
-
-def random_scene(seed: int, index: int) -> SceneConfig:
-    """Scene `index` of the set drawn from `seed` (the same on every machine)."""
-    rng = np.random.default_rng([seed, index])
-    distance = rng.uniform(*TARGET_RANGE)
-    bearing = rng.uniform(-TARGET_BEARING, TARGET_BEARING)
-    bear = np.array([distance * math.cos(bearing), distance * math.sin(bearing)])
-    objects = [
-        {
-            "name": "bear",
-            "class": "teddy_bear",
-            "x": float(bear[0]),
-            "y": float(bear[1]),
-            "yaw": float(rng.uniform(-math.pi, math.pi)),
-        }
-    ]
-    placed = [bear]
-    wanted = int(rng.integers(2, 4))
-    for _ in range(200):
-        if len(placed) > wanted:
-            break
-        r = rng.uniform(*DISTRACTOR_RANGE)
-        b = rng.uniform(-DISTRACTOR_BEARING, DISTRACTOR_BEARING)
-        xy = np.array([r * math.cos(b), r * math.sin(b)])
-        along = float(np.clip(xy @ bear / (bear @ bear), 0.0, 1.0))
-        off_path = np.linalg.norm(xy - along * bear)
-        if (
-            off_path < PATH_CLEARANCE
-            or min(np.linalg.norm(xy - p) for p in placed) < OBJECT_SPACING
-        ):
-            continue
-        kind = DISTRACTOR_CLASSES[int(rng.integers(len(DISTRACTOR_CLASSES)))]
-        objects.append(
-            {
-                "name": f"{kind}{len(placed)}",
-                "class": kind,
-                "x": float(xy[0]),
-                "y": float(xy[1]),
-                "yaw": float(rng.uniform(-math.pi, math.pi)),
-            }
-        )
-        placed.append(xy)
-    return parse_scene(
-        {
-            "name": f"bench_{seed}_{index}",
-            "seed": int(rng.integers(1 << 31)),
-            "objects": objects,
-            "target": "bear",
-            "noise": {"base_tracking": "seed", "depth": "realistic"},
-        }
-    )
 
 
 FAMILIES: dict[str, Callable[[int, int], SceneConfig]] = {

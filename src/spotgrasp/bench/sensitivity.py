@@ -25,11 +25,11 @@ import numpy as np
 from spotgrasp.bench.dynamic import (
     CHECKPOINT_EVERY,
     failed_trial,
-    random_scene,
     run_shipped_trial,
     shipped_detectors,
     summarise,
 )
+from spotgrasp.bench.standard import random_scene
 from spotgrasp.config import SceneConfig, dump_scene, parse_scene
 from spotgrasp.executors import DEFAULT_EXECUTOR, ExecutorConfig, ResultLog, run_jobs
 from spotgrasp.files import save_figure

@@ -18,7 +18,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from spotgrasp.bench.dynamic import random_scene, run_trial
+from spotgrasp.bench.dynamic import run_trial
+from spotgrasp.bench.standard import random_scene
 from spotgrasp.config import SceneConfig, scene_yaml
 from spotgrasp.provenance import machine_line
 from spotgrasp.spot.backend import RoundTrips, SpotAddress

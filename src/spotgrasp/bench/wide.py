@@ -14,7 +14,7 @@ import math
 import numpy as np
 
 from spotgrasp.config import OBJECT_CLASSES, SceneConfig, parse_scene
-from spotgrasp.perception.datasets.synth_scene import UNSEEN_FLOORS, UNSEEN_LIGHTS
+from spotgrasp.perception.datasets.synth_looks import UNSEEN_FLOORS, UNSEEN_LIGHTS
 
 TARGET_RANGE = (1.5, 6.0)  # m from Spot's centre (issue 24)
 # the bear's centre stays inside the wrist image of a look pose (LOOK_POSE or LOOK_FAR_POSE) to

@@ -32,18 +32,9 @@ from bosdyn.api import (
 )
 
 from spotgrasp.config import SceneConfig
+from spotgrasp.spot.access_services import API_AUTHORITY, Auth, Directory, Estop, Lease, TimeSync
 from spotgrasp.spot.convert import timestamp
-from spotgrasp.spot.services import (
-    API_AUTHORITY,
-    Auth,
-    Directory,
-    Estop,
-    Image,
-    Lease,
-    RobotCommand,
-    RobotState,
-    TimeSync,
-)
+from spotgrasp.spot.services import Image, RobotCommand, RobotState
 from spotgrasp.spot.simulator import SimulatorService
 from spotgrasp.spot.state import LEASE_TIMEOUT, Account, SpotState
 

@@ -18,12 +18,9 @@ from typing import TYPE_CHECKING
 
 from spotgrasp.perception.datasets.data import profile_of
 from spotgrasp.perception.detection.detector import SEARCH_GRID, Detector
+from spotgrasp.perception.localisation.depth_points import registered_depth
 from spotgrasp.perception.localisation.fusion import ObjectTrack, best_measurement
-from spotgrasp.perception.localisation.localise import (
-    LocaliserConfig,
-    Measurement,
-    registered_depth,
-)
+from spotgrasp.perception.localisation.localise import LocaliserConfig, Measurement
 from spotgrasp.perception.maps.obstacles import MAPPING_CAMERAS, ObstacleMap, measure_others
 from spotgrasp.perception.maps.unknown import CellView, view_cells
 from spotgrasp.perception.types import SEARCH_ZOOM, BoxSource, DetectFn, Detection

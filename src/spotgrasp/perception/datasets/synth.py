@@ -30,14 +30,13 @@ from spotgrasp.perception.datasets.data import (
     write_splits,
 )
 from spotgrasp.perception.datasets.photos import ReservedPhotos, load_photos
+from spotgrasp.perception.datasets.synth_looks import Looks, make_textures
 from spotgrasp.perception.datasets.synth_scene import (
     MIXES,
     VIEWS_PER_SCENE,
-    Looks,
     RenderSize,
     Sample,
     SceneSettings,
-    make_textures,
     render_scene,
 )
 

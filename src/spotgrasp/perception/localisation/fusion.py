@@ -18,13 +18,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from spotgrasp.perception.localisation.depth_points import Registered
 from spotgrasp.perception.localisation.floor_ray import azimuth_span
-from spotgrasp.perception.localisation.localise import (
-    LocaliserConfig,
-    Measurement,
-    Registered,
-    measure,
-)
+from spotgrasp.perception.localisation.localise import LocaliserConfig, Measurement, measure
 from spotgrasp.perception.localisation.localise_config import GENERIC_PRIOR
 from spotgrasp.perception.types import Detection
 from spotgrasp.sim.cameras import CameraFrame

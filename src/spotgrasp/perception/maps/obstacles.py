@@ -29,12 +29,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from spotgrasp.perception.localisation.depth_points import Registered
 from spotgrasp.perception.localisation.fusion import FusionConfig, ObjectTrack
 from spotgrasp.perception.localisation.localise import (
     BARE_FLOOR,
     LocaliserConfig,
     Measurement,
-    Registered,
     measure,
 )
 from spotgrasp.perception.localisation.localise_config import FLOOR_Z

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from spotgrasp.geometry import SE2
-from spotgrasp.perception.localisation.localise import Registered, in_box, standing_off_floor
+from spotgrasp.perception.localisation.depth_points import Registered, in_box, standing_off_floor
 from spotgrasp.perception.localisation.localise_config import FLOOR_Z, LocaliserConfig
 from spotgrasp.perception.types import Detection
 from spotgrasp.sim.avoidance import BODY_HALF_LENGTH, BODY_HALF_WIDTH
