@@ -10,7 +10,11 @@ from spotgrasp.provenance import machine_info
 from spotgrasp.stats import wilson_interval
 
 
-def report(strategies: tuple[str, ...], executor: ExecutorConfig = DEFAULT_EXECUTOR) -> dict:
+def report(
+    strategies: tuple[str, ...],
+    executor: ExecutorConfig = DEFAULT_EXECUTOR,
+    compute: str = "onboard",
+) -> dict:
     trials = [
         {
             "scene": 0,
@@ -31,6 +35,7 @@ def report(strategies: tuple[str, ...], executor: ExecutorConfig = DEFAULT_EXECU
         strategies=strategies,
         executor=executor,
         detectors={},
+        compute=compute,
     )
     return {**summary, **machine_info(), "complete": True}
 
@@ -50,6 +55,13 @@ def report(strategies: tuple[str, ...], executor: ExecutorConfig = DEFAULT_EXECU
 )
 def test_the_report_names_the_strategies_when_not_all_ran(strategies, command):
     assert command in dynamic_table(report(strategies))
+
+
+def test_the_report_says_what_compute_was_charged():
+    assert "compute charged `onboard`" in dynamic_table(report(("continuous",)))
+    measured = dynamic_table(report(("continuous",), compute="measured"))
+    assert "`spotgrasp bench --compute measured --scenes 1 --seed 0" in measured
+    assert "compute charged `measured`" in measured
 
 
 def test_the_report_names_the_ray_cluster_it_ran_on(monkeypatch):

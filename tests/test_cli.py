@@ -264,7 +264,7 @@ def test_a_bench_scene_is_written_as_a_file_that_loads_as_the_same_scene(tmp_pat
     assert load_scene(path) == random_scene(0, 102)
 
 
-def test_a_wide_bench_scene_is_written_and_a_bad_family_refused(tmp_path):
+def test_a_wide_bench_scene_is_written_and_a_bad_family_or_compute_refused(tmp_path):
     from spotgrasp.bench.wide import wide_scene
     from spotgrasp.config import load_scene
 
@@ -274,6 +274,8 @@ def test_a_wide_bench_scene_is_written_and_a_bad_family_refused(tmp_path):
     assert load_scene(path) == wide_scene(1, 3)
     bad = spotgrasp("bench", "--family", "narrow", "--scenes", "1")
     assert bad.returncode == 2 and "--family" in bad.stderr and "Traceback" not in bad.stderr
+    bad = spotgrasp("bench", "--compute", "free", "--scenes", "1")
+    assert bad.returncode == 2 and "--compute" in bad.stderr and "Traceback" not in bad.stderr
 
 
 @pytest.mark.parametrize(

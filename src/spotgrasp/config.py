@@ -192,13 +192,16 @@ class SimConfig(ConfigModel):
     renderer: Literal["auto", "egl", "tiny"] = "auto"
 
 
+ComputeProfile = Literal["onboard", "none", "measured"]
+
+
 class ComputeConfig(ConfigModel):
     """What the robot's computers charge on the simulated clock (tasks/compute.py): `onboard`
     (the robot's own computers' latencies, fixed numbers), `none` (nothing charged, for
     comparison) or `measured` (the wall time each computation took here); `scale` multiplies
     every charge, for the sensitivity sweep."""
 
-    profile: Literal["onboard", "none", "measured"] = "onboard"
+    profile: ComputeProfile = "onboard"
     scale: Number = Field(1.0, ge=0.0, le=MAX_COMPUTE_SCALE)
 
 

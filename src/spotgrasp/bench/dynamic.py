@@ -28,7 +28,7 @@ from spotgrasp.bench.standard import DESCRIPTION as STANDARD_DESCRIPTION
 from spotgrasp.bench.standard import random_scene
 from spotgrasp.bench.wide import DESCRIPTION as WIDE_DESCRIPTION
 from spotgrasp.bench.wide import wide_scene
-from spotgrasp.config import SceneConfig
+from spotgrasp.config import ComputeProfile, SceneConfig
 from spotgrasp.executors import DEFAULT_EXECUTOR, ExecutorConfig, ResultLog, run_jobs
 from spotgrasp.files import save_figure
 from spotgrasp.provenance import machine_line
@@ -53,10 +53,19 @@ def family_scene(family: str, seed: int, index: int) -> SceneConfig:
     return FAMILIES[family](seed, index)
 
 
-def _run_one(detectors: dict[str, dict[str, bytes]], job: tuple[str, int, int, str]) -> dict:
+def charged(scene: SceneConfig, compute: ComputeProfile) -> SceneConfig:
+    """`scene` with its computers' costs charged by `compute` (tasks/compute.py)."""
+    return scene.model_copy(
+        update={"compute": scene.compute.model_copy(update={"profile": compute})}
+    )
+
+
+def _run_one(
+    detectors: dict[str, dict[str, bytes]], job: tuple[str, int, ComputeProfile, int, str]
+) -> dict:
     """One trial of the benchmark in a worker."""
-    family, seed, index, strategy = job
-    scene = family_scene(family, seed, index)
+    family, seed, compute, index, strategy = job
+    scene = charged(family_scene(family, seed, index), compute)
     return {"scene": index, **run_shipped_trial(scene, strategy, detectors)}
 
 
@@ -136,33 +145,41 @@ def bench_dynamic(
     strategies: Sequence[str],
     seed: int = 0,
     family: str = "standard",
+    compute: ComputeProfile = "onboard",
     executor: ExecutorConfig = DEFAULT_EXECUTOR,
     trials_file: Path | None = None,
     progress: Callable[[int, int], None] = lambda done, total: None,
     checkpoint: Callable[[dict], None] = lambda report: None,
 ) -> dict:
-    """Run every strategy on scenes 0..scenes-1 of `family` and `seed`; the report (JSON-able).
+    """Run every strategy on scenes 0..scenes-1 of `family` and `seed`, compute charged by the
+    `compute` profile; the report (JSON-able).
 
     Each trial is appended to `trials_file` as it finishes; the trials already there (from a
     run of the same family, seed and detectors that was cut off) are kept and not run again.
     `checkpoint` receives the report so far every CHECKPOINT_EVERY trials (`complete` false).
     """
     detectors, digests = shipped_detectors()
-    jobs = [(family, seed, i, s) for i in range(scenes) for s in strategies]
+    jobs = [(family, seed, compute, i, s) for i in range(scenes) for s in strategies]
     with contextlib.ExitStack() as stack:
         log = None
         if trials_file is not None:
-            header = {"family": family, "seed": seed, "detectors_sha256": digests}
+            header = {
+                "family": family,
+                "seed": seed,
+                "compute": compute,
+                "detectors_sha256": digests,
+            }
             log = stack.enter_context(ResultLog(trials_file, header))
-        wanted = {job[2:] for job in jobs}
+        wanted = {job[-2:] for job in jobs}
         earlier = {(t["scene"], t["strategy"]): t for t in log.earlier} if log else {}
         trials = [t for key, t in earlier.items() if key in wanted]
-        todo = [job for job in jobs if job[2:] not in earlier]
+        todo = [job for job in jobs if job[-2:] not in earlier]
         report = functools.partial(
             _report,
             scenes=scenes,
             seed=seed,
             family=family,
+            compute=compute,
             strategies=strategies,
             executor=executor,
             detectors=digests,
@@ -173,7 +190,7 @@ def bench_dynamic(
             if result.error is None:
                 trial = result.value
             else:
-                index, strategy = result.job[2:]
+                index, strategy = result.job[-2:]
                 failed = failed_trial(family_scene(family, seed, index), strategy, result.error)
                 trial = {"scene": index, **failed}
             trial = {**trial, "retried": result.attempts > 1}
@@ -187,7 +204,16 @@ def bench_dynamic(
 
 
 def _report(
-    trials, *, scenes, seed, strategies, executor, detectors, family="standard", resumed=0
+    trials,
+    *,
+    scenes,
+    seed,
+    strategies,
+    executor,
+    detectors,
+    family="standard",
+    compute="onboard",
+    resumed=0,
 ) -> dict:
     trials = sorted(trials, key=lambda t: (t["scene"], strategies.index(t["strategy"])))
     summary = {s: summarise([t for t in trials if t["strategy"] == s]) for s in strategies}
@@ -199,6 +225,7 @@ def _report(
         "scenes": scenes,
         "seed": seed,
         "family": family,
+        "compute": compute,
         "strategies": list(strategies),
         "executor": executor.kind,
         "workers": executor.workers,
@@ -276,6 +303,8 @@ def dynamic_table(report: dict) -> str:
     some = "" if tuple(chosen) == STRATEGIES else f" --strategies {','.join(chosen)}"
     family = report["family"]
     option = "" if family == "standard" else f" --family {family}"
+    compute = report.get("compute", "onboard")  # reports before the option charged onboard
+    option += "" if compute == "onboard" else f" --compute {compute}"
     lines = [
         "# Dynamic grasp benchmark\n",
         *([] if report["complete"] else [f"**Partial: {done} of {report['scenes']} scenes.**\n"]),
@@ -283,7 +312,8 @@ def dynamic_table(report: dict) -> str:
         f"`spotgrasp bench{option} --scenes {report['scenes']} --seed {report['seed']} "
         f"{report['executor_options']}{some}`: {report['scenes']} random scenes of the {family} "
         f"family ({DESCRIPTIONS[family]}), Spot's seed tracking error, realistic depth, the "
-        "shipped detectors. Grasp time: simulated, first detection to lift.",
+        f"shipped detectors, compute charged `{compute}`. Grasp time: simulated, first "
+        "detection to lift.",
         f"{report['retried']} trials retried (raised or lost their worker, then ran again); "
         f"{report['resumed']} taken from an earlier run's trials (--resume).\n",
         "| strategy | success | 95% interval | grasp time median (p25-p75) | vs sequential "

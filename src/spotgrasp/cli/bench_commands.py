@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated
+from typing import TYPE_CHECKING, Annotated, get_args
 
 import typer
 
@@ -69,6 +69,14 @@ def bench_dynamic_command(
     ] = "sequential,two-stage,continuous",
     seed: Annotated[int, typer.Option("--seed", min=0, help="Seed of the scene set.")] = 0,
     family: FamilyOption = "standard",
+    compute: Annotated[
+        str,
+        typer.Option(
+            "--compute",
+            help="What the robot's computers charge on the simulated clock: onboard (their "
+            "latencies), measured (the wall time here) or none.",
+        ),
+    ] = "onboard",
     workers: WorkersOption = 2,
     executor: ExecutorOption = "local",
     address: AddressOption = None,
@@ -95,6 +103,11 @@ def bench_dynamic_command(
             raise UsageError(
                 f"--strategies: expected some of {', '.join(STRATEGIES)}, got '{strategies}'"
             )
+        from spotgrasp.config import ComputeProfile
+
+        profiles = get_args(ComputeProfile)
+        if compute not in profiles:
+            raise UsageError(f"--compute: expected one of {', '.join(profiles)}, got '{compute}'")
         config = executor_option(executor, workers, address)
         chosen_family = family_option(family)
         trials_file = trials_file_option(out, REPORT, resume=resume, what="dynamic-grasp")
@@ -112,6 +125,7 @@ def bench_dynamic_command(
                     strategies=chosen,
                     seed=seed,
                     family=chosen_family,
+                    compute=compute,
                     executor=config,
                     trials_file=trials_file,
                     progress=advance,
