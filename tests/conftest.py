@@ -22,6 +22,7 @@ def _scene(
     base_tracking: str = "none",
     depth: str = "none",
     sway: float = 1.0,
+    odometry_drift: float = 0.0,
     seed: int = 0,
     **extra: Any,
 ) -> SceneConfig:
@@ -32,7 +33,12 @@ def _scene(
             "seed": seed,
             "objects": objects,
             "target": target,
-            "noise": {"base_tracking": base_tracking, "depth": depth, "sway": sway},
+            "noise": {
+                "base_tracking": base_tracking,
+                "depth": depth,
+                "sway": sway,
+                "odometry_drift": odometry_drift,
+            },
             **extra,
         }
     )

@@ -44,6 +44,9 @@ def test_the_rows_are_the_issues_rows():
         ("tracking_error", "0x"),
         ("tracking_error", "1x"),
         ("tracking_error", "1.5x"),
+        ("odometry_drift", "0%"),
+        ("odometry_drift", "1%"),
+        ("odometry_drift", "2%"),
         ("pad_friction", "0.8"),
         ("pad_friction", "1.0"),
         ("pad_friction", "1.5"),
@@ -53,11 +56,20 @@ def test_the_rows_are_the_issues_rows():
         ("bear_model", "plush"),
         ("bear_model", "uniform"),
     ]
-    names = ("compute", "sway", "tracking_error", "pad_friction", "bear_mass", "bear_model")
+    names = (
+        "compute",
+        "sway",
+        "tracking_error",
+        "odometry_drift",
+        "pad_friction",
+        "bear_mass",
+        "bear_model",
+    )
     assert ESTIMATES == names
     assert ROWS[2].keys == {"compute": {"profile": "onboard", "scale": 2.0}}
     assert ROWS[5].keys == {"noise": {"sway": 2.0}}
     assert ROWS[8].keys == {"noise": {"tracking_scale": 1.5}}
+    assert ROWS[11].keys == {"noise": {"odometry_drift": 0.02}}
 
 
 @pytest.mark.parametrize("row", rows_of(PHYSICS), ids=lambda row: row.label)

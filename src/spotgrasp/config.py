@@ -135,6 +135,8 @@ class NoiseConfig(ConfigModel):
     depth: Literal["none", "realistic"] = "none"
     sway: Number = Field(1.0, ge=0.0)  # x the gait's estimated sway amplitude; 0 = none
     tracking_scale: Number = Field(1.0, ge=0.0)  # x Table 5.4's means and spreads (with seed)
+    # odometry's error per metre walked: m sideways and rad of heading (sim/odometry.py)
+    odometry_drift: Number = Field(0.0, ge=0.0, le=0.1)
 
 
 class CamerasConfig(ConfigModel):

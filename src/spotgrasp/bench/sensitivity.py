@@ -55,7 +55,7 @@ def _rows(estimate: str, key: str, values: Iterable[tuple[str, Mapping[str, Any]
     return [Row(estimate, value, {key: setting}) for value, setting in values]
 
 
-# The values issue 23 names; each estimate's own section of the scene.
+# The values issues 23 and 36 name; each estimate's own section of the scene.
 ROWS: tuple[Row, ...] = (
     *_rows(
         "compute",
@@ -69,6 +69,11 @@ ROWS: tuple[Row, ...] = (
     *_rows("sway", "noise", [(f"{k:g}x", {"sway": k}) for k in (0.0, 1.0, 2.0)]),
     *_rows(
         "tracking_error", "noise", [(f"{k:g}x", {"tracking_scale": k}) for k in (0.0, 1.0, 1.5)]
+    ),
+    *_rows(
+        "odometry_drift",
+        "noise",
+        [(f"{k:.0%}", {"odometry_drift": k}) for k in (0.0, 0.01, 0.02)],
     ),
     *_rows("pad_friction", "physics", [(f"{k:.1f}", {"pad_friction": k}) for k in (0.8, 1.0, 1.5)]),
     *_rows("bear_mass", "physics", [(f"{k:g} kg", {"bear_mass": k}) for k in (0.15, 0.25, 0.4)]),

@@ -94,7 +94,7 @@ class RunLogger:
                 for c, lens in lenses.items()
             }
         )
-        base, target = world.robot.base_pose(), world.object_pose(scene.target).position
+        base, target = world.robot.true_base_pose(), world.object_pose(scene.target).position
         recorder.send_blueprint(
             Layout(
                 cameras=tuple(cameras),
@@ -156,7 +156,7 @@ class RunLogger:
         """One sample of every plot line (layout.PLOTS), and the trails."""
         world, recorder, robot = self.world, self.recorder, self.world.robot
         target = world.object_pose(world.scene.target).position
-        base, tool = robot.base_pose(), robot.link_pose(TOOL_LINK).position
+        base, tool = robot.true_base_pose(), robot.link_pose(TOOL_LINK).position
         base_xy = np.array([base.x, base.y])
         recorder.log_scalar("distance", "base_to_target", np.linalg.norm(target[:2] - base_xy))
         recorder.log_scalar("distance", "tool_to_target", np.linalg.norm(target - tool))

@@ -5,8 +5,10 @@ rides three virtual planar joints driven by `BaseController`, and three virtual 
 (heave, pitch, roll) between them and the body, driven by the gait (sim/gait.py): while Spot
 walks, the body and everything on it (arm, cameras, gripper) sway. The arm tracks joint
 trajectories with the Kinova's velocity and torque limits; the fingers close under a force
-limit. Odometry is the true body pose, as the report found Spot's to be: `base_pose()` its
-planar part (what goals are given in), `body_pose()` the whole 6-DoF odom -> body transform.
+limit. Odometry is the true body pose, as the report found Spot's to be, unless the scene's
+`noise.odometry_drift` makes it drift as Spot walks (sim/odometry.py): `base_pose()` its planar
+part (what goals are given in), `body_pose()` the whole 6-DoF odom -> body transform,
+its camera frames posed so (World.capture); `link_pose()` is the truth.
 """
 
 from __future__ import annotations
@@ -25,7 +27,9 @@ from spotgrasp.sim.avoidance import Keepout
 from spotgrasp.sim.base_controller import BaseController, BaseLimits, BaseStatus, TrackingNoise
 from spotgrasp.sim.client import Sim
 from spotgrasp.sim.gait import Gait
+from spotgrasp.sim.odometry import Odometry
 
+ODOMETRY_STREAM = 1 << 22  # the odometry's random stream, beside the scene's seed
 URDF_PATH = Path(str(resources.files("spotgrasp") / "assets" / "spot_kinova.urdf"))
 ARM_JOINTS = tuple(f"joint_{i}" for i in range(1, 8))
 FINGER_JOINTS = ("left_finger_joint", "right_finger_joint")
@@ -142,9 +146,11 @@ class SimRobot:
         arm: tuple[float, ...],
         tracking_noise: TrackingNoise,
         rng: np.random.Generator,
+        seed: int = 0,
         limits: BaseLimits = DEFAULT_BASE_LIMITS,
         tracking_scale: float = 1.0,
         sway: float = 1.0,
+        odometry_drift: float = 0.0,
     ):
         self.sim = sim
         client = sim.client
@@ -163,6 +169,10 @@ class SimRobot:
         self.base_links = tuple(self.links[name] for name in BASE_LINKS)
         self.base_controller = BaseController(limits, tracking_noise, rng, scale=tracking_scale)
         self.gait = Gait(sway)
+        # its own stream: a drift leaves every other draw of the scene as it was
+        self.odometry = Odometry(
+            odometry_drift, np.random.default_rng([seed, ODOMETRY_STREAM]), base
+        )
         self._arm_trajectory: ArmTrajectory | None = None
         self._arm_trajectory_start = 0.0
         self._grip_force = MAX_GRIP_FORCE
@@ -191,19 +201,25 @@ class SimRobot:
         self._arm_servo_velocity = np.zeros(len(self._arm))
 
     # --- base ---------------------------------------------------------------------------------
-    def base_pose(self) -> SE2:
-        """Odometry, planar: the body's true position on the floor and heading (odom frame)."""
+    def true_base_pose(self) -> SE2:
+        """The body's true position on the floor and heading (world frame): for the judge's and
+        the recordings' truth, and the motors."""
         x, y, yaw = (s[0] for s in self.sim.client.getJointStates(self.body, self._base))
         return SE2(x, y, yaw)
 
+    def base_pose(self) -> SE2:
+        """Odometry, planar: the body's position on the floor and heading (odom frame)."""
+        return self.odometry.planar(self.true_base_pose())
+
     def body_pose(self) -> Pose:
-        """Odometry, whole: the body's true 6-DoF pose in the odom frame (Spot's odom_T_body),
+        """Odometry, whole: the body's 6-DoF pose in the odom frame (Spot's odom_T_body),
         sway included. What the arm's base frame is, for a servo on the move."""
-        return self.link_pose(BODY_LINK)
+        return self.odometry.pose(self.link_pose(BODY_LINK))
 
     def base_velocity_odom(self) -> np.ndarray:
         """Measured (vx, vy, yaw rate) in the odom frame."""
-        return np.array([s[1] for s in self.sim.client.getJointStates(self.body, self._base)])
+        states = self.sim.client.getJointStates(self.body, self._base)
+        return self.odometry.velocity(np.array([s[1] for s in states]))
 
     def command_base_goal(self, goal: SE2) -> None:
         self.base_controller.command_goal(goal, self.base_pose())
@@ -283,7 +299,8 @@ class SimRobot:
 
     # --- frames -------------------------------------------------------------------------------
     def link_pose(self, link: str) -> Pose:
-        """The URDF frame of a link in the odom (world) frame."""
+        """The URDF frame of a link in the world frame: the truth (odometry's is
+        `self.odometry.pose` of it)."""
         index = self.links[link]
         if index < 0:
             position, quaternion = self.sim.client.getBasePositionAndOrientation(self.body)
@@ -302,7 +319,8 @@ class SimRobot:
         self._control_fingers()
 
     def _control_base(self, dt: float) -> None:
-        pose = self.base_pose()
+        pose = self.true_base_pose()
+        self.odometry.update(pose)
         arm_moving = bool(np.max(np.abs(self.arm_velocities())) > ARM_MOVING_SPEED)
         c, s = math.cos(pose.yaw), math.sin(pose.yaw)
         reach_y = 0.0
@@ -311,8 +329,8 @@ class SimRobot:
                 self.body, self.links[TOOL_LINK], computeForwardKinematics=True
             )[4]
             reach_y = -s * (tool[0] - pose.x) + c * (tool[1] - pose.y)
-        forward, left, turn = self.base_controller.update(
-            pose, dt, arm_moving=arm_moving, arm_reach_y=reach_y
+        forward, left, turn = self.base_controller.update(  # Spot walks on its odometry
+            self.odometry.planar(pose), dt, arm_moving=arm_moving, arm_reach_y=reach_y
         )
         client = self.sim.client
         client.setJointMotorControlArray(

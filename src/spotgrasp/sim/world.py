@@ -57,8 +57,10 @@ class World:
             arm=arm,
             tracking_noise=scene.noise.base_tracking,
             rng=np.random.default_rng(self.rng.integers(2**63)),
+            seed=scene.seed,
             tracking_scale=scene.noise.tracking_scale,
             sway=scene.noise.sway,
+            odometry_drift=scene.noise.odometry_drift,
         )
         self.robot.set_pad_friction(scene.physics.pad_friction)
         self._let_legs_through_floor()
@@ -103,14 +105,15 @@ class World:
         zoom: float = 1.0,
         rng: np.random.Generator | None = None,
     ) -> CameraFrame:
-        """Render one camera now, posed by the robot's own kinematics and odometry; its image
+        """Render one camera now where it is, posed as the robot's kinematics and odometry have
+        it (sim/odometry.py); its image
         at the size its detector reads (`zoom` times that for one that looks closer), or the
         sensor's if the scene says so. `rng`: the depth noise's random stream, by default the
         one perception's frames share; a frame rendered only to be recorded brings its own, so
         that recording changes nothing seen."""
         spec = CAMERAS[camera]
         sensor = self.scene.cameras.images == "sensor"
-        return capture(
+        frame = capture(
             self.sim,
             spec,
             image_pose=self.robot.link_pose(spec.image_link),
@@ -121,6 +124,7 @@ class World:
             image_lens=spec.image_lens(zoom=zoom, sensor=sensor),
             segmentation=segmentation,
         )
+        return self.robot.odometry.frame(frame)
 
     def object_pose(self, name: str) -> Pose:
         """Ground truth, for labelling and scoring only."""
