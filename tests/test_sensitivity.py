@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+import typing
 from pathlib import Path
 
 import numpy as np
@@ -25,6 +26,7 @@ from spotgrasp.bench.sensitivity import (
     sensitivity_table,
 )
 from spotgrasp.bench.standard import random_scene
+from spotgrasp.cli.sensitivity_command import bench_sensitivity_command
 from spotgrasp.config import ConfigError, dump_scene, parse_scene
 from spotgrasp.executors import ExecutorConfig
 from spotgrasp.sim.world import World
@@ -70,6 +72,12 @@ def test_the_rows_are_the_issues_rows():
     assert ROWS[5].keys == {"noise": {"sway": 2.0}}
     assert ROWS[8].keys == {"noise": {"tracking_scale": 1.5}}
     assert ROWS[11].keys == {"noise": {"odometry_drift": 0.02}}
+
+
+def test_the_commands_help_names_every_estimate():
+    only = typing.get_type_hints(bench_sensitivity_command, include_extras=True)["only"]
+    help_text = only.__metadata__[0].help
+    assert all(name in help_text for name in ESTIMATES), help_text
 
 
 @pytest.mark.parametrize("row", rows_of(PHYSICS), ids=lambda row: row.label)

@@ -34,7 +34,7 @@ def bench_sensitivity_command(
             "--only",
             metavar="NAME",
             help="Vary only this estimate (repeatable): compute, sway, tracking_error, "
-            "pad_friction, bear_mass, bear_model.",
+            "odometry_drift, pad_friction, bear_mass, bear_model.",
         ),
     ] = None,
     workers: WorkersOption = 2,
