@@ -76,6 +76,44 @@ def test_a_lift_that_pushed_another_object_6_cm_fails_as_that_push():
     assert pushed.failure("unreachable") == "unreachable", "a failed run keeps its reason"
 
 
+def test_a_strategy_that_gives_up_holding_the_bear_is_timed_to_the_runs_end(
+    make_scene, monkeypatch
+):
+    """Success is the judge's whatever the strategy claimed: a strategy that gave up with the
+    bear in its hand (seed 20261225, scene 109: two-stage's gripper carried it up 0.70 m) is
+    scored a success, timed from the first detection to the run's end."""
+    ended = {}
+
+    def gives_up(session):
+        session.first_seen = session.robot.time
+        session.executor.wait(2.0)
+        ended["at"] = session.robot.time
+        return session.finish("grasp_missed")
+
+    monkeypatch.setitem(drive.RUNNERS, "continuous", gives_up)
+    scene = make_scene()
+    recorder = Recorder.disabled()
+    with simulated(scene, recorder) as (world, robot, run_log):
+        result = drive.drive_dynamic_grasp(
+            robot,
+            scene=scene,
+            judge=Held(),
+            run_log=run_log,
+            strategy="continuous",
+            detect=TrainedDetectors(),
+            recorder=recorder,
+        ).to_json()
+    assert result["success"] and result["failure"] is None
+    assert result["grasp_time_s"] == pytest.approx(2.0, abs=0.01)
+
+
+class Held:
+    """A judge that has seen the target held long enough."""
+
+    def verdict(self) -> Verdict:
+        return replace(LIFTED, holding=True)
+
+
 class Holding:
     """A judge whose target is held, from 0.4 s into its hold, for as long as it is stepped."""
 

@@ -306,10 +306,13 @@ class Session:
         attempts: int = 1,
     ) -> DynamicGraspResult:
         """The run's result as the strategy reports it (no failure: it claims success), with
-        `grasp_time` to the end of its last lift; the world's judge decides it
-        (tasks/outcome.py `judged`)."""
+        `grasp_time` to the end of its last lift, or else to the run's end; the world's judge
+        decides it (tasks/outcome.py `judged`), and may see held a bear whose strategy gave up
+        (seed 20261225, scene 109: two-stage's gripper carried the bear up 0.70 m)."""
         if failure is not None:
             self.executor.run_log.log_failure(failure)
+        if grasp_time is None and self.first_seen is not None:
+            grasp_time = self.robot.time - self.first_seen
         return DynamicGraspResult(
             success=failure is None,
             strategy=self.strategy,

@@ -216,12 +216,13 @@ class StaticGrasp:
 
     def _result(self, failure, first_seen, attempts, planning_time) -> StaticGraspResult:
         """The run as the strategy reports it (no failure: it claims success), timed to the end
-        of its last lift; the world's judge decides it (tasks/outcome.py `judged`)."""
-        lifted = first_seen is not None and self._lifted_at is not None
+        of its last lift, or to the run's end where it lifted nothing (the judge, who decides
+        it, may yet see the object held: tasks/outcome.py `judged`)."""
+        ended = self.robot.time if self._lifted_at is None else self._lifted_at
         return StaticGraspResult(
             success=failure is None,
             failure=failure,
-            grasp_time_s=self._lifted_at - first_seen if lifted else None,
+            grasp_time_s=None if first_seen is None else ended - first_seen,
             attempts=attempts,
             generator=self.generator,
             planning_time_s=planning_time,
