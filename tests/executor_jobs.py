@@ -23,10 +23,10 @@ def scripted(folder: str, job: tuple[str, str]) -> str:
     return name
 
 
-def fake_trial(_detectors: dict, job: tuple[str, int, int, str]) -> dict:
+def fake_trial(_detectors: dict, job: tuple[str, int, str, int, str]) -> dict:
     """A dynamic-grasp trial's record, made up from its scene and strategy in microseconds;
     scene 1's two-stage trial raises every time."""
-    _family, _seed, index, strategy = job
+    _family, _seed, _compute, index, strategy = job
     if (index, strategy) == (1, "two-stage"):
         raise ValueError("two-stage cannot grasp scene 1")
     success = (index + len(strategy)) % 3 != 0
@@ -41,9 +41,9 @@ def fake_trial(_detectors: dict, job: tuple[str, int, int, str]) -> dict:
     }
 
 
-def slow_grasp_trial(_detectors: dict, job: tuple[str, int, int, str]) -> dict:
+def slow_grasp_trial(_detectors: dict, job: tuple[str, int, str, int, str]) -> dict:
     """Every trial a success in 99 s: tells which run measured a trial."""
-    _family, _seed, index, strategy = job
+    _family, _seed, _compute, index, strategy = job
     return {
         "scene": index,
         "distance_m": 3.0,

@@ -30,13 +30,15 @@ from spotgrasp.perception.datasets.synth_looks import UNSEEN_FLOORS, UNSEEN_LIGH
 from spotgrasp.provenance import machine_info
 
 # sha256 of json.dumps(dump_scene(random_scene(seed, index)), sort_keys=True), computed on main
-# at 374bc36 before the wide family was added. A change to the standard family's drawing fails
-# this; so does a new scene key with a default (then recompute, and say why in the commit).
+# at 374bc36 before the wide family was added, and again when noise.odometry_drift came in
+# (without that key the scenes give 374bc36's digests: the same draws). A change to the standard
+# family's drawing fails this; so does a new scene key with a default (then recompute, and say
+# why in the commit).
 STANDARD_DIGESTS = {
-    (0, 0): "92f3517bf4a9f062856b069f207f595ffe7a745158eae3ca7c45e95c2b3d6c3e",
-    (0, 1): "f9749b2846a96a0132ab255f01cec732797dd09d2336c59a1b2cecb4f5c53e29",
-    (0, 2): "484d77d6012c7ec0bce55157b7650e1c79f6f7bcb6ce685016712e3e59ccba04",
-    (20261219, 7): "d6459c0e04386a5c4552183d825724f727f1e9736ba284db92bb32a6d269db75",
+    (0, 0): "8055e09806de42ff05424522b1d20fc84aadb99628505cce7298202f54b69a79",
+    (0, 1): "deea92005a57af4ff4dd03a010dda974d98365cf06faa37b045fe14c6659f443",
+    (0, 2): "7410db68ede89730dc69d6d789d5ae6c338700fe6c2d9cdd01a16ffd5c097601",
+    (20261219, 7): "06ab14bdfaee1db9a86bb40cd546f42a26981f54d6705d10fb3d342c029f4cbc",
 }
 
 
@@ -168,8 +170,8 @@ def test_the_category_table_counts_scenes_right():
 def test_the_trials_file_and_report_record_the_family(tmp_path, monkeypatch):
     def fake_jobs(fn, jobs, **_):
         for job in jobs:
-            trial = {"strategy": job[3], "success": True, "grasp_time_s": 8.0, "failure": None}
-            yield JobResult(job, {"scene": job[2], **trial, "base_error_m": 0.1}, None, 1)
+            trial = {"strategy": job[-1], "success": True, "grasp_time_s": 8.0, "failure": None}
+            yield JobResult(job, {"scene": job[-2], **trial, "base_error_m": 0.1}, None, 1)
 
     monkeypatch.setattr(dynamic, "shipped_detectors", lambda: ({}, {"wrist": "w"}))
     monkeypatch.setattr(dynamic, "run_jobs", fake_jobs)
