@@ -35,6 +35,8 @@ noise:
                              # pitch, heave at the gait's rates; docs/robot.md); 0 = none
   tracking_scale: 1.0        # >= 0: scale on the tracking error's means and spreads (with
                              # base_tracking: seed); 0 = Spot stops exactly where sent
+  odometry_drift: 0.0        # 0-0.1: odometry's error per metre walked (0.01: 1 cm and 0.29 deg
+                             # a metre; sim/odometry.py); 0 = odometry is the truth
 
 cameras:                     # render rate per camera in Hz (image and depth together); 0 = off
   wrist: 5.0                 # the arm's RGB-D camera
