@@ -21,23 +21,28 @@ from spotgrasp.verdict import DISTURBED, HOLD_SUCCESS, LIFT_SUCCESS, Verdict
 LIFTED = Verdict(lift_m=0.2, held_s=1.5, holding=False)
 
 
-def test_a_strategy_that_claims_a_lift_it_never_made_fails(make_scene, monkeypatch):
-    def claims_success(session):
-        return session.finish(None, grasp_time=1.0)
-
-    monkeypatch.setitem(drive.RUNNERS, "continuous", claims_success)
-    scene = make_scene()
+def drive_continuous(scene, runner, monkeypatch, judge=None) -> dict:
+    """`runner` run as the continuous strategy in `scene`, judged by `judge` (the world's own
+    judge by default): the grasp's JSON."""
+    monkeypatch.setitem(drive.RUNNERS, "continuous", runner)
     recorder = Recorder.disabled()
     with simulated(scene, recorder) as (world, robot, run_log):
-        result = drive.drive_dynamic_grasp(
+        return drive.drive_dynamic_grasp(
             robot,
             scene=scene,
-            judge=world,
+            judge=judge or world,
             run_log=run_log,
             strategy="continuous",
             detect=TrainedDetectors(),
             recorder=recorder,
         ).to_json()
+
+
+def test_a_strategy_that_claims_a_lift_it_never_made_fails(make_scene, monkeypatch):
+    def claims_success(session):
+        return session.finish(None, grasp_time=1.0)
+
+    result = drive_continuous(make_scene(), claims_success, monkeypatch)
     assert not result["success"]
     assert result["failure"] == "grasp_missed"
     assert result["grasp_time_s"] is None
@@ -82,27 +87,13 @@ def test_a_strategy_that_gives_up_holding_the_bear_is_timed_to_the_runs_end(
     """Success is the judge's whatever the strategy claimed: a strategy that gave up with the
     bear in its hand (seed 20261225, scene 109: two-stage's gripper carried it up 0.70 m) is
     scored a success, timed from the first detection to the run's end."""
-    ended = {}
 
     def gives_up(session):
         session.first_seen = session.robot.time
         session.executor.wait(2.0)
-        ended["at"] = session.robot.time
         return session.finish("grasp_missed")
 
-    monkeypatch.setitem(drive.RUNNERS, "continuous", gives_up)
-    scene = make_scene()
-    recorder = Recorder.disabled()
-    with simulated(scene, recorder) as (world, robot, run_log):
-        result = drive.drive_dynamic_grasp(
-            robot,
-            scene=scene,
-            judge=Held(),
-            run_log=run_log,
-            strategy="continuous",
-            detect=TrainedDetectors(),
-            recorder=recorder,
-        ).to_json()
+    result = drive_continuous(make_scene(), gives_up, monkeypatch, judge=Held())
     assert result["success"] and result["failure"] is None
     assert result["grasp_time_s"] == pytest.approx(2.0, abs=0.01)
 

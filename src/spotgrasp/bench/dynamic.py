@@ -17,9 +17,9 @@ import math
 import statistics
 import tempfile
 from collections import Counter
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -118,6 +118,25 @@ def _distance(scene: SceneConfig) -> float:
     return round(math.hypot(target.x, target.y), 3)
 
 
+def finished_trials(
+    run_one: Callable[[Any, Any], dict],
+    jobs: Sequence[Any],
+    detectors: dict[str, dict[str, bytes]],
+    executor: ExecutorConfig,
+    failed: Callable[[Any, str], dict],
+    log: ResultLog | None,
+) -> Iterator[tuple[Any, dict]]:
+    """Each job with its trial's record as it finishes (`failed(job, error)`'s where it raised
+    or lost its worker on every attempt), marked whether it was retried and appended to `log`:
+    what every trial-based benchmark does with its jobs."""
+    for result in run_jobs(run_one, jobs, shared=detectors, config=executor):
+        trial = result.value if result.error is None else failed(result.job, result.error)
+        trial = {**trial, "retried": result.attempts > 1}
+        if log is not None:
+            log.append(trial)
+        yield result.job, trial
+
+
 def failed_trial(scene: SceneConfig, strategy: str, reason: str) -> dict:
     """The record (less its scene number) of a trial that raised or lost its worker on every
     attempt."""
@@ -185,18 +204,15 @@ def bench_dynamic(
             detectors=digests,
             resumed=len(trials),
         )
+
+        def failed(job: tuple, error: str) -> dict:
+            index, strategy = job[-2:]
+            scene = family_scene(family, seed, index)
+            return {"scene": index, **failed_trial(scene, strategy, error)}
+
         progress(len(trials), len(jobs))
-        for result in run_jobs(_run_one, todo, shared=detectors, config=executor):
-            if result.error is None:
-                trial = result.value
-            else:
-                index, strategy = result.job[-2:]
-                failed = failed_trial(family_scene(family, seed, index), strategy, result.error)
-                trial = {"scene": index, **failed}
-            trial = {**trial, "retried": result.attempts > 1}
+        for _, trial in finished_trials(_run_one, todo, detectors, executor, failed, log):
             trials.append(trial)
-            if log is not None:
-                log.append(trial)
             progress(len(trials), len(jobs))
             if len(trials) % CHECKPOINT_EVERY == 0 and len(trials) < len(jobs):
                 checkpoint(report(trials))

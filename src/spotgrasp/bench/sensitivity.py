@@ -25,13 +25,14 @@ import numpy as np
 from spotgrasp.bench.dynamic import (
     CHECKPOINT_EVERY,
     failed_trial,
+    finished_trials,
     run_shipped_trial,
     shipped_detectors,
     summarise,
 )
 from spotgrasp.bench.standard import random_scene
 from spotgrasp.config import SceneConfig, dump_scene, parse_scene
-from spotgrasp.executors import DEFAULT_EXECUTOR, ExecutorConfig, ResultLog, run_jobs
+from spotgrasp.executors import DEFAULT_EXECUTOR, ExecutorConfig, ResultLog
 from spotgrasp.files import save_figure
 from spotgrasp.provenance import machine_line
 
@@ -171,17 +172,15 @@ def bench_sensitivity(
             resumed=len(trials),
         )
         todo = [job for key, job in jobs.items() if key not in trials]
+
+        def failed(job: tuple[int, str, dict], error: str) -> dict:
+            index, digest, data = job
+            scene = parse_scene(data)
+            return {"scene": index, "scene_sha256": digest, **failed_trial(scene, STRATEGY, error)}
+
         progress(len(trials), len(jobs))
-        for result in run_jobs(_run_one, todo, shared=detectors, config=executor):
-            index, digest, data = result.job
-            if result.error is None:
-                trial = result.value
-            else:
-                failed = failed_trial(parse_scene(data), STRATEGY, result.error)
-                trial = {"scene": index, "scene_sha256": digest, **failed}
-            trials[index, digest] = {**trial, "retried": result.attempts > 1}
-            if log is not None:
-                log.append(trials[index, digest])
+        for job, trial in finished_trials(_run_one, todo, detectors, executor, failed, log):
+            trials[job[:2]] = trial
             progress(len(trials), len(jobs))
             if len(trials) % CHECKPOINT_EVERY == 0 and len(trials) < len(jobs):
                 checkpoint(report(trials))
