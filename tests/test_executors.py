@@ -36,6 +36,10 @@ def outcomes(results) -> dict[str, tuple]:
     return {r.job[0]: (r.value, r.error, r.attempts) for r in results}
 
 
+def earlier_errors(results) -> dict[str, tuple[str, ...]]:
+    return {r.job[0]: r.earlier_errors for r in results}
+
+
 def test_every_job_comes_back_once(executor, tmp_path):
     jobs = [(f"job{i}", "ok") for i in range(5)]
     results = list(run_jobs(executor_jobs.scripted, jobs, shared=str(tmp_path), config=executor))
@@ -44,11 +48,16 @@ def test_every_job_comes_back_once(executor, tmp_path):
 
 def test_a_job_that_raises_runs_again_then_is_told_with_its_reason(executor, tmp_path):
     jobs = [("flaky", "raise_once"), ("broken", "raise"), ("fine", "ok")]
-    results = run_jobs(executor_jobs.scripted, jobs, shared=str(tmp_path), config=executor)
+    results = list(run_jobs(executor_jobs.scripted, jobs, shared=str(tmp_path), config=executor))
     assert outcomes(results) == {
         "flaky": ("flaky", None, 2),
         "broken": (None, "error: ValueError: broken is broken", 2),
         "fine": ("fine", None, 1),
+    }
+    assert earlier_errors(results) == {  # a retried job keeps why it was retried
+        "flaky": ("error: ValueError: flaky is broken",),
+        "broken": ("error: ValueError: broken is broken",),
+        "fine": (),
     }
 
 

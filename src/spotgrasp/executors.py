@@ -76,12 +76,14 @@ DEFAULT_EXECUTOR = ExecutorConfig()
 
 @dataclass(frozen=True)
 class JobResult:
-    """One job's end: its value, or the reason its last attempt failed."""
+    """One job's end: its value, or the reason its last attempt failed; and why the attempts
+    before it failed."""
 
     job: Any
     value: Any
     error: str | None
     attempts: int
+    earlier_errors: tuple[str, ...] = ()
 
 
 def run_jobs(
@@ -144,18 +146,18 @@ def _run_locally(fn, jobs: Sequence[Any], shared: Any, workers: int) -> Iterator
     def new_pool() -> ProcessPoolExecutor:
         return ProcessPoolExecutor(max_workers=1, mp_context=context, initializer=_quiet_worker)
 
-    waiting = deque((job, 1) for job in jobs)
+    waiting: deque[tuple[Any, tuple[str, ...]]] = deque((job, ()) for job in jobs)
     idle = [new_pool() for _ in range(min(workers, len(jobs)))]
-    running: dict[Future, tuple[ProcessPoolExecutor, Any, int]] = {}
+    running: dict[Future, tuple[ProcessPoolExecutor, Any, tuple[str, ...]]] = {}
     try:
         while waiting or running:
             while waiting and idle:
-                job, tries = waiting.popleft()
+                job, failed = waiting.popleft()
                 pool = idle.pop()
-                running[pool.submit(attempt, fn, shared, job)] = (pool, job, tries)
+                running[pool.submit(attempt, fn, shared, job)] = (pool, job, failed)
             finished, _ = wait(running, return_when=FIRST_COMPLETED)
             for future in finished:
-                pool, job, tries = running.pop(future)
+                pool, job, failed = running.pop(future)
                 try:
                     ok, value = future.result()
                 except BrokenProcessPool:
@@ -163,7 +165,7 @@ def _run_locally(fn, jobs: Sequence[Any], shared: Any, workers: int) -> Iterator
                     pool.shutdown(wait=True)
                     pool = new_pool()
                 idle.append(pool)
-                result = _settle(job, ok, value, tries, waiting)
+                result = _settle(job, ok, value, failed, waiting)
                 if result is not None:
                     yield result
     finally:
@@ -171,15 +173,17 @@ def _run_locally(fn, jobs: Sequence[Any], shared: Any, workers: int) -> Iterator
             pool.shutdown(wait=False, cancel_futures=True)
 
 
-def _settle(job, ok: bool, value, tries: int, waiting: deque) -> JobResult | None:
-    """The job's result, or None when it failed and is queued (first) to run again."""
+def _settle(job, ok: bool, value, failed: tuple[str, ...], waiting: deque) -> JobResult | None:
+    """The job's result, or None when it failed and is queued (first) to run again; `failed`:
+    why its earlier attempts failed."""
+    tries = len(failed) + 1
     if ok:
-        return JobResult(job, value, None, tries)
+        return JobResult(job, value, None, tries, failed)
     if tries <= RETRIES:
         log.warning("job %s failed (%s); running it again", job, value)
-        waiting.appendleft((job, tries + 1))
+        waiting.appendleft((job, (*failed, value)))
         return None
-    return JobResult(job, None, value, tries)
+    return JobResult(job, None, value, tries, failed)
 
 
 def _run_on_ray(
@@ -198,22 +202,22 @@ def _run_on_ray(
             ray.init(num_cpus=config.workers, log_to_driver=False, include_dashboard=False)
     task = ray.remote(num_cpus=1, max_retries=0)(attempt)
     shared_ref = ray.put(shared)
-    running: dict[Any, tuple[Any, int]] = {}
-    waiting = deque((job, 1) for job in jobs)
+    running: dict[Any, tuple[Any, tuple[str, ...]]] = {}
+    waiting: deque[tuple[Any, tuple[str, ...]]] = deque((job, ()) for job in jobs)
     try:
         while waiting or running:
             while waiting:
-                job, tries = waiting.popleft()
-                running[task.remote(fn, shared_ref, job)] = (job, tries)
+                job, failed = waiting.popleft()
+                running[task.remote(fn, shared_ref, job)] = (job, failed)
             finished, _ = ray.wait(list(running), num_returns=1)
             for ref in finished:
-                job, tries = running.pop(ref)
+                job, failed = running.pop(ref)
                 try:
                     ok, value = ray.get(ref)
                 except ray.exceptions.RayError as error:  # the worker, or its node, died
                     log.warning("job %s: %s", job, type(error).__name__)
                     ok, value = False, WORKER_DIED
-                result = _settle(job, ok, value, tries, waiting)
+                result = _settle(job, ok, value, failed, waiting)
                 if result is not None:
                     yield result
     finally:
