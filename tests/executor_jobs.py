@@ -80,3 +80,23 @@ def fake_sensitivity_trial(_detectors: dict, job: tuple[int, str, dict]) -> dict
         "failure": None if success else "slipped",
         "base_error_m": 0.1,
     }
+
+
+def fake_fault_trial(_detectors: dict, job: tuple) -> dict:
+    """A faults-benchmark trial's record, made up from its fault: a stumble is walked off; a
+    cut connection ends the run 0.2 s after it, Spot told nothing."""
+    fault, _seed, _compute, index, strategy = job
+    cut = fault == "connection_cut"
+    link = {"ended_after_s": 0.2, "commands_after": 0, "spot_stopped": None}
+    return {
+        "fault": fault,
+        "scene": index,
+        "distance_m": 3.0,
+        "success": not cut,
+        "strategy": strategy,
+        "grasp_time_s": None if cut else 8.0 + index,
+        "failure": "spot_connection_lost: UNAVAILABLE" if cut else None,
+        "base_error_m": 0.1,
+        "faults": {} if cut else {fault: {"first_s": 3.0, "count": 1}},
+        **({"link_fault": {"fault": fault, "sim_time_s": 3.5, **link}} if cut else {}),
+    }

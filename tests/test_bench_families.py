@@ -30,15 +30,15 @@ from spotgrasp.perception.datasets.synth_looks import UNSEEN_FLOORS, UNSEEN_LIGH
 from spotgrasp.provenance import machine_info
 
 # sha256 of json.dumps(dump_scene(random_scene(seed, index)), sort_keys=True), computed on main
-# at 374bc36 before the wide family was added, and again when noise.odometry_drift came in
-# (without that key the scenes give 374bc36's digests: the same draws). A change to the standard
-# family's drawing fails this; so does a new scene key with a default (then recompute, and say
-# why in the commit).
+# at 374bc36 before the wide family was added, and again when noise.odometry_drift and then
+# faults came in (without those keys the scenes give 374bc36's digests: the same draws). A
+# change to the standard family's drawing fails this; so does a new scene key with a default
+# (then recompute, and say why in the commit).
 STANDARD_DIGESTS = {
-    (0, 0): "8055e09806de42ff05424522b1d20fc84aadb99628505cce7298202f54b69a79",
-    (0, 1): "deea92005a57af4ff4dd03a010dda974d98365cf06faa37b045fe14c6659f443",
-    (0, 2): "7410db68ede89730dc69d6d789d5ae6c338700fe6c2d9cdd01a16ffd5c097601",
-    (20261219, 7): "06ab14bdfaee1db9a86bb40cd546f42a26981f54d6705d10fb3d342c029f4cbc",
+    (0, 0): "271b36166179709591db5038af76cd7e7e82b1e3369ec63f5f526f2484be25ae",
+    (0, 1): "ed46c96c9009a3c99d2071ed99c3c40720dbc958a6ea1501f08d94cb32b7f91c",
+    (0, 2): "1021d5f7e2409a1aa3df01fdd277408df0f657e78e5e4d638069a17387776efe",
+    (20261219, 7): "554e3d31078ffdb08adfa9f04936e75bc85cbc0bcdc3ba46dc3ba712d8d7420f",
 }
 
 

@@ -37,6 +37,7 @@ PAD_FRICTION = 1.5  # the finger pads' lateral friction, as assets/spot_kinova.u
 BEAR_MASS = 0.25  # kg: a plush of the report's size (sim/objects.py's catalogue)
 MAX_FRICTION = 5.0  # a Coulomb coefficient beyond this is glue, not a pad or cloth
 MAX_BEAR_MASS = 2.0  # kg: 8x the plush; the 2F-85's 235 N grip is not the question beyond it
+MAX_STUMBLE = 0.5  # m: a push beyond a body width is a fall, not a stumble
 
 ObjectClass = Literal["teddy_bear", "duck", "mug", "box"]
 OBJECT_CLASSES: tuple[str, ...] = get_args(ObjectClass)
@@ -207,9 +208,82 @@ class ComputeConfig(ConfigModel):
     scale: Number = Field(1.0, ge=0.0, le=MAX_COMPUTE_SCALE)
 
 
+CameraChoice = Literal["wrist", "spot_left", "spot_right"]  # sim/cameras.py's names
+
+
+class FaultAt(ConfigModel):
+    """A fault that strikes once: at `at_s` simulated seconds after the run starts, or at the
+    first moment after it that the fault can strike (a command sent, Spot walking)."""
+
+    at_s: Number = Field(ge=0.0)
+
+
+class FaultWindow(FaultAt):
+    """A fault that lasts `duration_s` from `at_s`."""
+
+    duration_s: Number = Field(gt=0.0)
+
+
+class FramesDropped(ConfigModel):
+    """Each frame of `camera` lost with probability `rate` (from the scene's seed)."""
+
+    camera: CameraChoice = "wrist"
+    rate: Unit = 0.2
+
+
+class CameraBlackout(FaultWindow):
+    """`camera` delivers nothing (frames) or no depth (depth) within the window."""
+
+    camera: CameraChoice = "wrist"
+
+
+class DetectorMiss(FaultAt):
+    """The detector misses the target's class in every frame exposed within bursts of
+    `burst_s`, one starting every `every_s` from `at_s`."""
+
+    burst_s: Number = Field(0.5, gt=0.0)
+    every_s: Number = Field(1.5, gt=0.0)
+
+    @model_validator(mode="after")
+    def _gaps(self) -> DetectorMiss:
+        """Bursts longer than their period would be one blackout."""
+        if self.burst_s >= self.every_s:
+            raise _at_path(".burst_s", f"must be < every_s ({self.every_s:g})")
+        return self
+
+
+class LatencySpike(FaultWindow):
+    """Every computation charged within the window costs `factor` times as much."""
+
+    factor: Number = Field(5.0, ge=1.0, le=MAX_COMPUTE_SCALE)
+
+
+class Stumble(FaultAt):
+    """Spot's body pushed `push_m` to its left over STUMBLE_TIME (sim/faults.py), the first
+    time it walks after `at_s`."""
+
+    push_m: Number = Field(0.1, gt=0.0, le=MAX_STUMBLE)
+
+
+class FaultsConfig(ConfigModel):
+    """What goes wrong on purpose (docs/faults.md); none by default. The first five strike the
+    robot's senses and links in-process; `lease_taken` and `connection_cut` strike a Spot
+    served by `serve-spot`."""
+
+    frames_dropped: FramesDropped | None = None
+    frame_blackout: CameraBlackout | None = None
+    detector_miss: DetectorMiss | None = None
+    depth_blackout: CameraBlackout | None = None
+    command_lost: FaultAt | None = None
+    latency_spike: LatencySpike | None = None
+    stumble: Stumble | None = None
+    lease_taken: FaultAt | None = None
+    connection_cut: FaultAt | None = None
+
+
 class SceneConfig(ConfigModel):
-    """A whole scene: robot, objects, the target to grasp, noise, cameras, looks, physics and
-    what computing costs."""
+    """A whole scene: robot, objects, the target to grasp, noise, cameras, looks, physics,
+    what computing costs and what goes wrong on purpose."""
 
     name: str
     seed: Integer = Field(0, ge=0)
@@ -223,6 +297,7 @@ class SceneConfig(ConfigModel):
     light: LightConfig = LightConfig()
     sim: SimConfig = SimConfig()
     compute: ComputeConfig = ComputeConfig()
+    faults: FaultsConfig = FaultsConfig()
 
     @field_validator("objects")
     @classmethod

@@ -24,7 +24,7 @@ import numpy as np
 from spotgrasp.geometry import SE2, Pose
 from spotgrasp.sim.avoidance import BODY_HALF_LENGTH, BODY_HALF_WIDTH, Keepout
 from spotgrasp.sim.base_controller import NEAR_DISTANCE, BaseLimits, BaseStatus
-from spotgrasp.sim.cameras import CAMERA_NAMES, CAMERAS, CameraFrame, CameraName
+from spotgrasp.sim.cameras import CAMERA_NAMES, CAMERAS, CameraFrame, CameraName, FrameLost
 from spotgrasp.sim.kinematics import ArmChain, load_arm_chain
 from spotgrasp.sim.robot import (
     DEFAULT_BASE_LIMITS,
@@ -56,6 +56,7 @@ __all__ = [
     "BaseStatus",
     "CameraFrame",
     "CameraName",
+    "FrameLost",
     "JointLimits",
     "Keepout",
     "Robot",

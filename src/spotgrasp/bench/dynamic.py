@@ -83,7 +83,7 @@ def run_trial(
         detect=detect,
         recorder=Recorder.disabled() if recorder is None else recorder,
     )
-    return {"distance_m": _distance(scene), **result.to_json()}
+    return {"distance_m": target_distance(scene), **result.to_json()}
 
 
 def run_shipped_trial(
@@ -91,10 +91,14 @@ def run_shipped_trial(
 ) -> dict:
     """`run_trial` with the run's own detectors (sent as their files' contents: a Ray node has
     no copy of the driver's)."""
-    files = tuple(
+    return run_trial(scene, strategy, worker_detectors(detector_files(detectors)))
+
+
+def detector_files(detectors: dict[str, dict[str, bytes]]) -> tuple[tuple[str, str, bytes], ...]:
+    """The run's detectors as (name, suffix, contents): what `worker_detectors` loads."""
+    return tuple(
         (name, suffix, data) for name, parts in detectors.items() for suffix, data in parts.items()
     )
-    return run_trial(scene, strategy, worker_detectors(files))
 
 
 @functools.cache
@@ -113,7 +117,8 @@ def worker_detectors(files: tuple[tuple[str, str, bytes], ...]) -> DetectFn:
     return detectors
 
 
-def _distance(scene: SceneConfig) -> float:
+def target_distance(scene: SceneConfig) -> float:
+    """How far the target stands from the odom origin (m): a trial record's `distance_m`."""
     target = scene.target_object
     return round(math.hypot(target.x, target.y), 3)
 
@@ -127,21 +132,54 @@ def finished_trials(
     log: ResultLog | None,
 ) -> Iterator[tuple[Any, dict]]:
     """Each job with its trial's record as it finishes (`failed(job, error)`'s where it raised
-    or lost its worker on every attempt), marked whether it was retried and appended to `log`:
-    what every trial-based benchmark does with its jobs."""
+    or lost its worker on every attempt), marked whether it was retried (and why, in
+    `retried_after`) and appended to `log`: what every trial-based benchmark does with its
+    jobs."""
     for result in run_jobs(run_one, jobs, shared=detectors, config=executor):
         trial = result.value if result.error is None else failed(result.job, result.error)
         trial = {**trial, "retried": result.attempts > 1}
+        if result.earlier_errors:
+            trial["retried_after"] = list(result.earlier_errors)
         if log is not None:
             log.append(trial)
         yield result.job, trial
+
+
+def resumed(
+    jobs: Sequence[Any],
+    log: ResultLog | None,
+    *,
+    job_key: Callable[[Any], tuple],
+    trial_key: Callable[[dict], tuple],
+) -> tuple[list[dict], list[Any]]:
+    """The trials `log` holds of `jobs` from an earlier run that was cut off, and the jobs
+    still to run; a job and its trial share a key."""
+    earlier = {trial_key(t): t for t in log.earlier} if log else {}
+    wanted = {job_key(job) for job in jobs}
+    trials = [t for key, t in earlier.items() if key in wanted]
+    return trials, [job for job in jobs if job_key(job) not in earlier]
+
+
+def outcome_cells(summary: dict) -> str:
+    """A summary's success, its 95% interval and median grasp time as Markdown table cells."""
+    low, high = summary["success_ci95"]
+    median = summary["grasp_time_median_s"]
+    return (
+        f"{summary['successes']}/{summary['trials']} ({summary['success_rate']:.1%}) | "
+        f"{low:.1%}-{high:.1%} | {'-' if median is None else f'{median:.2f} s'}"
+    )
+
+
+def failures_cell(summary: dict) -> str:
+    """A summary's failure reasons and counts, as one table cell."""
+    return ", ".join(f"{k} {v}" for k, v in sorted(summary["failures"].items())) or "-"
 
 
 def failed_trial(scene: SceneConfig, strategy: str, reason: str) -> dict:
     """The record (less its scene number) of a trial that raised or lost its worker on every
     attempt."""
     return {
-        "distance_m": _distance(scene),
+        "distance_m": target_distance(scene),
         "success": False,
         "strategy": strategy,
         "grasp_time_s": None,
@@ -189,10 +227,9 @@ def bench_dynamic(
                 "detectors_sha256": digests,
             }
             log = stack.enter_context(ResultLog(trials_file, header))
-        wanted = {job[-2:] for job in jobs}
-        earlier = {(t["scene"], t["strategy"]): t for t in log.earlier} if log else {}
-        trials = [t for key, t in earlier.items() if key in wanted]
-        todo = [job for job in jobs if job[-2:] not in earlier]
+        trials, todo = resumed(
+            jobs, log, job_key=lambda job: job[-2:], trial_key=lambda t: (t["scene"], t["strategy"])
+        )
         report = functools.partial(
             _report,
             scenes=scenes,
@@ -210,13 +247,26 @@ def bench_dynamic(
             scene = family_scene(family, seed, index)
             return {"scene": index, **failed_trial(scene, strategy, error)}
 
-        progress(len(trials), len(jobs))
-        for _, trial in finished_trials(_run_one, todo, detectors, executor, failed, log):
-            trials.append(trial)
-            progress(len(trials), len(jobs))
-            if len(trials) % CHECKPOINT_EVERY == 0 and len(trials) < len(jobs):
-                checkpoint(report(trials))
+        finished = finished_trials(_run_one, todo, detectors, executor, failed, log)
+        gather(trials, finished, len(jobs), progress, lambda: checkpoint(report(trials)))
     return {**report(trials), "complete": True}
+
+
+def gather(
+    trials: list[dict],
+    finished: Iterator[tuple[Any, dict]],
+    total: int,
+    progress: Callable[[int, int], None],
+    checkpoint: Callable[[], None],
+) -> None:
+    """Append each finished trial to `trials`, telling `progress` and, every CHECKPOINT_EVERY
+    trials short of `total`, `checkpoint`."""
+    progress(len(trials), total)
+    for _, trial in finished:
+        trials.append(trial)
+        progress(len(trials), total)
+        if len(trials) % CHECKPOINT_EVERY == 0 and len(trials) < total:
+            checkpoint()
 
 
 def _report(
@@ -352,7 +402,7 @@ def dynamic_table(report: dict) -> str:
             else "-"
         )
         error = s["base_error_median_m"]
-        failures = ", ".join(f"{k} {v}" for k, v in sorted(s["failures"].items())) or "-"
+        failures = failures_cell(s)
         lines.append(
             f"| {strategy} | {s['successes']}/{s['trials']} ({s['success_rate']:.1%}) | "
             f"{low:.1%}-{high:.1%} | {time} | {speed} | "

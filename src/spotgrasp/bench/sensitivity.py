@@ -25,7 +25,9 @@ import numpy as np
 from spotgrasp.bench.dynamic import (
     CHECKPOINT_EVERY,
     failed_trial,
+    failures_cell,
     finished_trials,
+    outcome_cells,
     run_shipped_trial,
     shipped_detectors,
     summarise,
@@ -253,14 +255,9 @@ def sensitivity_table(report: dict) -> str:
         "|---|---|---|---|---|---|",
     ]
     for row in report["rows"]:
-        low, high = row["success_ci95"]
-        median = row["grasp_time_median_s"]
-        failures = ", ".join(f"{k} {v}" for k, v in sorted(row["failures"].items())) or "-"
         lines.append(
             f"| {row['estimate']} | {row['value']}{' *' if row['as_modelled'] else ''} | "
-            f"{row['successes']}/{row['trials']} ({row['success_rate']:.1%}) | "
-            f"{low:.1%}-{high:.1%} | {'-' if median is None else f'{median:.2f} s'} | "
-            f"{failures} |"
+            f"{outcome_cells(row)} | {failures_cell(row)} |"
         )
     lines.append("\n![plots](sensitivity.png)\n")
     return "\n".join(lines)

@@ -21,6 +21,7 @@ from pathlib import Path
 from spotgrasp.bench.dynamic import run_trial
 from spotgrasp.bench.standard import random_scene
 from spotgrasp.config import SceneConfig, scene_yaml
+from spotgrasp.perception.types import DetectFn
 from spotgrasp.provenance import machine_line
 from spotgrasp.spot.backend import RoundTrips, SpotAddress
 
@@ -28,8 +29,17 @@ STRATEGY = "continuous"
 SERVER_START = 300.0  # s for serve-spot to build its world and listen (a loaded machine)
 
 
-def served_trial(scene: SceneConfig, round_trips: RoundTrips) -> dict:
-    """One trial over serve-spot, started for it in its own process with a fresh account."""
+def served_trial(
+    scene: SceneConfig,
+    round_trips: RoundTrips | None = None,
+    *,
+    strategy: str = STRATEGY,
+    detect: DetectFn | None = None,
+) -> dict:
+    """One trial over serve-spot, started for it in its own process with a fresh account.
+    Where the scene cuts the link on purpose (its `faults`), the record's `link_fault` says
+    what followed: how long after the fault the run had ended and its session closed, the
+    commands Spot received after it, and whether and why Spot stopped."""
     from spotgrasp.deploy import grasp_over_spot
     from spotgrasp.tasks.perceive import TrainedDetectors
 
@@ -54,15 +64,36 @@ def served_trial(scene: SceneConfig, round_trips: RoundTrips) -> dict:
             result = grasp_over_spot(
                 address,
                 scene,
-                strategy=STRATEGY,
-                detect=TrainedDetectors(),
+                strategy=strategy,
+                detect=TrainedDetectors() if detect is None else detect,
                 account=account,
                 round_trips=round_trips,
             )
+            ended = time.time()
         finally:
             server.terminate()
-            server.wait(timeout=SERVER_START)
-    return result.to_json()
+            told, _ = server.communicate(timeout=SERVER_START)
+    events = [json.loads(line) for line in told.splitlines() if line.strip()]
+    return {**result.to_json(), **_link_fault(events, ended)}
+
+
+def _link_fault(events: list[dict], ended: float) -> dict:
+    """What serve-spot told of a link fault and what followed it (nothing if none struck)."""
+    struck = next((e for e in events if "fault" in e), None)
+    if struck is None:
+        return {}
+    at = struck["wall_time"]
+    stops = [e for e in events if "stopped" in e]
+    return {
+        "link_fault": {
+            "fault": struck["fault"],
+            "sim_time_s": struck["sim_time"],
+            "ended_after_s": round(ended - at, 3),
+            "commands_after": sum("command" in e for e in events),
+            "spot_stopped": stops[0]["stopped"] if stops else None,
+            "stopped_after_s": round(stops[0]["wall_time"] - at, 3) if stops else None,
+        }
+    }
 
 
 def bench_spot_sdk(*, scenes: int, seed: int) -> dict:

@@ -42,6 +42,7 @@ app.command("shape-fit")(part_bench_commands.bench_shape_fit)
 app.command("grasp-map")(part_bench_commands.bench_grasp_map)
 app.command("detection")(part_bench_commands.bench_detection_command)
 REPORT = "dynamic_grasp"  # the dynamic benchmark's files under --out: REPORT.json, .md, .png
+FAULTS_REPORT = "faults"  # the faults benchmark's
 FamilyOption = Annotated[
     str,
     typer.Option(
@@ -77,6 +78,17 @@ def bench_dynamic_command(
             "latencies), measured (the wall time here) or none.",
         ),
     ] = "onboard",
+    faults: Annotated[
+        str | None,
+        typer.Option(
+            "--faults",
+            metavar="NAME[,NAME...]",
+            help="Run under faults on purpose, one per row (standard family; all: every "
+            "fault; none: a row without): frames_dropped, frame_blackout, detector_miss, "
+            "depth_blackout, command_lost, latency_spike, stumble, lease_taken, "
+            "connection_cut (docs/faults.md).",
+        ),
+    ] = None,
     workers: WorkersOption = 2,
     executor: ExecutorOption = "local",
     address: AddressOption = None,
@@ -86,11 +98,11 @@ def bench_dynamic_command(
 ) -> None:
     """Without a subcommand: the dynamic-grasp benchmark, every strategy on the same random
     scenes of a family (standard: bear 2.5-5 m away; wide: 1.5-6 m, clutter, a box on the way,
-    unseen floors and lights, by category), seed tracking error, realistic depth. Subcommands
-    measure parts.
+    unseen floors and lights, by category), seed tracking error, realistic depth. With
+    --faults, the standard scenes under each fault in turn. Subcommands measure parts.
 
-    Each trial is appended to OUT/dynamic_grasp.trials.jsonl as it finishes; --resume
-    continues from them."""
+    Each trial is appended to OUT/dynamic_grasp.trials.jsonl (OUT/faults.trials.jsonl) as it
+    finishes; --resume continues from them."""
     if ctx.invoked_subcommand is not None:
         return
 
@@ -110,6 +122,12 @@ def bench_dynamic_command(
             raise UsageError(f"--compute: expected one of {', '.join(profiles)}, got '{compute}'")
         config = executor_option(executor, workers, address)
         chosen_family = family_option(family)
+        if faults is not None:
+            if chosen_family != "standard":
+                raise UsageError("--faults: runs on the standard family; leave --family out")
+            return _bench_faults(
+                faults_option(faults), chosen, scenes, seed, compute, config, out, resume
+            )
         trials_file = trials_file_option(out, REPORT, resume=resume, what="dynamic-grasp")
         from spotgrasp.bench.dynamic import bench_dynamic, dynamic_table, plot_dynamic
 
@@ -135,10 +153,63 @@ def bench_dynamic_command(
 
     def render(report: dict) -> str:
         from spotgrasp.bench.dynamic import dynamic_table
+        from spotgrasp.bench.faults import faults_table
 
-        return dynamic_table(report) + "\nwritten: " + ", ".join(report["files"])
+        table = faults_table if report.get("benchmark") == "faults" else dynamic_table
+        return table(report) + "\nwritten: " + ", ".join(report["files"])
 
     run_command(command, json_output, render)
+
+
+def faults_option(text: str) -> list[str]:
+    """The --faults value: names in order ("all": every fault), checked."""
+    from spotgrasp.bench.faults import BASELINE, FAULT_NAMES
+
+    names = [n.strip() for n in text.split(",") if n.strip()]
+    chosen = list(dict.fromkeys(FAULT_NAMES if names == ["all"] else names))
+    unknown = [n for n in chosen if n not in (BASELINE, *FAULT_NAMES)]
+    if unknown or not chosen:
+        raise UsageError(
+            f"--faults: expected 'all' or some of {BASELINE}, {', '.join(FAULT_NAMES)}, "
+            f"got '{text}'"
+        )
+    return chosen
+
+
+def _bench_faults(
+    faults: list[str],
+    strategies: list[str],
+    scenes: int,
+    seed: int,
+    compute: str,
+    config,
+    out: Path,
+    resume: bool,
+) -> dict:
+    """`bench --faults`: its trials, report and files (FAULTS_REPORT under --out)."""
+    from spotgrasp.bench.faults import bench_faults, faults_table, plot_faults
+
+    trials_file = trials_file_option(out, FAULTS_REPORT, resume=resume, what="faults")
+    rows = len(faults) * len(strategies)
+    with progress_bar(f"{scenes} scenes x {rows} fault rows") as advance:
+        return saved_benchmark(
+            out,
+            FAULTS_REPORT,
+            trials_file,
+            table=faults_table,
+            plot=plot_faults,
+            run=lambda save: bench_faults(
+                scenes=scenes,
+                faults=faults,
+                strategies=strategies,
+                seed=seed,
+                compute=compute,
+                executor=config,
+                trials_file=trials_file,
+                progress=advance,
+                checkpoint=save,
+            ),
+        )
 
 
 @app.command("scene")

@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import functools
 import json
 import logging
 import os
@@ -10,7 +11,7 @@ import signal
 import sys
 import threading
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, TextIO
 
 import typer
 
@@ -68,7 +69,13 @@ def serve_spot(
             username, password = credentials()
             from spotgrasp.spot.server import Account, serve
 
-            server = serve(config, Account(username, password), port=port, host=host)
+            server = serve(
+                config,
+                Account(username, password),
+                port=port,
+                host=host,
+                on_event=functools.partial(_announce, out, json_output),
+            )
         except (ConfigError, UsageError, SpotUnavailable, OSError) as error:
             raise fail(str(error)) from None
         try:
@@ -87,6 +94,13 @@ def serve_spot(
         out.flush()
         done.wait()
         server.stop()
+
+
+def _announce(out: TextIO, json_output: bool, event: dict) -> None:
+    """What follows a link fault on purpose (the scene's `faults`), a line each."""
+    line = json.dumps(event) if json_output else " ".join(f"{k}={v}" for k, v in event.items())
+    out.write(line + "\n")
+    out.flush()
 
 
 def bench_spot_sdk_command(

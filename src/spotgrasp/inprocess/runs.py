@@ -10,6 +10,7 @@ import time
 from collections.abc import Iterator
 
 from spotgrasp.config import SceneConfig
+from spotgrasp.faults import check_in_process
 from spotgrasp.geometry import SE2
 from spotgrasp.inprocess.run_logger import RunLogger
 from spotgrasp.perception.localisation.fusion import FusionConfig
@@ -139,6 +140,7 @@ def run_dynamic_grasp(
     standoff: float = STANDOFF,
 ) -> DynamicGraspResult:
     """`spotgrasp grasp-dynamic`: build the scene and run one strategy in-process."""
+    check_in_process(scene.faults)
     with simulated(scene, recorder) as (world, robot, run_log):
         return drive_dynamic_grasp(
             robot,
@@ -150,4 +152,5 @@ def run_dynamic_grasp(
             recorder=recorder,
             generator=generator,
             standoff=standoff,
+            faults=world.faults,
         )

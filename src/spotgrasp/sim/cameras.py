@@ -140,6 +140,10 @@ CAMERAS: dict[CameraName, CameraSpec] = {
 }
 
 
+class FrameLost(RuntimeError):
+    """A frame that never arrived (a fault on purpose: spotgrasp/faults.py)."""
+
+
 @dataclass(frozen=True)
 class CameraFrame:
     """What one camera delivered at one instant, with the poses the robot believed."""

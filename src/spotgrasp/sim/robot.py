@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 import pybullet
 
+from spotgrasp.faults import FaultPlan
 from spotgrasp.geometry import SE2, Pose
 from spotgrasp.sim.avoidance import Keepout
 from spotgrasp.sim.base_controller import BaseController, BaseLimits, BaseStatus, TrackingNoise
@@ -71,6 +72,7 @@ LOOK_FAR_POSE = (0.0, -0.9, math.pi, -2.55, 0.0, -0.15, math.pi / 2)
 ARM_POSES = {"home": HOME_POSE, "look": LOOK_POSE}
 
 BASE_MOTOR_FORCE = 1e5  # N (N m): the base and its sway follow their commands exactly
+WALKING_SPEED = 0.1  # m/s commanded: Spot walks (a stumble strikes only then)
 ARM_MOVING_SPEED = 0.05  # rad/s: faster than this, the arm's motion disturbs Spot's walk
 ARM_TIMING_SPEED = 0.5  # fraction of the joint velocity limit a `move_arm_to` plans with
 MAX_GRIP_FORCE, MIN_GRIP_FORCE = 235.0, 20.0  # N, 2F-85 class (FACTS §1)
@@ -151,8 +153,10 @@ class SimRobot:
         tracking_scale: float = 1.0,
         sway: float = 1.0,
         odometry_drift: float = 0.0,
+        faults: FaultPlan | None = None,
     ):
         self.sim = sim
+        self.faults = faults
         client = sim.client
         self.body = client.loadURDF(
             str(URDF_PATH), useFixedBase=True, flags=pybullet.URDF_USE_INERTIA_FROM_FILE
@@ -333,6 +337,9 @@ class SimRobot:
             self.odometry.planar(pose), dt, arm_moving=arm_moving, arm_reach_y=reach_y
         )
         client = self.sim.client
+        if self.faults is not None:  # a stumble pushes the body to its left
+            walking = math.hypot(forward, left) > WALKING_SPEED
+            left += self.faults.push(self.sim.time, walking=walking)
         client.setJointMotorControlArray(
             self.body,
             self._base,

@@ -7,14 +7,23 @@ scoring.
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pybullet_data
 
 from spotgrasp.config import ConfigError, SceneConfig
+from spotgrasp.faults import FaultPlan
 from spotgrasp.geometry import SE2, Pose
-from spotgrasp.sim.cameras import CAMERAS, CameraFrame, CameraName, DepthNoise, capture
+from spotgrasp.sim.cameras import (
+    CAMERAS,
+    CameraFrame,
+    CameraName,
+    DepthNoise,
+    FrameLost,
+    capture,
+)
 from spotgrasp.sim.client import Sim
 from spotgrasp.sim.judge import WorldJudge
 from spotgrasp.sim.objects import body_pose, spawn_object
@@ -51,6 +60,7 @@ class World:
         }
         arm = ARM_POSES[scene.robot.arm] if isinstance(scene.robot.arm, str) else scene.robot.arm
         base = scene.robot.base
+        self.faults = FaultPlan(scene.faults, scene.seed)  # the run's, from its start
         self.robot = SimRobot(
             self.sim,
             base=SE2(base.x, base.y, base.yaw),
@@ -61,6 +71,7 @@ class World:
             tracking_scale=scene.noise.tracking_scale,
             sway=scene.noise.sway,
             odometry_drift=scene.noise.odometry_drift,
+            faults=self.faults,
         )
         self.robot.set_pad_friction(scene.physics.pad_friction)
         self._let_legs_through_floor()
@@ -69,7 +80,8 @@ class World:
         if settle:
             for _ in range(round(SETTLE_TIME / self.sim.timestep)):
                 self._physics_step()
-        # the run starts here: the judge takes where everything rests
+        # the run starts here: the judge takes where everything rests, the faults count from now
+        self.faults.begin(self.time)
         hand = frozenset(self.robot.links[name] for name in HAND_LINKS)
         self._judge = WorldJudge(self.sim, self.objects, scene.target, (self.robot.body, hand))
 
@@ -110,7 +122,11 @@ class World:
         at the size its detector reads (`zoom` times that for one that looks closer), or the
         sensor's if the scene says so. `rng`: the depth noise's random stream, by default the
         one perception's frames share; a frame rendered only to be recorded brings its own, so
-        that recording changes nothing seen."""
+        that recording changes nothing seen. A frame the run's faults lose raises FrameLost,
+        one they darken comes without depth (a recording's own frames are never faulted)."""
+        faulted = rng is None
+        if faulted and self.faults.frame_lost(camera, self.time):
+            raise FrameLost(camera)
         spec = CAMERAS[camera]
         sensor = self.scene.cameras.images == "sensor"
         frame = capture(
@@ -124,6 +140,8 @@ class World:
             image_lens=spec.image_lens(zoom=zoom, sensor=sensor),
             segmentation=segmentation,
         )
+        if faulted and self.faults.depth_lost(camera, self.time):
+            frame = replace(frame, depth_mm=np.zeros_like(frame.depth_mm))
         return self.robot.odometry.frame(frame)
 
     def object_pose(self, name: str) -> Pose:

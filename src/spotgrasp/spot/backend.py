@@ -12,6 +12,7 @@ after telling Spot to stop where that can still reach it.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import math
 import time
@@ -40,7 +41,10 @@ TIME_SYNC_TIMEOUT = 10.0  # s to establish time sync (the SDK's TimeSyncThread s
 # s without a check-in before Spot stops: the SDK's examples' value (EstopKeepAlive checks in
 # at a third of it)
 ESTOP_TIMEOUT = 9.0
-LEASE_INTERVAL = 1.0  # s between lease retains (the SDK's default is 2 s)
+# s between lease retains (the SDK's default is 2 s): a lease taken away is learnt of within
+# this, and a run must end within 1 s of losing it (issue 36; a stop-and-go walk sends Spot
+# nothing else for seconds at a time: at 1 s, a sequential run ended 0.98 s after the loss)
+LEASE_INTERVAL = 0.25
 POWER_TIMEOUT = 20.0  # s for the motors to power on (a real Spot takes a few seconds)
 # s of wall time a goal stays valid: the end time Spot requires against runaway commands. Long
 # enough for a walk with the strategy's thinking in between; the strategies resend goals.
@@ -139,11 +143,13 @@ class SpotBase:
         self.lost: str | None = None
         self.round_trips = round_trips
         self._keepalives: list = []
-        self._time_synced = False
+        self.lease: LeaseKeepAlive | None = None  # acquired once set
+        # leaving the SDK's robot stops its token and time-sync threads
+        self._session = contextlib.ExitStack()
+        self._session.enter_context(self.robot)
         try:
             self.robot.authenticate(username, password, timeout=RPC_TIMEOUT)
             self.robot.start_time_sync()
-            self._time_synced = True
             self.robot.time_sync.wait_for_sync(timeout_sec=TIME_SYNC_TIMEOUT)
             self.commands = self.robot.ensure_client(RobotCommandClient.default_service_name)
             self.states = self.robot.ensure_client(RobotStateClient.default_service_name)
@@ -154,10 +160,11 @@ class SpotBase:
             self.estop = EstopKeepAlive(endpoint)
             self._keepalives.append(self.estop)
             leases = self.robot.ensure_client(LeaseClient.default_service_name)
+            self.leases = leases
             self.lease = LeaseKeepAlive(
                 leases,
                 must_acquire=True,
-                return_at_exit=True,
+                return_at_exit=False,  # by close(), unless the lease or the link was lost
                 rpc_interval_seconds=LEASE_INTERVAL,
                 on_failure_callback=self._lease_failed,
             )
@@ -171,11 +178,19 @@ class SpotBase:
         self._trajectory_id: int | None = None
 
     def close(self) -> None:
+        """End the session, leaving no thread of it running: the keepalives stop and the lease
+        goes back, unless the lease or the link is lost (then Spot is told nothing more)."""
         for keepalive in reversed(self._keepalives):
             keepalive.shutdown()
+        if self.lost is None and self.lease is not None:
+            try:
+                lease = self.lease.lease_wallet.get_lease()
+                self.leases.return_lease(lease, timeout=RPC_TIMEOUT)
+            except (bosdyn.client.Error, bosdyn.client.lease.Error) as error:
+                log.warning("spot: the lease did not go back (%s)", error)
         self._keepalives.clear()
-        if self._time_synced:
-            self.robot.stop_time_sync()
+        self._session.close()
+        self.robot.shutdown()  # its channels
 
     def _lease_failed(self, error: Exception) -> None:
         """The keepalive could not retain the lease: taken away, revoked, or unreachable."""

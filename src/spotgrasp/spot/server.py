@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import logging
 import time
+from collections.abc import Callable
 from concurrent import futures
 from dataclasses import dataclass
 
@@ -116,11 +117,14 @@ def serve(
     host: str = "127.0.0.1",
     lease_timeout: float = LEASE_TIMEOUT,
     workers: int = 8,
+    on_event: Callable[[dict], None] = lambda event: None,
 ) -> SpotServer:
-    """Start serving `scene`'s world on `host:port` (0: any free port); returns once listening."""
+    """Start serving `scene`'s world on `host:port` (0: any free port); returns once listening.
+    `on_event` hears what happens once a link fault of the scene's has struck (the fault, Spot
+    stopped, a command received)."""
     from spotgrasp.spot.tls import make_certificate
 
-    state = SpotState(scene, account, lease_timeout=lease_timeout)
+    state = SpotState(scene, account, lease_timeout=lease_timeout, on_event=on_event)
     certificate, key = make_certificate(AUTHORITIES)
     options = [
         ("grpc.max_receive_message_length", MAX_MESSAGE),
@@ -141,7 +145,9 @@ def serve(
         RobotCommand(state), server
     )
     image_service_pb2_grpc.add_ImageServiceServicer_to_server(Image(state), server)
-    server.add_generic_rpc_handlers((SimulatorService(state.world, time.time).handler(),))
+    simulator = SimulatorService(state.world, time.time, after_step=state.after_step)
+    server.add_generic_rpc_handlers((simulator.handler(),))
+    state.cut = lambda: server.stop(grace=0)
     credentials = grpc.ssl_server_credentials([(key, certificate)])
     bound = server.add_secure_port(f"{host}:{port}", credentials)
     if bound == 0:

@@ -84,6 +84,7 @@ class RobotCommand(robot_command_service_pb2_grpc.RobotCommandServiceServicer):
     def RobotCommand(self, request, context):  # noqa: N802
         response = robot_command_pb2.RobotCommandResponse
         state = self.state
+        state.after_fault("command", "robot_command")
         result = state.lease_result(request.lease)
         if result.status != lease_pb2.LeaseUseResult.STATUS_OK:
             return response(lease_use_result=result, status=response.STATUS_UNKNOWN)

@@ -64,8 +64,13 @@ def _list(values: np.ndarray | tuple[float, ...]) -> list[float]:
 class SimulatorService:
     """The server side, over the world (its calls run on the world's own thread)."""
 
-    def __init__(self, world: World, now: Callable[[], float]):
-        self.world, self.now = world, now
+    def __init__(
+        self,
+        world: World,
+        now: Callable[[], float],
+        after_step: Callable[[], None] = lambda: None,
+    ):
+        self.world, self.now, self.after_step = world, now, after_step
 
     def handler(self) -> grpc.GenericRpcHandler:
         json_methods = {name: getattr(self, _snake_case(name)) for name in JSON_METHODS}
@@ -117,6 +122,7 @@ class SimulatorService:
     def step(self, request: dict) -> dict:
         for _ in range(int(request.get("count", 1))):
             self.world.step()
+            self.after_step()
         return self._state()
 
     def command_arm(self, request: dict) -> dict:

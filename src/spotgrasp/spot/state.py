@@ -43,7 +43,14 @@ class SpotState:
     keeps a served run as deterministic as an in-process one. The watchdog stops Spot when a
     keepalive lapses."""
 
-    def __init__(self, scene: SceneConfig, account: Account, *, lease_timeout: float):
+    def __init__(
+        self,
+        scene: SceneConfig,
+        account: Account,
+        *,
+        lease_timeout: float,
+        on_event: Callable[[dict], None] = lambda event: None,
+    ):
         self.worker = futures.ThreadPoolExecutor(max_workers=1, thread_name_prefix="world")
         self.world = self.run(lambda: World(scene))
         self.account = account
@@ -60,6 +67,11 @@ class SpotState:
         self.trajectory_id: int | None = None  # the trajectory command Spot follows, if any
         self.command_ends = math.inf  # wall time the current command expires
         self.stops: list[str] = []  # why Spot was stopped, each time, in order
+        # a link fault (spotgrasp/faults.py): what follows it is told to `on_event`; `cut`
+        # stops serving (set by the server)
+        self.on_event = on_event
+        self.cut: Callable[[], None] = lambda: None
+        self.faulted_at: float | None = None  # wall time
         self._done = threading.Event()
         self._watch = threading.Thread(target=self._watchdog, daemon=True)
         self._watch.start()
@@ -79,7 +91,30 @@ class SpotState:
         self.world.robot.command_base_velocity((0.0, 0.0, 0.0), math.inf)
         self.trajectory_id, self.command_ends = None, math.inf
         self.stops.append(why)
+        self.after_fault("stopped", why)
         log.warning("serve-spot: Spot stopped: %s", why)
+
+    def after_step(self) -> None:
+        """Enact the scene's link fault when it is due (on the world's thread): another client
+        takes the lease (and stops Spot), or the connection is cut (Spot walks on as last told
+        until its e-stop or the command's end time stops it, as a real one would)."""
+        name = self.world.faults.link_fault_due(self.world.time)
+        if name is None:
+            return
+        self.faulted_at = time.time()
+        self.after_fault("fault", name)
+        log.warning("serve-spot: fault on purpose: %s", name)
+        if name == "lease_taken":
+            self.grant(lease_pb2.LeaseOwner(client_name="operator", user_name="fault"))
+        else:
+            self.cut()
+
+    def after_fault(self, kind: str, what: str) -> None:
+        """Tell `on_event` what happened, once a link fault has struck."""
+        if self.faulted_at is not None:
+            self.on_event(
+                {kind: what, "wall_time": time.time(), "sim_time": round(self.world.time, 4)}
+            )
 
     def _watchdog(self) -> None:
         while not self._done.wait(WATCH_PERIOD):

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import replace
 
 from spotgrasp.config import SceneConfig
+from spotgrasp.faults import FaultPlan
 from spotgrasp.perception.types import DetectFn
 from spotgrasp.planning.base import STANDOFF
 from spotgrasp.record import Recorder
@@ -33,18 +35,25 @@ def drive_dynamic_grasp(
     recorder: Recorder,
     generator: str = "pose_aware",
     standoff: float = STANDOFF,
+    faults: FaultPlan | None = None,
 ) -> DynamicGraspResult:
     """Run one strategy on any robot standing in `scene` (simulated, or Spot over its SDK);
-    `judge` decides its outcome."""
+    `judge` decides its outcome. `faults`: the run's plan of faults, shared with the world that
+    enacts the others (by default the scene's, from now); they strike the detector and the
+    executor, unknown to the strategy, and the result says what struck."""
+    if faults is None:
+        faults = FaultPlan(scene.faults, scene.seed)
+        faults.begin(robot.time)
     session = Session(
         robot,
-        detect,
+        faults.blind(detect, scene.target_object.object_class),
         scene=scene,
         recorder=recorder,
         run_log=run_log,
         strategy=strategy,
         generator=generator,
         standoff=standoff,
+        faults=faults,
     )
     run_log.log_setup(cameras=CAMERA_NAMES)
     try:
@@ -55,7 +64,7 @@ def drive_dynamic_grasp(
         result = session.finish(lost.reason)
     finally:
         session.close()
-    outcome = judged(result, judge, session.executor.step)
+    outcome = replace(judged(result, judge, session.executor.step), faults=faults.summary())
     if outcome.failure not in (None, result.failure):
         run_log.log_failure(outcome.failure)
     run_log.log_outcome(outcome.to_json())

@@ -19,6 +19,7 @@ from functools import partial
 import numpy as np
 
 from spotgrasp.config import SceneConfig
+from spotgrasp.faults import FaultPlan
 from spotgrasp.geometry import SE2
 from spotgrasp.perception.localisation.fusion import ObjectTrack
 from spotgrasp.perception.maps.obstacles import ObstacleMap
@@ -118,6 +119,7 @@ class DynamicGraspResult:
     lift_height_m: float = 0.0
     moved_m: dict[str, float] = field(default_factory=dict)  # how far each other object moved
     judge: Verdict | None = None
+    faults: dict[str, dict] = field(default_factory=dict)  # what struck (FaultPlan.summary)
 
     def to_json(self) -> dict:
         goal = self.base_goal
@@ -137,12 +139,14 @@ class DynamicGraspResult:
             "compute_scale": self.compute_scale,
             "moved_m": self.moved_m,
             "judge": None if self.judge is None else self.judge.to_json(),
+            "faults": self.faults,
         }
 
 
 class Session:
     """One run of a strategy: the robot, its executor, the planner, the track and the first
-    look. `standoff` is the two-stage strategy's (the report's stand-off, `--standoff`)."""
+    look. `standoff` is the two-stage strategy's (the report's stand-off, `--standoff`);
+    `faults` strike its executor's commands and charges (spotgrasp/faults.py)."""
 
     def __init__(
         self,
@@ -155,6 +159,7 @@ class Session:
         strategy: str,
         generator: str = "pose_aware",
         standoff: float = STANDOFF,
+        faults: FaultPlan | None = None,
     ):
         self.robot = robot
         self.scene = scene
@@ -163,7 +168,7 @@ class Session:
         self.strategy = strategy
         self.generator = generator
         self.standoff = standoff
-        self.executor = Executor(robot, scene.compute, run_log)
+        self.executor = Executor(robot, scene.compute, run_log, faults)
         self.clock = PhaseClock(robot, on_enter=run_log.log_phase)
         self.chain = load_arm_chain()
         self.limits = ik.planning_limits(robot.arm_limits)

@@ -11,7 +11,8 @@ commands. The scene's `compute` key picks the profile:
   computation here, keep onboard's latencies); it varies with the host's load, and the first
   look of a run also pays for loading the detector.
 
-`scale` multiplies every charge (the sensitivity sweep's 2x onboard).
+`scale` multiplies every charge (the sensitivity sweep's 2x onboard), and a latency spike's
+factor every charge made within it (a fault on purpose: spotgrasp/faults.py).
 """
 
 from __future__ import annotations
@@ -89,18 +90,24 @@ FREE = Latencies(**{f.name: 0.0 for f in fields(Latencies)})
 class ComputeClock:
     """Turns computations into simulated seconds under the scene's compute profile."""
 
-    def __init__(self, config: ComputeConfig):
+    def __init__(self, config: ComputeConfig, *, spike: Callable[[], float] = lambda: 1.0):
         self.profile = config.profile
         self.scale = config.scale
+        self.spike = spike  # how many times dearer computing is now (a latency spike's fault)
         self.latencies = FREE if config.profile == "none" else ONBOARD
+
+    @property
+    def factor(self) -> float:
+        """What multiplies a charge made now: the scene's scale, times any spike."""
+        return self.scale * self.spike()
 
     def cost(self, result: str, *, wall: float, count: float = 1.0) -> float:
         """Seconds that `count` results of kind `result` (a `Latencies` field) cost, which took
         `wall` seconds here: onboard's latency, or the wall time."""
         if self.profile == "measured":
-            seconds = wall * self.scale
+            seconds = wall * self.factor
         else:
-            seconds = getattr(self.latencies, result) * count * self.scale
+            seconds = getattr(self.latencies, result) * count * self.factor
         log.debug("compute: %s x%g costs %.1f ms", result, count, 1e3 * seconds)
         return seconds
 
@@ -120,20 +127,21 @@ class ComputeClock:
             + maps * latencies.depth_map
             + latencies.hop
         )
-        return seconds * self.scale
+        return seconds * self.factor
 
     def search(self, work: Work, *, wall: float) -> float:
         """A search that did `work` (IK iterations, collision checks), in `wall` seconds here:
         each unit at its cost, so a search that found nothing pays for all it tried."""
         if self.profile == "measured":
-            return wall * self.scale
+            return wall * self.factor
         latencies = self.latencies
         seconds = (
             work.ik_iterations * latencies.ik_iteration
             + work.collision_checks * latencies.collision_check
         )
-        log.debug("compute: search of %s costs %.1f ms", work, 1e3 * seconds * self.scale)
-        return seconds * self.scale
+        seconds *= self.factor
+        log.debug("compute: search of %s costs %.1f ms", work, 1e3 * seconds)
+        return seconds
 
     def run_search(self, work: Work, search: Callable[[], Result]) -> tuple[Result, float]:
         """Run `search`, which tallies its work in `work`: its result and what it costs."""
@@ -145,4 +153,4 @@ class ComputeClock:
         """Seconds a message takes to reach Spot or the arm (or to cross the ROS hop)."""
         name = "hop" if link == "hop" else f"{link}_command"
         latencies = FREE if self.profile == "none" else ONBOARD
-        return getattr(latencies, name) * self.scale
+        return getattr(latencies, name) * self.factor

@@ -11,6 +11,7 @@ from collections.abc import Callable
 import numpy as np
 
 from spotgrasp.config import ComputeConfig
+from spotgrasp.faults import FaultPlan
 from spotgrasp.planning.pace import ARRIVED_JOINTS, SETTLE_MAX
 from spotgrasp.robot import ArmTrajectory, Robot
 from spotgrasp.tasks.compute import ComputeClock, Link
@@ -19,6 +20,9 @@ from spotgrasp.tasks.run_log import RunLog
 COLLISION_ERROR = 0.2  # rad of tracking error: something blocks the arm
 FINGER_WINDOW = 0.05  # s between readings of the finger opening
 FINGERS_STILL = 0.0005  # m the opening changes over a window once the fingers stop (10 mm/s)
+# s a command to Spot waits for its acknowledgement before it is sent again (an estimate: ten
+# of its latencies); commands after it wait behind it, as a client's one RPC at a time does
+COMMAND_DEADLINE = 0.5
 
 
 def let_pass(robot: Robot, seconds: float) -> None:
@@ -49,13 +53,21 @@ class FingerWatch:
 
 
 class Executor:
-    """Steps one robot, logging it and the objects; delivers commands after their latency;
-    follows and waits for arm motions."""
+    """Steps one robot, logging it and the objects; delivers commands after their latency (and
+    the run's faults: a lost command, a latency spike); follows and waits for arm motions."""
 
-    def __init__(self, robot: Robot, compute: ComputeConfig, run_log: RunLog):
+    def __init__(
+        self,
+        robot: Robot,
+        compute: ComputeConfig,
+        run_log: RunLog,
+        faults: FaultPlan | None = None,
+    ):
         self.robot = robot
         self.run_log = run_log
-        self.compute = ComputeClock(compute)
+        self.faults = faults
+        spike = (lambda: faults.compute_factor(robot.time)) if faults else (lambda: 1.0)
+        self.compute = ComputeClock(compute, spike=spike)
         self._in_flight: dict[Link, deque[tuple[float, Callable[[], None]]]] = {
             "spot": deque(),
             "arm": deque(),
@@ -63,8 +75,11 @@ class Executor:
 
     def send(self, link: Link, command: Callable[[], None], *, after: float = 0.0) -> None:
         """Apply `command` to the robot once it arrives over `link`: `after` seconds of
-        computing, then the link's latency. Commands on one link arrive in order."""
+        computing, then the link's latency. Commands on one link arrive in order; one the
+        run's faults lose arrives when it is sent again, after COMMAND_DEADLINE."""
         arrives = self.robot.time + after + self.compute.command(link)
+        if link == "spot" and self.faults and self.faults.command_lost(self.robot.time + after):
+            arrives += COMMAND_DEADLINE + self.compute.command(link)
         queue = self._in_flight[link]
         if arrives <= self.robot.time and not queue:
             command()

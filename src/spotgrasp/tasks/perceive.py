@@ -26,7 +26,7 @@ from spotgrasp.perception.maps.unknown import CellView, view_cells
 from spotgrasp.perception.types import SEARCH_ZOOM, BoxSource, DetectFn, Detection
 from spotgrasp.planning.grasps import MIN_POINTS, ObjectEstimate
 from spotgrasp.record import Recorder
-from spotgrasp.robot import CAMERA_NAMES, CameraFrame, CameraName, Robot
+from spotgrasp.robot import CAMERA_NAMES, CameraFrame, CameraName, FrameLost, Robot
 from spotgrasp.tasks.run_log import log_frame
 
 if TYPE_CHECKING:
@@ -137,14 +137,18 @@ class DetectingPerceiver:
         return self.fuse(look, track)
 
     def expose(self, robot: Robot, track: ObjectTrack) -> Look:
-        """Expose every camera now and measure the target in each frame (boxes are matched to
-        `track` as it is now); the result is due after the look's latency."""
+        """Expose every camera now and measure the target in each frame that arrives (boxes are
+        matched to `track` as it is now); the result is due after the look's latency."""
         seen, measurements, others, spent = False, [], [], 0.0
-        cells, maps = None, 0
+        cells, maps, delivered = None, 0, 0
         for camera in self.cameras:
             zoom = SEARCH_ZOOM if self.search else 1.0
             # the render is the camera's work, not the robot's computer's: not charged
-            frame = robot.capture(camera, segmentation=self.masks, zoom=zoom)
+            try:
+                frame = robot.capture(camera, segmentation=self.masks, zoom=zoom)
+            except FrameLost:
+                continue  # nothing arrived: nothing to detect, nothing charged
+            delivered += 1
             started = time.perf_counter()
             detections = self.detect(frame, search=self.search)
             mapping = self.obstacles is not None and camera in MAPPING_CAMERAS
@@ -174,7 +178,7 @@ class DetectingPerceiver:
                 measurements.append(measurement)
         latency = 0.0
         if self.executor is not None:
-            frames = len(self.cameras)
+            frames = delivered
             passes = frames * (SEARCH_PASSES if self.search else 1)
             latency = self.executor.compute.look(
                 wall=spent, frames=frames, passes=passes, boxes=len(others), maps=maps
