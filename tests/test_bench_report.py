@@ -78,3 +78,12 @@ def test_wilson_interval_is_sound_at_the_edges_and_for_few_trials() -> None:
     assert low == pytest.approx(0.9722, abs=1e-4) and high == pytest.approx(0.9991, abs=1e-4)
     assert wilson_interval(10, 10) == pytest.approx((0.7225, 1.0), abs=1e-4)
     assert wilson_interval(0, 0) == (0.0, 1.0)
+
+
+def test_the_report_gives_each_grasp_time_against_its_scenes_lower_bound():
+    from spotgrasp.bench.budget import lower_bound
+    from spotgrasp.bench.standard import random_scene
+
+    ratio = 7.0 / lower_bound(random_scene(0, 0)).total_s
+    table = dynamic_table(report(("continuous",)))
+    assert f"| {ratio:.2f}x ({ratio:.2f}-{ratio:.2f}) |" in table

@@ -287,6 +287,11 @@ def _report(
         for strategy in strategies:
             summary[strategy]["vs_sequential"] = _speedup(trials, strategy)
     drawn = {i: family_scene(family, seed, i) for i in sorted({t["scene"] for t in trials})}
+    from spotgrasp.bench.budget import lower_bound  # the arm's model: pybullet's URDF reader
+
+    bounds = {i: lower_bound(scene).total_s for i, scene in drawn.items()}
+    for strategy in strategies:
+        summary[strategy]["vs_lower_bound"] = _vs_bound(trials, strategy, bounds)
     return {
         "scenes": scenes,
         "seed": seed,
@@ -304,7 +309,27 @@ def _report(
         "summary": summary,
         "categories": category_breakdown(trials, drawn, strategies),
         "scene_categories": {i: scene_categories(scene) for i, scene in drawn.items()},
+        "lower_bounds_s": {i: round(bound, 3) for i, bound in bounds.items()},
         "trials": trials,
+    }
+
+
+def _vs_bound(trials: list[dict], strategy: str, bounds: dict[int, float]) -> dict:
+    """A strategy's successful grasp times as multiples of their scenes' lower bounds
+    (budget.py): median and quartiles."""
+    ratios = [
+        t["grasp_time_s"] / bounds[t["scene"]]
+        for t in trials
+        if t["strategy"] == strategy and t["success"] and bounds[t["scene"]] > 0.0
+    ]
+    if not ratios:
+        return {"successes": 0}
+    p25, median, p75 = np.percentile(ratios, [25, 50, 75])
+    return {
+        "successes": len(ratios),
+        "median": round(float(median), 3),
+        "p25": round(float(p25), 3),
+        "p75": round(float(p75), 3),
     }
 
 
@@ -379,12 +404,15 @@ def dynamic_table(report: dict) -> str:
         f"{report['executor_options']}{some}`: {report['scenes']} random scenes of the {family} "
         f"family ({DESCRIPTIONS[family]}), Spot's seed tracking error, realistic depth, the "
         f"shipped detectors, compute charged `{compute}`. Grasp time: simulated, first "
-        "detection to lift.",
+        "detection to lift; vs lower bound: as a multiple of the least time any strategy could "
+        "take on its scene (bench/budget.py: the walk into the arm's reach at Spot's limits, "
+        "the close, the judge's lift), over the successes.",
         f"{report['retried']} trials retried (raised or lost their worker, then ran again); "
         f"{report['resumed']} taken from an earlier run's trials (--resume).\n",
         "| strategy | success | 95% interval | grasp time median (p25-p75) | vs sequential "
-        "(scenes both solved) | median base error | failures |",
-        "|---|---|---|---|---|---|---|",
+        "(scenes both solved) | vs lower bound, median (p25-p75) | median base error | "
+        "failures |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for strategy in report["strategies"]:
         s = report["summary"][strategy]
@@ -401,12 +429,17 @@ def dynamic_table(report: dict) -> str:
             if versus.get("scenes_both_solved")
             else "-"
         )
+        bound = s.get("vs_lower_bound", {})  # reports before the budget had none
+        ratio = (
+            f"{bound['median']:.2f}x ({bound['p25']:.2f}-{bound['p75']:.2f})"
+            if bound.get("successes")
+            else "-"
+        )
         error = s["base_error_median_m"]
-        failures = failures_cell(s)
         lines.append(
             f"| {strategy} | {s['successes']}/{s['trials']} ({s['success_rate']:.1%}) | "
-            f"{low:.1%}-{high:.1%} | {time} | {speed} | "
-            f"{'-' if error is None else f'{100 * error:.0f} cm'} | {failures} |"
+            f"{low:.1%}-{high:.1%} | {time} | {speed} | {ratio} | "
+            f"{'-' if error is None else f'{100 * error:.0f} cm'} | {failures_cell(s)} |"
         )
     lines.append("\n## By category of scene\n")
     lines.append(
@@ -427,7 +460,7 @@ def plot_dynamic(report: dict, path: Path) -> None:
 
     names = report["strategies"]
     summary = report["summary"]
-    figure, (rates, times, failures) = plt.subplots(1, 3, figsize=(15, 4.5))
+    figure, (rates, times, budget, failures) = plt.subplots(1, 4, figsize=(19, 4.5))
     rate = [summary[n]["success_rate"] for n in names]
     errors = np.array(
         [
@@ -443,6 +476,17 @@ def plot_dynamic(report: dict, path: Path) -> None:
     ]
     times.boxplot([s or [np.nan] for s in spread], tick_labels=names)
     times.set(ylabel="grasp time (s, simulated)", title="Grasp time of successes")
+    bounds = {int(i): b for i, b in report.get("lower_bounds_s", {}).items()}
+    ratios = [
+        [
+            t["grasp_time_s"] / bounds[t["scene"]]
+            for t in report["trials"]
+            if t["strategy"] == n and t["success"] and bounds.get(t["scene"])
+        ]
+        for n in names
+    ]
+    budget.boxplot([r or [np.nan] for r in ratios], tick_labels=names)
+    budget.set(ylabel="grasp time / lower bound", title="Against the lower bound (budget.py)")
     reasons = sorted({r for n in names for r in summary[n]["failures"]})
     width = 0.8 / max(len(names), 1)
     for i, n in enumerate(names):
