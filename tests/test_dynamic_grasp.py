@@ -44,6 +44,10 @@ def test_each_strategy_grasps_the_bear_without_noise(strategy):
     # enough to go down (its approach slows in proportion to the distance left)
     stop = CONTINUOUS.slow_base / POSITION_GAIN if strategy == "continuous" else 0.0
     assert result["base_error_m"] < 0.02 + stop
+    # the judge saw the fingers close on the bear it held, Spot at its true speed then: the
+    # stop-and-go strategies close standing
+    speed = result["base_speed_at_close_mps"]
+    assert speed is not None and speed < (1.0 if strategy == "continuous" else 0.05)
 
 
 @pytest.mark.slow

@@ -46,7 +46,13 @@ def test_a_strategy_that_claims_a_lift_it_never_made_fails(make_scene, monkeypat
     assert not result["success"]
     assert result["failure"] == "grasp_missed"
     assert result["grasp_time_s"] is None
-    assert result["judge"] == {"lift_m": 0.0, "held_s": 0.0, "moved_m": {}}
+    assert result["judge"] == {
+        "lift_m": 0.0,
+        "held_s": 0.0,
+        "moved_m": {},
+        "base_speed_at_close_mps": None,  # no fingers closed on a lift
+    }
+    assert result["base_speed_at_close_mps"] is None
 
 
 def test_a_bear_lifted_by_anything_but_the_gripper_is_not_held(make_scene):

@@ -24,6 +24,8 @@ class Verdict:
     held_s: float  # longest time held at >= LIFT_SUCCESS, touched by the hand alone
     holding: bool  # held that way now: the hold may yet reach HOLD_SUCCESS
     moved_m: dict[str, float] = field(default_factory=dict)  # other objects' max displacement
+    # Spot's true speed when the fingers closed on the target for its longest hold (m/s)
+    closed_at_speed_mps: float | None = None
 
     @property
     def lifted(self) -> bool:
@@ -46,6 +48,14 @@ class Verdict:
     def success(self) -> bool:
         return self.lifted and self.disturbed() is None
 
+    @property
+    def base_speed_at_close_mps(self) -> float | None:
+        """Spot's true speed when the fingers closed on the grasp that lifted; None if none
+        did."""
+        if not self.lifted or self.closed_at_speed_mps is None:
+            return None
+        return round(self.closed_at_speed_mps, 4)
+
     def failure(self, reported: str | None) -> str | None:
         """None on success; else the strategy's `reported` reason where it gave one (why it
         did not lift), else what the world saw: another object pushed, the target lifted
@@ -63,4 +73,5 @@ class Verdict:
             "lift_m": round(self.lift_m, 4),
             "held_s": round(self.held_s, 4),
             "moved_m": {name: round(metres, 4) for name, metres in self.moved_m.items()},
+            "base_speed_at_close_mps": self.base_speed_at_close_mps,
         }

@@ -350,6 +350,10 @@ def summarise(trials: list[dict]) -> dict:
     times = sorted(t["grasp_time_s"] for t in wins)
     low, high = wilson_interval(len(wins), len(trials))
     errors = [t["base_error_m"] for t in trials if t["base_error_m"] is not None]
+    # Spot's true speed when the fingers closed (records before the judge kept it lack it)
+    closing = [
+        t["base_speed_at_close_mps"] for t in wins if t.get("base_speed_at_close_mps") is not None
+    ]
     return {
         "trials": len(trials),
         "successes": len(wins),
@@ -359,6 +363,7 @@ def summarise(trials: list[dict]) -> dict:
         "grasp_time_p25_s": float(np.percentile(times, 25)) if times else None,
         "grasp_time_p75_s": float(np.percentile(times, 75)) if times else None,
         "base_error_median_m": statistics.median(errors) if errors else None,
+        "base_speed_at_close_median_mps": statistics.median(closing) if closing else None,
         "failures": dict(Counter(t["failure"] for t in trials if not t["success"])),
     }
 
@@ -410,9 +415,9 @@ def dynamic_table(report: dict) -> str:
         f"{report['retried']} trials retried (raised or lost their worker, then ran again); "
         f"{report['resumed']} taken from an earlier run's trials (--resume).\n",
         "| strategy | success | 95% interval | grasp time median (p25-p75) | vs sequential "
-        "(scenes both solved) | vs lower bound, median (p25-p75) | median base error | "
-        "failures |",
-        "|---|---|---|---|---|---|---|---|",
+        "(scenes both solved) | vs lower bound, median (p25-p75) | Spot's speed at closing, "
+        "median | median base error | failures |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for strategy in report["strategies"]:
         s = report["summary"][strategy]
@@ -436,9 +441,11 @@ def dynamic_table(report: dict) -> str:
             else "-"
         )
         error = s["base_error_median_m"]
+        closing = s.get("base_speed_at_close_median_mps")
         lines.append(
             f"| {strategy} | {s['successes']}/{s['trials']} ({s['success_rate']:.1%}) | "
             f"{low:.1%}-{high:.1%} | {time} | {speed} | {ratio} | "
+            f"{'-' if closing is None else f'{closing:.2f} m/s'} | "
             f"{'-' if error is None else f'{100 * error:.0f} cm'} | {failures_cell(s)} |"
         )
     lines.append("\n## By category of scene\n")

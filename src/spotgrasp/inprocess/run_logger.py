@@ -193,5 +193,7 @@ def _summary(result: Mapping[str, object]) -> str:
     if "success" not in result:
         return ", ".join(f"{k} {v}" for k, v in result.items() if not isinstance(v, list | dict))
     if result["success"]:
-        return f"success, grasp time {result.get('grasp_time_s')} s"
+        closing = result.get("base_speed_at_close_mps")
+        moving = "" if closing is None else f", Spot at {closing} m/s as the fingers closed"
+        return f"success, grasp time {result.get('grasp_time_s')} s{moving}"
     return f"failed: {result.get('failure')}"

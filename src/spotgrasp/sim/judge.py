@@ -5,12 +5,14 @@ The target's lift is its lowest point (its bounding box's floor) above where tha
 when the run began; it is held while only the hand touches it (the gripper and the wrist link
 it is mounted on, sim/robot.py HAND_LINKS: no floor, no other object, no other part of the
 robot). Every other object's displacement is its largest over the run, so one pushed aside and
-back still counts.
+back still counts. The fingers have closed on the target when both touch it: Spot's true speed
+at that moment is kept, and the one of the closing that began the longest hold is the run's.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 from spotgrasp.sim.client import Sim
 from spotgrasp.verdict import LIFT_SUCCESS, Verdict
@@ -20,9 +22,17 @@ class WorldJudge:
     """Ground truth beside the robot: the target's lift and hold, the others' displacement."""
 
     def __init__(
-        self, sim: Sim, objects: dict[str, int], target: str, hand: tuple[int, frozenset[int]]
+        self,
+        sim: Sim,
+        objects: dict[str, int],
+        target: str,
+        hand: tuple[int, frozenset[int]],
+        *,
+        fingers: frozenset[int],
+        base_speed: Callable[[], float],
     ):
-        """`objects`: name -> body; `hand`: the robot's body and its hand's links."""
+        """`objects`: name -> body; `hand`: the robot's body and its hand's links, `fingers`
+        the two finger links among them; `base_speed`: Spot's true speed now (m/s)."""
         self.sim = sim
         client = sim.client
         self.objects = objects
@@ -39,14 +49,32 @@ class WorldJudge:
         self.held_since: float | None = None
         self.held_s = 0.0
         self.moved = dict.fromkeys(self.others, 0.0)
+        self.fingers = fingers
+        self.base_speed = base_speed
+        self.closed = False  # both fingers on the target now
+        self.closed_at_speed: float | None = None  # Spot's speed when they last closed on it
+        self.hold_closed_at_speed: float | None = None  # ... for the hold now, if held
+        self.longest_hold_closed_at_speed: float | None = None  # ... for the longest hold
 
     def observe(self) -> None:
         """Call after every physics step."""
+        robot, links = self.hand
+        touching = [
+            c[4] if c[2] == robot else None
+            for c in self.sim.client.getContactPoints(bodyA=self.objects[self.target])
+        ]
+        closed = self.fingers <= set(touching)
+        if closed and not self.closed:
+            self.closed_at_speed = self.base_speed()
+        self.closed = closed
         lift = self.lift_now = self._lowest_point() - self.rest_z
         self.lift = max(self.lift, lift)
-        if lift >= LIFT_SUCCESS and self._hand_alone():
-            self.held_since = self.sim.time if self.held_since is None else self.held_since
-            self.held_s = max(self.held_s, self.sim.time - self.held_since)
+        if lift >= LIFT_SUCCESS and all(link in links for link in touching):
+            if self.held_since is None:
+                self.held_since, self.hold_closed_at_speed = self.sim.time, self.closed_at_speed
+            if self.sim.time - self.held_since > self.held_s:
+                self.held_s = self.sim.time - self.held_since
+                self.longest_hold_closed_at_speed = self.hold_closed_at_speed
         else:
             self.held_since = None
         for name, start in self.others.items():
@@ -54,7 +82,13 @@ class WorldJudge:
             self.moved[name] = max(self.moved[name], moved)
 
     def verdict(self) -> Verdict:
-        return Verdict(self.lift, self.held_s, self.held_since is not None, dict(self.moved))
+        return Verdict(
+            self.lift,
+            self.held_s,
+            self.held_since is not None,
+            dict(self.moved),
+            self.longest_hold_closed_at_speed,
+        )
 
     def _position(self, name: str) -> tuple[float, float, float]:
         """Where `name`'s own frame is (objects.py's `body_pose`), in pybullet's own arithmetic:
@@ -65,9 +99,3 @@ class WorldJudge:
 
     def _lowest_point(self) -> float:
         return float(self.sim.client.getAABB(self.objects[self.target])[0][2])
-
-    def _hand_alone(self) -> bool:
-        """Nothing but the hand's links touches the target."""
-        robot, links = self.hand
-        contacts = self.sim.client.getContactPoints(bodyA=self.objects[self.target])
-        return all(c[2] == robot and c[4] in links for c in contacts)

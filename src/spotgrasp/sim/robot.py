@@ -38,7 +38,8 @@ BASE_JOINTS = ("base_x", "base_y", "base_yaw")
 SWAY_JOINTS = ("base_heave", "base_pitch", "base_roll")  # in the order of `Sway.as_array()`
 BODY_LINK, TOOL_LINK = "body", "tool_frame"
 # The links that may touch the target while grasping (the approach and lift segments)
-GRIPPER_LINKS = ("gripper_base_link", "left_finger_link", "right_finger_link")
+FINGER_LINKS = ("left_finger_link", "right_finger_link")
+GRIPPER_LINKS = ("gripper_base_link", *FINGER_LINKS)
 # The hand: the gripper and the wrist link it is mounted on, whose camera housing a bear's head
 # brushes while the fingers hold its body (a static grasp 0.6 m ahead lifted the bear 0.175 m
 # and held it 1.5 s so). The world's judge counts a target touched by these alone as held.
@@ -210,6 +211,11 @@ class SimRobot:
         the recordings' truth, and the motors."""
         x, y, yaw = (s[0] for s in self.sim.client.getJointStates(self.body, self._base))
         return SE2(x, y, yaw)
+
+    def true_base_speed(self) -> float:
+        """The body's true speed over the floor (m/s): for the judge's record."""
+        vx, vy = (s[1] for s in self.sim.client.getJointStates(self.body, self._base[:2]))
+        return math.hypot(vx, vy)
 
     def base_pose(self) -> SE2:
         """Odometry, planar: the body's position on the floor and heading (odom frame)."""

@@ -27,7 +27,7 @@ from spotgrasp.sim.cameras import (
 from spotgrasp.sim.client import Sim
 from spotgrasp.sim.judge import WorldJudge
 from spotgrasp.sim.objects import body_pose, spawn_object
-from spotgrasp.sim.robot import ARM_POSES, HAND_LINKS, SimRobot
+from spotgrasp.sim.robot import ARM_POSES, FINGER_LINKS, HAND_LINKS, SimRobot
 from spotgrasp.sim.textures import textured_urdf
 from spotgrasp.verdict import Verdict
 
@@ -83,7 +83,15 @@ class World:
         # the run starts here: the judge takes where everything rests, the faults count from now
         self.faults.begin(self.time)
         hand = frozenset(self.robot.links[name] for name in HAND_LINKS)
-        self._judge = WorldJudge(self.sim, self.objects, scene.target, (self.robot.body, hand))
+        fingers = frozenset(self.robot.links[name] for name in FINGER_LINKS)
+        self._judge = WorldJudge(
+            self.sim,
+            self.objects,
+            scene.target,
+            (self.robot.body, hand),
+            fingers=fingers,
+            base_speed=self.robot.true_base_speed,
+        )
 
     @property
     def time(self) -> float:

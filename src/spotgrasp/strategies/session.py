@@ -138,6 +138,9 @@ class DynamicGraspResult:
             "compute_profile": self.compute_profile,
             "compute_scale": self.compute_scale,
             "moved_m": self.moved_m,
+            "base_speed_at_close_mps": (
+                None if self.judge is None else self.judge.base_speed_at_close_mps
+            ),
             "judge": None if self.judge is None else self.judge.to_json(),
             "faults": self.faults,
         }
