@@ -1,5 +1,6 @@
 """The benchmark's scene families: the standard family stays as it was drawn (earlier tables stay
-comparable), the wide family keeps to its ranges, and the report counts its categories right."""
+comparable), the wide and moving families keep to their ranges, and the report counts its
+categories right."""
 
 from __future__ import annotations
 
@@ -12,9 +13,11 @@ import numpy as np
 import pytest
 
 from spotgrasp.bench import dynamic
+from spotgrasp.bench.budget import segment_distance
 from spotgrasp.bench.categories import category_breakdown, category_table, scene_categories
 from spotgrasp.bench.dynamic import bench_dynamic, dynamic_table
-from spotgrasp.bench.standard import random_scene
+from spotgrasp.bench.moving import SPOT_CLEARANCE, moving_scene
+from spotgrasp.bench.standard import OBJECT_SPACING, random_scene
 from spotgrasp.bench.wide import (
     BEAR_SCALE,
     START_CLEARANCE,
@@ -30,15 +33,15 @@ from spotgrasp.perception.datasets.synth_looks import UNSEEN_FLOORS, UNSEEN_LIGH
 from spotgrasp.provenance import machine_info
 
 # sha256 of json.dumps(dump_scene(random_scene(seed, index)), sort_keys=True), computed on main
-# at 374bc36 before the wide family was added, and again when noise.odometry_drift and then
-# faults came in (without those keys the scenes give 374bc36's digests: the same draws). A
-# change to the standard family's drawing fails this; so does a new scene key with a default
-# (then recompute, and say why in the commit).
+# at 374bc36 before the wide family was added, and again when noise.odometry_drift, faults and
+# objects' motion came in (without those keys the scenes give 374bc36's digests: the same
+# draws). A change to the standard family's drawing fails this; so does a new scene key with a
+# default (then recompute, and say why in the commit).
 STANDARD_DIGESTS = {
-    (0, 0): "271b36166179709591db5038af76cd7e7e82b1e3369ec63f5f526f2484be25ae",
-    (0, 1): "ed46c96c9009a3c99d2071ed99c3c40720dbc958a6ea1501f08d94cb32b7f91c",
-    (0, 2): "1021d5f7e2409a1aa3df01fdd277408df0f657e78e5e4d638069a17387776efe",
-    (20261219, 7): "554e3d31078ffdb08adfa9f04936e75bc85cbc0bcdc3ba46dc3ba712d8d7420f",
+    (0, 0): "29309782c170b836e37e9401e0b9cbf368175720eef21c21f06531fea70fdf38",
+    (0, 1): "6a2b473e0ed8c5bae823cf31fec927165e12a999a28d9a6203dc2961a8169904",
+    (0, 2): "4d4e91721c811241b9e10038c718be0710a705031482f42f73c11fadcf0647f3",
+    (20261219, 7): "73251efc8a731839946b2cd1d406029b411423f113ef2d0eb7aae262e57a6bcc",
 }
 
 
@@ -57,6 +60,35 @@ WIDE_SCENES = [wide_scene(3, i) for i in range(200)]
 def _bear_polar(scene) -> tuple[float, float]:
     bear = scene.target_object
     return math.hypot(bear.x, bear.y), math.atan2(bear.y, bear.x)
+
+
+MOVING_SCENES = [moving_scene(5, i) for i in range(100)]
+
+
+def test_moving_scenes_are_the_standard_ones_with_the_bear_carried_in_range():
+    for index, scene in enumerate(MOVING_SCENES):
+        standard = random_scene(5, index)
+        bear, still = scene.target_object, standard.target_object
+        assert (bear.x, bear.y, bear.yaw) == (still.x, still.y, still.yaw)
+        motion = bear.motion
+        assert 0.05 <= math.hypot(*motion.velocity) <= 0.4
+        assert 0.0 <= motion.start_s <= 3.0 and 1.0 <= motion.duration_s <= 5.0
+        start = np.array([bear.x, bear.y])
+        end = start + np.array(motion.velocity) * motion.duration_s
+        assert segment_distance(np.zeros(2), start, end) >= SPOT_CLEARANCE - 1e-9
+        others = [o for o in scene.objects if o is not bear]
+        assert {o.name for o in others} <= {o.name for o in standard.objects}
+        for other in others:
+            point = np.array([other.x, other.y])
+            assert segment_distance(point, start, end) >= OBJECT_SPACING
+    headings = [math.atan2(*s.target_object.motion.velocity[::-1]) for s in MOVING_SCENES]
+    assert np.histogram(headings, bins=4, range=(-math.pi, math.pi))[0].min() > 10  # any way
+
+
+def test_the_bears_speed_is_a_category_of_scene():
+    assert scene_categories(random_scene(5, 0))["bear's speed"] == "< 0.05 m/s"
+    speeds = {scene_categories(s)["bear's speed"] for s in MOVING_SCENES}
+    assert speeds == {"0.05-0.15 m/s", "0.15-0.3 m/s", ">= 0.3 m/s"}
 
 
 def test_wide_scenes_keep_to_their_ranges():

@@ -13,6 +13,7 @@ from numbers import Real
 from pathlib import Path
 from typing import Annotated, Any, Literal, get_args
 
+import numpy as np
 import yaml
 from pydantic import (
     BaseModel,
@@ -38,6 +39,7 @@ BEAR_MASS = 0.25  # kg: a plush of the report's size (sim/objects.py's catalogue
 MAX_FRICTION = 5.0  # a Coulomb coefficient beyond this is glue, not a pad or cloth
 MAX_BEAR_MASS = 2.0  # kg: 8x the plush; the 2F-85's 235 N grip is not the question beyond it
 MAX_STUMBLE = 0.5  # m: a push beyond a body width is a fall, not a stumble
+MAX_OBJECT_SPEED = 1.0  # m/s: Spot's own top speed (docs/robot.md)
 
 ObjectClass = Literal["teddy_bear", "duck", "mug", "box"]
 OBJECT_CLASSES: tuple[str, ...] = get_args(ObjectClass)
@@ -107,6 +109,27 @@ class RobotConfig(ConfigModel):
         return value
 
 
+class Motion(ConfigModel):
+    """An object carried along the floor at `velocity` (m/s, odom frame) from `start_s` for
+    `duration_s` (simulated seconds from the run's start), then left to rest. The carrier is a
+    drive that lets go once the object is lifted (sim/carrier.py)."""
+
+    velocity: tuple[Number, Number]
+    start_s: Number = Field(0.0, ge=0.0)
+    duration_s: Number = Field(gt=0.0)
+
+    @field_validator("velocity")
+    @classmethod
+    def _walkable(cls, value: tuple[float, float]) -> tuple[float, float]:
+        """Faster than Spot walks, no strategy could catch it."""
+        speed = float(np.hypot(*value))
+        if speed > MAX_OBJECT_SPEED:
+            raise PydanticCustomError(
+                "too_fast", f"must be at most {MAX_OBJECT_SPEED:g} m/s (got {speed:.2f})"
+            )
+        return value
+
+
 class SceneObject(ConfigModel):
     """One object resting on the floor; the sim finds its height, so there is no z."""
 
@@ -116,6 +139,7 @@ class SceneObject(ConfigModel):
     y: Number
     yaw: Number = 0.0
     scale: Number = Field(1.0, gt=0.0, le=MAX_OBJECT_SCALE)  # multiple of the class's nominal size
+    motion: Motion | None = None  # carried along the floor for a while; None: it rests
 
     @field_validator("name")
     @classmethod

@@ -4,9 +4,9 @@ from the true positions and the robot's limits, so a grasp time reads as a multi
 The bound adds three parts, each no longer than the real one:
 
 - the walk: from where Spot stands to the nearest point from which the arm's tool frame reaches
-  a top-down grasp at the top of the bear (the arm's reach from its shoulder, planning's REACH,
-  at the height drop from the standing shoulder to the bear's top), straight, at Spot's speed
-  and acceleration limits, turning free;
+  a top-down grasp at the top of the bear, of a moving bear anywhere on its path (the arm's
+  reach from its shoulder, planning's REACH, at the height drop from the standing shoulder to
+  the bear's top), straight, at Spot's speed and acceleration limits, turning free;
 - the close: the pads sinking into the plush (every part of the bear is wider than the
   gripper's stroke: the fingers meet it at once, sim/objects.py) at the fingers' speed;
 - the lift: the judge's 0.10 m at the lift's tool speed.
@@ -62,9 +62,14 @@ def arm_reach(grasp_height: float) -> float:
 
 
 def lower_bound(scene: SceneConfig) -> Budget:
-    """The budget of `scene`'s grasp, from Spot's start and the target's true position."""
+    """The budget of `scene`'s grasp, from Spot's start and the target's true position (for a
+    moving target, the nearest point of its path)."""
     target, start = scene.target_object, scene.robot.base
-    distance = math.hypot(target.x - start.x, target.y - start.y)
+    spot, bear = np.array([start.x, start.y]), np.array([target.x, target.y])
+    path_end = bear
+    if target.motion is not None:
+        path_end = bear + np.array(target.motion.velocity) * target.motion.duration_s
+    distance = segment_distance(spot, bear, path_end)
     walk = max(distance - arm_reach(BEAR_HEIGHT * target.scale), 0.0)
     limits = DEFAULT_BASE_LIMITS
     return Budget(
@@ -73,3 +78,10 @@ def lower_bound(scene: SceneConfig) -> Budget:
         close_s=PAD_SINK / FINGER_SPEED,
         lift_s=LIFT_SUCCESS / LIFT_SPEED,
     )
+
+
+def segment_distance(point: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
+    """How near `point` comes to the segment from `a` to `b` (m)."""
+    ab = b - a
+    along = float(np.clip((point - a) @ ab / max(float(ab @ ab), 1e-12), 0.0, 1.0))
+    return float(np.linalg.norm(point - (a + along * ab)))

@@ -1,5 +1,5 @@
 """The dynamic-grasp benchmark's results by category of scene: range, bearing, clutter near the
-bear, an obstacle on the way, floor, light and the bear's scale (issue 24).
+bear, an obstacle on the way, floor, light, the bear's scale (issue 24) and its speed (issue 35).
 
 A scene's categories are read off its scene config, as drawn: a label of the scene, never
 anything measured during the run.
@@ -19,6 +19,7 @@ from spotgrasp.perception.datasets.synth_looks import UNSEEN_FLOORS, UNSEEN_LIGH
 RANGE_BINS = (2.5, 3.5, 5.0)  # m: the standard family's 2.5-5 m split at 3.5, and both ends
 BEARING_BINS = (7.0, 14.0)  # deg either side of ahead: thirds of the wide family's 21 deg
 SCALE_BINS = (0.9, 1.1)  # x the bear's nominal size
+SPEED_BINS = (0.05, 0.15, 0.3)  # m/s the bear is carried at (the moving family: 0.05-0.4)
 NEAR_BEAR = 0.5  # m: clutter near the bear (the standard family keeps every object this apart)
 # on the way: within Spot's half-width (0.25 m) and its avoidance's 0.1 m padding
 # (sim/avoidance.py) of the straight line from Spot's centre to NEAR_BEAR before the bear
@@ -40,6 +41,7 @@ LABELS: dict[str, list[str]] = {
     "floor": ["default", *UNSEEN_FLOORS, "other"],
     "light": ["default", *UNSEEN_LIGHTS, "other"],
     "scale": _bins(SCALE_BINS, ""),
+    "bear's speed": _bins(SPEED_BINS, " m/s"),
 }
 CATEGORIES = tuple(LABELS)
 
@@ -53,6 +55,7 @@ def scene_categories(scene: SceneConfig) -> dict[str, str]:
     bearing = math.degrees(abs(_wrap(math.atan2(bear[1], bear[0]) - base.yaw)))
     others = [np.array([o.x - base.x, o.y - base.y]) for o in scene.objects if o is not target]
     nearest = min((float(np.linalg.norm(o - bear)) for o in others), default=math.inf)
+    speed = 0.0 if target.motion is None else math.hypot(*target.motion.velocity)
     return {
         "range": _bin(distance, RANGE_BINS, " m"),
         "bearing": _bin(bearing, BEARING_BINS, " deg"),
@@ -61,6 +64,7 @@ def scene_categories(scene: SceneConfig) -> dict[str, str]:
         "floor": _member(scene.floor, FloorConfig, UNSEEN_FLOORS),
         "light": _member(scene.light, LightConfig, UNSEEN_LIGHTS),
         "scale": _bin(target.scale, SCALE_BINS, ""),
+        "bear's speed": _bin(speed, SPEED_BINS, " m/s"),
     }
 
 

@@ -24,6 +24,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from spotgrasp.bench.categories import category_breakdown, category_table, scene_categories
+from spotgrasp.bench.moving import DESCRIPTION as MOVING_DESCRIPTION
+from spotgrasp.bench.moving import moving_scene
 from spotgrasp.bench.standard import DESCRIPTION as STANDARD_DESCRIPTION
 from spotgrasp.bench.standard import random_scene
 from spotgrasp.bench.wide import DESCRIPTION as WIDE_DESCRIPTION
@@ -44,8 +46,13 @@ CHECKPOINT_EVERY = 30  # trials between partial reports
 FAMILIES: dict[str, Callable[[int, int], SceneConfig]] = {
     "standard": random_scene,
     "wide": wide_scene,
+    "moving": moving_scene,
 }
-DESCRIPTIONS = {"standard": STANDARD_DESCRIPTION, "wide": WIDE_DESCRIPTION}
+DESCRIPTIONS = {
+    "standard": STANDARD_DESCRIPTION,
+    "wide": WIDE_DESCRIPTION,
+    "moving": MOVING_DESCRIPTION,
+}
 
 
 def family_scene(family: str, seed: int, index: int) -> SceneConfig:

@@ -47,7 +47,8 @@ FamilyOption = Annotated[
     str,
     typer.Option(
         "--family",
-        help="Scene family: standard (the earlier tables' scenes) or wide (issue 24's).",
+        help="Scene family: standard (the earlier tables' scenes), wide (issue 24's) or "
+        "moving (the standard scenes with the bear carried 0.05-0.4 m/s).",
     ),
 ]
 

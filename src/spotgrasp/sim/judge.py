@@ -5,14 +5,17 @@ The target's lift is its lowest point (its bounding box's floor) above where tha
 when the run began; it is held while only the hand touches it (the gripper and the wrist link
 it is mounted on, sim/robot.py HAND_LINKS: no floor, no other object, no other part of the
 robot). Every other object's displacement is its largest over the run, so one pushed aside and
-back still counts. The fingers have closed on the target when both touch it: Spot's true speed
+back still counts; one the scene moves (sim/carrier.py) is measured from where it was carried
+to. The fingers have closed on the target when both touch it: Spot's true speed
 at that moment is kept, and the one of the closing that began the longest hold is the run's.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
+
+import numpy as np
 
 from spotgrasp.sim.client import Sim
 from spotgrasp.verdict import LIFT_SUCCESS, Verdict
@@ -30,9 +33,11 @@ class WorldJudge:
         *,
         fingers: frozenset[int],
         base_speed: Callable[[], float],
+        carried: Mapping[str, Callable[[float], np.ndarray]] | None = None,
     ):
         """`objects`: name -> body; `hand`: the robot's body and its hand's links, `fingers`
-        the two finger links among them; `base_speed`: Spot's true speed now (m/s)."""
+        the two finger links among them; `base_speed`: Spot's true speed now (m/s); `carried`:
+        how far the scene's motion has carried each moving object by a time."""
         self.sim = sim
         client = sim.client
         self.objects = objects
@@ -49,6 +54,7 @@ class WorldJudge:
         self.held_since: float | None = None
         self.held_s = 0.0
         self.moved = dict.fromkeys(self.others, 0.0)
+        self.carried = carried or {}
         self.fingers = fingers
         self.base_speed = base_speed
         self.closed = False  # both fingers on the target now
@@ -78,7 +84,8 @@ class WorldJudge:
         else:
             self.held_since = None
         for name, start in self.others.items():
-            moved = math.dist(self._position(name), start)
+            carried = self.carried[name](self.sim.time) if name in self.carried else 0.0
+            moved = math.dist(self._position(name), np.add(start, carried))
             self.moved[name] = max(self.moved[name], moved)
 
     def verdict(self) -> Verdict:

@@ -24,6 +24,7 @@ from spotgrasp.sim.cameras import (
     FrameLost,
     capture,
 )
+from spotgrasp.sim.carrier import Carrier
 from spotgrasp.sim.client import Sim
 from spotgrasp.sim.judge import WorldJudge
 from spotgrasp.sim.objects import body_pose, spawn_object
@@ -73,6 +74,7 @@ class World:
             odometry_drift=scene.noise.odometry_drift,
             faults=self.faults,
         )
+        self.carriers: dict[str, Carrier] = {}  # the moving objects' drives, from the run's start
         self.robot.set_pad_friction(scene.physics.pad_friction)
         self._let_legs_through_floor()
         self._depth_noise = DepthNoise() if scene.noise.depth == "realistic" else None
@@ -80,8 +82,14 @@ class World:
         if settle:
             for _ in range(round(SETTLE_TIME / self.sim.timestep)):
                 self._physics_step()
-        # the run starts here: the judge takes where everything rests, the faults count from now
+        # the run starts here: the judge takes where everything rests, the faults and the
+        # moving objects' paths count from now
         self.faults.begin(self.time)
+        self.carriers = {
+            obj.name: Carrier(client, self.objects[obj.name], obj.motion, self.time)
+            for obj in scene.objects
+            if obj.motion is not None
+        }
         hand = frozenset(self.robot.links[name] for name in HAND_LINKS)
         fingers = frozenset(self.robot.links[name] for name in FINGER_LINKS)
         self._judge = WorldJudge(
@@ -91,6 +99,7 @@ class World:
             (self.robot.body, hand),
             fingers=fingers,
             base_speed=self.robot.true_base_speed,
+            carried={name: carrier.offset for name, carrier in self.carriers.items()},
         )
 
     @property
@@ -110,6 +119,8 @@ class World:
         return self._judge.lift_now
 
     def _physics_step(self) -> None:
+        for carrier in self.carriers.values():
+            carrier.update(self.sim.time)
         self.robot.control(self.sim.timestep)
         self.sim.step()
 
