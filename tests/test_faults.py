@@ -319,3 +319,22 @@ def test_bad_faults_options_exit_2_in_one_line(args, message, tmp_path):
     )
     assert run.returncode == 2
     assert message in run.stderr and "Traceback" not in run.stderr
+
+
+def test_a_serve_spot_that_ignores_sigterm_is_killed_leaving_nothing_running(monkeypatch):
+    from spotgrasp.bench import spot_sdk
+
+    monkeypatch.setattr(spot_sdk, "SERVER_EXIT", 0.5)
+    stubborn = subprocess.Popen(
+        [
+            sys.executable,
+            "-c",
+            "import signal, time; signal.signal(signal.SIGTERM, signal.SIG_IGN); "
+            "print('ready', flush=True); time.sleep(60)",
+        ],
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    assert stubborn.stdout.readline() == "ready\n"
+    told, exited = spot_sdk._stop(stubborn)
+    assert exited == "killed" and stubborn.poll() is not None

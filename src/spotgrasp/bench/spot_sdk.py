@@ -26,7 +26,7 @@ from spotgrasp.provenance import machine_line
 from spotgrasp.spot.backend import RoundTrips, SpotAddress
 
 STRATEGY = "continuous"
-SERVER_START = 300.0  # s for serve-spot to build its world and listen (a loaded machine)
+SERVER_EXIT = 30.0  # s for serve-spot to stop on SIGTERM before it is killed
 
 
 def served_trial(
@@ -71,14 +71,26 @@ def served_trial(
             )
             ended = time.time()
         finally:
-            server.terminate()
-            told, _ = server.communicate(timeout=SERVER_START)
+            told, exited = _stop(server)
     events = [json.loads(line) for line in told.splitlines() if line.strip()]
-    return {**result.to_json(), **_link_fault(events, ended)}
+    return {**result.to_json(), **_link_fault(events, ended, exited)}
 
 
-def _link_fault(events: list[dict], ended: float) -> dict:
-    """What serve-spot told of a link fault and what followed it (nothing if none struck)."""
+def _stop(server: subprocess.Popen) -> tuple[str, str]:
+    """Stop serve-spot, leaving nothing running: what it told on stdout, and how it exited
+    ("terminated", or "killed" when SIGTERM did not end it within SERVER_EXIT: seed 20261227's
+    faults run met serve-spot processes that hung on exit after a connection cut)."""
+    server.terminate()
+    try:
+        return server.communicate(timeout=SERVER_EXIT)[0], "terminated"
+    except subprocess.TimeoutExpired:
+        server.kill()
+        return server.communicate()[0], "killed"
+
+
+def _link_fault(events: list[dict], ended: float, exited: str) -> dict:
+    """What serve-spot told of a link fault and what followed it (nothing if none struck), and
+    how serve-spot exited."""
     struck = next((e for e in events if "fault" in e), None)
     if struck is None:
         return {}
@@ -92,6 +104,7 @@ def _link_fault(events: list[dict], ended: float) -> dict:
             "commands_after": sum("command" in e for e in events),
             "spot_stopped": stops[0]["stopped"] if stops else None,
             "stopped_after_s": round(stops[0]["wall_time"] - at, 3) if stops else None,
+            "server_exit": exited,
         }
     }
 
