@@ -13,7 +13,6 @@ import numpy as np
 import pytest
 
 from spotgrasp.bench import dynamic
-from spotgrasp.bench.budget import segment_distance
 from spotgrasp.bench.categories import category_breakdown, category_table, scene_categories
 from spotgrasp.bench.dynamic import bench_dynamic, dynamic_table
 from spotgrasp.bench.moving import SPOT_CLEARANCE, moving_scene
@@ -27,7 +26,7 @@ from spotgrasp.bench.wide import (
 )
 from spotgrasp.config import FloorConfig, LightConfig, dump_scene, parse_scene
 from spotgrasp.executors import JobResult, ResumeMismatch
-from spotgrasp.geometry import SE2
+from spotgrasp.geometry import SE2, segment_distance
 from spotgrasp.perception.datasets import synth_looks as synth
 from spotgrasp.perception.datasets.synth_looks import UNSEEN_FLOORS, UNSEEN_LIGHTS
 from spotgrasp.provenance import machine_info

@@ -64,6 +64,7 @@ def test_a_lifted_bear_is_let_go(make_scene):
         )
         world.step()
         assert not world.carriers["bear"].driving
+        assert client.getNumConstraints() == 0  # nothing but friction holds a lifted bear
 
 
 def test_a_distractor_carried_by_its_motion_is_not_pushed(make_scene):

@@ -163,6 +163,13 @@ def wrap_angle(angle: float) -> float:
 LensModel = Literal["pinhole", "equidistant"]
 
 
+def segment_distance(point: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
+    """How near `point` comes to the segment from `a` to `b` (m)."""
+    ab = b - a
+    along = float(np.clip((point - a) @ ab / max(float(ab @ ab), 1e-12), 0.0, 1.0))
+    return float(np.linalg.norm(point - (a + along * ab)))
+
+
 @dataclass(frozen=True)
 class Intrinsics:
     """A camera's lens: focal lengths and principal point in pixels, image size, and model.

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from spotgrasp.config import SceneConfig
-from spotgrasp.geometry import SE2
+from spotgrasp.geometry import SE2, segment_distance
 from spotgrasp.planning import ik
 from spotgrasp.planning.base import walk_time
 from spotgrasp.planning.grasp_plan import REACH
@@ -78,10 +78,3 @@ def lower_bound(scene: SceneConfig) -> Budget:
         close_s=PAD_SINK / FINGER_SPEED,
         lift_s=LIFT_SUCCESS / LIFT_SPEED,
     )
-
-
-def segment_distance(point: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
-    """How near `point` comes to the segment from `a` to `b` (m)."""
-    ab = b - a
-    along = float(np.clip((point - a) @ ab / max(float(ab @ ab), 1e-12), 0.0, 1.0))
-    return float(np.linalg.norm(point - (a + along * ab)))

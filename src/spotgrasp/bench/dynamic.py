@@ -23,6 +23,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from spotgrasp.bench.budget import lower_bound
 from spotgrasp.bench.categories import category_breakdown, category_table, scene_categories
 from spotgrasp.bench.moving import DESCRIPTION as MOVING_DESCRIPTION
 from spotgrasp.bench.moving import moving_scene
@@ -294,8 +295,6 @@ def _report(
         for strategy in strategies:
             summary[strategy]["vs_sequential"] = _speedup(trials, strategy)
     drawn = {i: family_scene(family, seed, i) for i in sorted({t["scene"] for t in trials})}
-    from spotgrasp.bench.budget import lower_bound  # the arm's model: pybullet's URDF reader
-
     bounds = {i: lower_bound(scene).total_s for i, scene in drawn.items()}
     for strategy in strategies:
         summary[strategy]["vs_lower_bound"] = _vs_bound(trials, strategy, bounds)

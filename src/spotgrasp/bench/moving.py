@@ -11,9 +11,9 @@ import math
 
 import numpy as np
 
-from spotgrasp.bench.budget import segment_distance
 from spotgrasp.bench.standard import OBJECT_SPACING, random_scene
 from spotgrasp.config import SceneConfig, dump_scene, parse_scene
+from spotgrasp.geometry import segment_distance
 
 SPEED_RANGE = (0.05, 0.4)  # m/s (issue 35)
 START_RANGE = (0.0, 3.0)  # s after the run starts: before, during or after the first look

@@ -10,6 +10,7 @@ import math
 import numpy as np
 
 from spotgrasp.config import SceneConfig, parse_scene
+from spotgrasp.geometry import segment_distance
 
 TARGET_RANGE = (2.5, 5.0)  # m from Spot's centre (issue 6)
 TARGET_BEARING = math.radians(20.0)  # the wrist camera sees +-26 deg in the look pose (FACTS §1)
@@ -44,10 +45,8 @@ def random_scene(seed: int, index: int) -> SceneConfig:
         r = rng.uniform(*DISTRACTOR_RANGE)
         b = rng.uniform(-DISTRACTOR_BEARING, DISTRACTOR_BEARING)
         xy = np.array([r * math.cos(b), r * math.sin(b)])
-        along = float(np.clip(xy @ bear / (bear @ bear), 0.0, 1.0))
-        off_path = np.linalg.norm(xy - along * bear)
         if (
-            off_path < PATH_CLEARANCE
+            segment_distance(xy, np.zeros(2), bear) < PATH_CLEARANCE
             or min(np.linalg.norm(xy - p) for p in placed) < OBJECT_SPACING
         ):
             continue
